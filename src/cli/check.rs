@@ -1,0 +1,132 @@
+//! `prrt check FILE`: validate and show what the file derives.
+
+use crate::control::{DriveCommand, wheel_commands};
+use crate::diag::top_level_name;
+use crate::scenario::{Loaded, PAPER_SPEED, load_scenario, load_vehicle};
+use crate::source;
+use crate::terrain::Terrain;
+use crate::vehicle::VehicleSpec;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+pub fn run(file: Option<PathBuf>) -> i32 {
+    let path = file.unwrap_or_else(source::default_scenario);
+    if is_vehicle_file(&path) {
+        match load_vehicle(&path) {
+            Ok(v) => {
+                print!("vehicle {}: ok\n{}", path.display(), describe_vehicle(&v, PAPER_SPEED));
+                0
+            }
+            Err(d) => super::report(&d),
+        }
+    } else {
+        match load_scenario(&path) {
+            Ok(l) => {
+                print!("{}", describe_scenario(&l));
+                0
+            }
+            Err(d) => super::report(&d),
+        }
+    }
+}
+
+/// Human summary of a loaded scenario.
+pub fn describe_scenario(l: &Loaded) -> String {
+    let sc = &l.scenario;
+    let mut s = String::new();
+    let _ = writeln!(s, "scenario {}: ok", l.path.display());
+    let _ = writeln!(s, "  name: {}, seed {}", sc.name, sc.seed);
+    s.push_str(&describe_terrain(&l.terrain));
+    let _ = writeln!(
+        s,
+        "  friction: nominal {}, prior {:?}, {} patch(es)",
+        sc.friction.nominal,
+        sc.friction.prior,
+        sc.friction.patches.len()
+    );
+    let _ = writeln!(
+        s,
+        "  obstacles: {} rock(s), {} keep-out zone(s)",
+        sc.obstacles.rocks.len(),
+        sc.obstacles.keep_out.len()
+    );
+    let _ = writeln!(s, "  start: ({}, {}, yaw {} rad)", sc.start.x, sc.start.y, sc.start.yaw);
+    let d = ((sc.goal.x - sc.start.x).powi(2) + (sc.goal.y - sc.start.y).powi(2)).sqrt();
+    let _ = writeln!(
+        s,
+        "  goal: ({}, {}) +- {} m, {:.4} m from the start",
+        sc.goal.x, sc.goal.y, sc.goal.tolerance, d
+    );
+    let _ = writeln!(
+        s,
+        "  planner: {:?}, N = {}, speed {:.4} m/s",
+        sc.planner.algorithm, sc.planner.particles, sc.planner.speed
+    );
+    match &l.vehicle_path {
+        Some(p) => {
+            let _ = writeln!(s, "vehicle {} ({})", l.vehicle.name, p.display());
+        }
+        None => {
+            let _ = writeln!(s, "vehicle {} (inline)", l.vehicle.name);
+        }
+    }
+    s.push_str(&describe_vehicle(&l.vehicle, sc.planner.speed));
+    s
+}
+
+fn describe_terrain(t: &Terrain) -> String {
+    let m = &t.map;
+    let (x0, y0, x1, y1) = m.bounds();
+    let (lo, hi) = m.height_range();
+    format!(
+        "  terrain: {} x {} samples at {} m, x [{x0:.3}, {x1:.3}] y [{y0:.3}, {y1:.3}], height {lo:.3}..{hi:.3} m\n",
+        m.nx, m.ny, m.resolution
+    )
+}
+
+/// Derived geometry and the wheel-command table at curvature 0, +max and -max.
+pub fn describe_vehicle(v: &VehicleSpec, speed: f64) -> String {
+    let g = v.geometry();
+    let mut s = String::new();
+    let _ = writeln!(s, "  control law: {} ({:?})", v.control.label(), v.control);
+    let _ = writeln!(s, "  s = {:.4} m (half track: width/2 + wheel width)", g.s);
+    let _ = writeln!(
+        s,
+        "  h = {:.4} m (half length), wheelbase 2h = {:.4} m",
+        g.h,
+        g.wheelbase()
+    );
+    let _ = writeln!(
+        s,
+        "  max curvature {:.4} 1/m, minimum turn radius {:.4} m",
+        v.limits.max_curvature,
+        v.min_turn_radius()
+    );
+    let _ = writeln!(s, "  wheel commands at v = {speed:.4} m/s:");
+    let _ = writeln!(
+        s,
+        "    {:>10}  {:>5}  {:>12}  {:>11}",
+        "curvature", "wheel", "speed (m/s)", "steer (deg)"
+    );
+    for k in [0.0, v.limits.max_curvature, -v.limits.max_curvature] {
+        for (role, c) in wheel_commands(&v.control, &g, &v.limits, DriveCommand { v: speed, curvature: k }) {
+            let _ = writeln!(
+                s,
+                "    {:>10.4}  {:>5}  {:>12.4}  {:>11.3}",
+                k,
+                role.short(),
+                c.speed,
+                c.steer.to_degrees()
+            );
+        }
+    }
+    s
+}
+
+/// Whether `path` holds a vehicle (top-level `Vehicle(...)`) rather than a scenario.
+pub fn is_vehicle_file(path: &Path) -> bool {
+    source::read_text(path)
+        .ok()
+        .and_then(|t| top_level_name(&t))
+        .is_some_and(|n| n == "Vehicle")
+}

@@ -1,0 +1,69 @@
+//! The `prrt` command line. Each subcommand lives in its own file; this one parses arguments
+//! and maps outcomes to exit codes: 0 success, 1 a run that did not succeed, 2 bad input.
+
+mod check;
+mod terrain;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "prrt",
+    version,
+    about = "Particle RRT path planning for rovers on uncertain, very rough terrain"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Validate a scenario or vehicle file and print what it derives.
+    Check {
+        /// Scenario or vehicle RON file (default: the embedded default scenario).
+        file: Option<PathBuf>,
+    },
+    /// Plan on a scenario (until the planner lands: check it).
+    Plan {
+        /// Scenario RON file (default: the embedded default scenario).
+        scenario: Option<PathBuf>,
+    },
+    /// Terrain tools.
+    Terrain {
+        #[command(subcommand)]
+        command: terrain::TerrainCommand,
+    },
+}
+
+/// Exit code for input the user must fix.
+pub const EXIT_BAD_INPUT: i32 = 2;
+
+/// Parse `std::env::args` and run; returns the process exit code.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { EXIT_BAD_INPUT } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    run(cli)
+}
+
+pub fn run(cli: Cli) -> i32 {
+    match cli.command {
+        Command::Check { file } => check::run(file),
+        Command::Plan { scenario } => check::run(scenario),
+        Command::Terrain { command } => terrain::run(command),
+    }
+}
+
+/// Print diagnostics the way every command does, and return the bad-input exit code.
+pub(crate) fn report(d: &crate::diag::Diagnostics) -> i32 {
+    eprintln!("{d}");
+    eprintln!("{} problem{} found", d.len(), if d.len() == 1 { "" } else { "s" });
+    EXIT_BAD_INPUT
+}

@@ -1,0 +1,180 @@
+//! `prrt terrain generate`: write synthetic terrains as `.asc`, `.png` or `.tif`.
+
+use crate::diag::{Checker, Diagnostics, FieldMap};
+use crate::scenario::{TerrainSource, parse_ron};
+use crate::terrain::generate::{GeneratedTerrain, Layer, generate};
+use crate::terrain::io::{self, Format, write_atomic};
+use clap::{Subcommand, ValueEnum};
+use std::path::{Path, PathBuf};
+
+#[derive(Subcommand, Debug)]
+pub enum TerrainCommand {
+    /// Generate a terrain and write it; the format follows the extension of --out.
+    Generate {
+        /// Preset generator (ignored with --spec).
+        #[arg(long, value_enum, default_value = "very-rough")]
+        preset: Preset,
+        /// A RON `Generated(size: .., resolution: .., layers: [..])` terrain instead of a preset.
+        #[arg(long)]
+        spec: Option<PathBuf>,
+        /// Extent WIDTHxDEPTH in metres.
+        #[arg(long, default_value = "20x20")]
+        size: String,
+        /// Sample spacing, m.
+        #[arg(long, default_value_t = 0.05)]
+        resolution: f64,
+        /// South-west corner X,Y in metres.
+        #[arg(long, default_value = "0,0", allow_hyphen_values = true)]
+        origin: String,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Slope of the incline preset, degrees.
+        #[arg(long, default_value_t = 10.0, allow_hyphen_values = true)]
+        angle: f64,
+        /// Output file: .asc, .png (16-bit) or .tif (float32 GeoTIFF).
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Preset {
+    Flat,
+    Incline,
+    Hills,
+    Craters,
+    Rocks,
+    VeryRough,
+}
+
+impl Preset {
+    fn layers(self, angle: f64) -> Vec<Layer> {
+        match self {
+            Preset::Flat => vec![],
+            Preset::Incline => vec![Layer::Incline {
+                angle_deg: angle,
+                direction_deg: 0.0,
+            }],
+            Preset::Hills => vec![Layer::Hills {
+                amplitude: 0.5,
+                wavelength: 5.0,
+                octaves: 4,
+                persistence: 0.5,
+            }],
+            Preset::Craters => vec![Layer::Craters {
+                density: 1.5,
+                min_radius: 0.4,
+                max_radius: 2.0,
+                depth_ratio: 0.2,
+                rim_ratio: 0.04,
+            }],
+            Preset::Rocks => vec![Layer::RockField {
+                coverage: 0.1,
+                min_diameter: 0.1,
+                max_diameter: 0.6,
+                height_ratio: 0.5,
+            }],
+            Preset::VeryRough => vec![Layer::VeryRough],
+        }
+    }
+}
+
+pub fn run(cmd: TerrainCommand) -> i32 {
+    let TerrainCommand::Generate {
+        preset,
+        spec,
+        size,
+        resolution,
+        origin,
+        seed,
+        angle,
+        out,
+    } = cmd;
+    let arg = |field: &str, msg: String| Diagnostics::single(Path::new("<command line>"), None, Some(field), msg);
+    let spec = match spec {
+        Some(p) => match parse_ron::<TerrainSource>(&p) {
+            Ok((src, _, fields)) => {
+                let Some(g) = src.generated() else {
+                    return super::report(&arg(
+                        "--spec",
+                        format!("{}: expected Generated(...), not a terrain file", p.display()),
+                    ));
+                };
+                if let Err(d) = check_spec(&p, &g, &fields) {
+                    return super::report(&d);
+                }
+                g
+            }
+            Err(d) => return super::report(&d),
+        },
+        None => {
+            let Some(size) = parse_pair(&size, 'x') else {
+                return super::report(&arg("--size", format!("expected WIDTHxDEPTH in metres, got `{size}`")));
+            };
+            let Some(origin) = parse_pair(&origin, ',') else {
+                return super::report(&arg("--origin", format!("expected X,Y in metres, got `{origin}`")));
+            };
+            let g = GeneratedTerrain {
+                size,
+                resolution,
+                origin,
+                seed: Some(seed),
+                layers: preset.layers(angle),
+            };
+            if let Err(d) = check_spec(Path::new("<command line>"), &g, &FieldMap::default()) {
+                return super::report(&d);
+            }
+            g
+        }
+    };
+    let Some(format) = Format::from_path(&out) else {
+        return super::report(&arg(
+            "--out",
+            format!("{}: extension must be .asc, .png, .tif or .tiff", out.display()),
+        ));
+    };
+    let map = generate(&spec, seed);
+    let bytes = match format {
+        Format::Asc => Ok(io::write_asc(&map).into_bytes()),
+        Format::Png => io::write_png16(&map).map(|(b, range)| {
+            println!(
+                "PNG carries no scale: read it with File(path: \"{}\", resolution: {}, height_range: ({}, {}), origin: ({}, {}))",
+                out.display(), map.resolution, range.0, range.1, map.origin.0, map.origin.1
+            );
+            b
+        }),
+        Format::GeoTiff => io::write_geotiff(&map),
+    };
+    let bytes = match bytes {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("error: encoding {}: {e}", out.display());
+            return 1;
+        }
+    };
+    if let Err(e) = write_atomic(&out, &bytes) {
+        return super::report(&arg("--out", format!("cannot write {}: {e}", out.display())));
+    }
+    let (lo, hi) = map.height_range();
+    println!(
+        "wrote {} ({} x {} samples at {} m, height {lo:.3}..{hi:.3} m)",
+        out.display(),
+        map.nx,
+        map.ny,
+        map.resolution
+    );
+    0
+}
+
+fn check_spec(path: &Path, g: &GeneratedTerrain, fields: &FieldMap) -> Result<(), Diagnostics> {
+    // Reuse the scenario's terrain checks: they report under `terrain.*`.
+    let mut c = Checker::new(path, fields);
+    crate::scenario::validate_generated_terrain(g, &mut c);
+    c.finish().into_result(())
+}
+
+fn parse_pair(s: &str, sep: char) -> Option<(f64, f64)> {
+    let (a, b) = s.split_once(sep)?;
+    let (a, b) = (a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?);
+    (a.is_finite() && b.is_finite()).then_some((a, b))
+}

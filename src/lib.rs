@@ -1,0 +1,13 @@
+//! prrt: Particle RRT path planning for rovers on very rough terrain whose friction is uncertain
+//! (Melchior, Kwak & Simmons). See `docs/ARCHITECTURE.md` for how the parts fit.
+
+pub mod cli;
+pub mod control;
+pub mod diag;
+pub mod geom;
+pub mod prior;
+pub mod rng;
+pub mod scenario;
+pub mod source;
+pub mod terrain;
+pub mod vehicle;

@@ -1,0 +1,3 @@
+fn main() {
+    std::process::exit(prrt::cli::main());
+}

@@ -1,0 +1,172 @@
+//! Reading a scenario: parse, check every field, resolve the vehicle, build the terrain, then
+//! check placement on the built map. All problems are collected before anything is returned.
+
+use super::validate::{check_placement, validate_scenario};
+use super::{Scenario, TerrainSource, VehicleSource};
+use crate::diag::{Checker, Diagnostics, FieldMap, from_ron_error, locate_fields};
+use crate::source;
+use crate::terrain::{Terrain, generate, io};
+use crate::vehicle::{VehicleSpec, validate_vehicle};
+use serde::de::DeserializeOwned;
+use std::path::{Path, PathBuf};
+
+/// A scenario ready to simulate and plan on.
+#[derive(Clone, Debug)]
+pub struct Loaded {
+    pub path: PathBuf,
+    pub scenario: Scenario,
+    pub vehicle: VehicleSpec,
+    /// The vehicle file, when the scenario names one.
+    pub vehicle_path: Option<PathBuf>,
+    pub terrain: Terrain,
+}
+
+/// RON as prrt reads it: `Some(..)` may be left out around optional values.
+pub fn ron_options() -> ron::Options {
+    ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+}
+
+/// Read and deserialise one RON file, with its field map for later semantic errors.
+pub fn parse_ron<T: DeserializeOwned>(path: &Path) -> Result<(T, String, FieldMap), Diagnostics> {
+    let src =
+        source::read_text(path).map_err(|e| Diagnostics::single(path, None, None, format!("cannot read file: {e}")))?;
+    let value = ron_options()
+        .from_str::<T>(&src)
+        .map_err(|e| from_ron_error(path, &src, &e))?;
+    let fields = locate_fields(&src);
+    Ok((value, src, fields))
+}
+
+/// Load and check a vehicle file.
+pub fn load_vehicle(path: &Path) -> Result<VehicleSpec, Diagnostics> {
+    let (spec, _, fields) = parse_ron::<VehicleSpec>(path)?;
+    let mut c = Checker::new(path, &fields);
+    validate_vehicle(&spec, &mut c);
+    c.finish().into_result(spec)
+}
+
+/// Load a scenario file (or `source::default_scenario()`), reporting every problem at once.
+pub fn load_scenario(path: &Path) -> Result<Loaded, Diagnostics> {
+    let (scenario, _, fields) = parse_ron::<Scenario>(path)?;
+    let mut c = Checker::new(path, &fields);
+    validate_scenario(&scenario, &mut c);
+    let mut diags = c.finish();
+
+    let (vehicle, vehicle_path) = match &scenario.vehicle {
+        VehicleSource::File(rel) => {
+            let vpath = source::resolve(path, rel);
+            match load_vehicle(&vpath) {
+                Ok(v) => (Some(v), Some(vpath)),
+                Err(d) => {
+                    if d.0.iter().any(|x| x.message.starts_with("cannot read file")) {
+                        let mut c = Checker::new(path, &fields);
+                        c.error("vehicle", format!("cannot read vehicle file {}", vpath.display()));
+                        diags.extend(c.finish());
+                    } else {
+                        diags.extend(d);
+                    }
+                    (None, Some(vpath))
+                }
+            }
+        }
+        VehicleSource::Inline(spec) => {
+            let mut c = Checker::nested(path, &fields, "vehicle");
+            validate_vehicle(spec, &mut c);
+            let d = c.finish();
+            let ok = d.is_empty();
+            diags.extend(d);
+            (ok.then(|| (**spec).clone()), None)
+        }
+    };
+
+    // Only build a terrain whose description passed its checks.
+    let terrain_ok = !diags
+        .0
+        .iter()
+        .any(|d| d.file == path && d.field.as_deref().is_some_and(|f| f.starts_with("terrain")));
+    let terrain = if terrain_ok {
+        match build_terrain(path, &scenario, &fields) {
+            Ok(t) => Some(t),
+            Err(d) => {
+                diags.extend(d);
+                None
+            }
+        }
+    } else {
+        None
+    };
+
+    if let (Some(t), Some(v)) = (&terrain, &vehicle) {
+        let mut c = Checker::new(path, &fields);
+        check_placement(&scenario, v, t, &mut c);
+        diags.extend(c.finish());
+    }
+
+    if !diags.is_empty() {
+        return Err(diags);
+    }
+    Ok(Loaded {
+        path: path.to_path_buf(),
+        scenario,
+        vehicle: vehicle.expect("no diagnostics means the vehicle loaded"),
+        vehicle_path,
+        terrain: terrain.expect("no diagnostics means the terrain built"),
+    })
+}
+
+fn build_terrain(path: &Path, sc: &Scenario, fields: &FieldMap) -> Result<Terrain, Diagnostics> {
+    let map = match &sc.terrain {
+        TerrainSource::Generated { .. } => {
+            generate::generate(&sc.terrain.generated().expect("generated variant"), sc.seed)
+        }
+        file @ TerrainSource::File { .. } => read_terrain_file(path, file).map_err(|msg| {
+            let mut c = Checker::new(path, fields);
+            c.error("terrain.path", msg);
+            c.finish()
+        })?,
+    };
+    let mut terrain = Terrain::new(map);
+    generate::stamp_rocks(&mut terrain.map, &sc.obstacles.rocks);
+    terrain.rocks = sc.obstacles.rocks.clone();
+    terrain.friction.patches = sc.friction.patches.clone();
+    Ok(terrain)
+}
+
+/// Read the heightmap a scenario names; the error text names the terrain file and, for ASC,
+/// the line:column inside it.
+pub(crate) fn read_terrain_file(scenario: &Path, src: &TerrainSource) -> Result<crate::terrain::Heightmap, String> {
+    let TerrainSource::File {
+        path,
+        resolution,
+        origin,
+        height_range,
+    } = src
+    else {
+        return Err("not a terrain file".into());
+    };
+    let tpath = source::resolve(scenario, path);
+    let shown = tpath.display();
+    let format = io::Format::from_path(&tpath)
+        .ok_or_else(|| format!("{shown}: unknown heightmap format (expected .asc, .png, .tif or .tiff)"))?;
+    let bytes = source::read_bytes(&tpath).map_err(|e| format!("cannot read terrain file {shown}: {e}"))?;
+    let origin = origin.unwrap_or((0.0, 0.0));
+    let result = match format {
+        io::Format::Asc => match String::from_utf8(bytes) {
+            Ok(text) => io::read_asc(&text),
+            Err(_) => Err(io::TerrainFileError::new("not a text file")),
+        },
+        io::Format::Png => {
+            let (Some(res), Some(range)) = (*resolution, *height_range) else {
+                return Err(format!(
+                    "{shown}: a PNG heightmap needs `resolution` and `height_range`"
+                ));
+            };
+            io::read_png16(&bytes, res, range, origin)
+        }
+        io::Format::GeoTiff => io::read_geotiff(&bytes, resolution.map(|r| (r, origin))),
+    };
+    result.map_err(|e| match e.pos {
+        Some(p) => format!("terrain file {shown}:{p}: {}", e.message),
+        None => format!("terrain file {shown}: {}", e.message),
+    })
+}

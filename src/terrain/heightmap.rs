@@ -1,0 +1,155 @@
+//! The elevation grid every simulator queries: bilinear height, normal and slope.
+
+/// A regular grid of heights. Cell (i, j) sits at `origin + (i, j) * resolution`; heights are
+/// stored row-major with j (y) as the row, so row 0 is the southern edge.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Heightmap {
+    pub nx: usize,
+    pub ny: usize,
+    /// World position of sample (0, 0), m.
+    pub origin: (f64, f64),
+    /// Sample spacing, m.
+    pub resolution: f64,
+    /// f32 keeps a 20 m x 20 m map at 5 cm inside the L2 cache for the simulator's hot loop.
+    pub heights: Vec<f32>,
+}
+
+impl Heightmap {
+    pub fn flat(nx: usize, ny: usize, origin: (f64, f64), resolution: f64) -> Heightmap {
+        Heightmap {
+            nx,
+            ny,
+            origin,
+            resolution,
+            heights: vec![0.0; nx * ny],
+        }
+    }
+
+    /// Extent (min_x, min_y, max_x, max_y) covered by samples.
+    pub fn bounds(&self) -> (f64, f64, f64, f64) {
+        let (w, d) = (
+            (self.nx - 1) as f64 * self.resolution,
+            (self.ny - 1) as f64 * self.resolution,
+        );
+        (self.origin.0, self.origin.1, self.origin.0 + w, self.origin.1 + d)
+    }
+
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        let (a, b, c, d) = self.bounds();
+        x >= a && x <= c && y >= b && y <= d
+    }
+
+    #[inline]
+    pub fn at(&self, i: usize, j: usize) -> f64 {
+        self.heights[j * self.nx + i] as f64
+    }
+
+    pub fn set(&mut self, i: usize, j: usize, h: f64) {
+        self.heights[j * self.nx + i] = h as f32;
+    }
+
+    /// World position of sample (i, j).
+    pub fn position(&self, i: usize, j: usize) -> (f64, f64) {
+        (
+            self.origin.0 + i as f64 * self.resolution,
+            self.origin.1 + j as f64 * self.resolution,
+        )
+    }
+
+    /// Cell index and fractional offsets of (x, y), clamped to the grid (outside the map the
+    /// terrain continues flat at the edge height; leaving the map is detected elsewhere).
+    #[inline]
+    fn cell(&self, x: f64, y: f64) -> (usize, usize, f64, f64) {
+        let fx = ((x - self.origin.0) / self.resolution).clamp(0.0, (self.nx - 1) as f64);
+        let fy = ((y - self.origin.1) / self.resolution).clamp(0.0, (self.ny - 1) as f64);
+        let i = (fx as usize).min(self.nx.saturating_sub(2));
+        let j = (fy as usize).min(self.ny.saturating_sub(2));
+        (i, j, fx - i as f64, fy - j as f64)
+    }
+
+    /// Bilinear height at (x, y).
+    #[inline]
+    pub fn height(&self, x: f64, y: f64) -> f64 {
+        self.height_and_gradient(x, y).0
+    }
+
+    /// Bilinear height and its gradient (dh/dx, dh/dy) at (x, y), in one lookup.
+    #[inline]
+    pub fn height_and_gradient(&self, x: f64, y: f64) -> (f64, f64, f64) {
+        let (i, j, tx, ty) = self.cell(x, y);
+        let base = j * self.nx + i;
+        let h00 = self.heights[base] as f64;
+        let h10 = self.heights[base + 1] as f64;
+        let h01 = self.heights[base + self.nx] as f64;
+        let h11 = self.heights[base + self.nx + 1] as f64;
+        let h0 = h00 + (h10 - h00) * tx;
+        let h1 = h01 + (h11 - h01) * tx;
+        let h = h0 + (h1 - h0) * ty;
+        let dx = ((h10 - h00) * (1.0 - ty) + (h11 - h01) * ty) / self.resolution;
+        let dy = (h1 - h0) / self.resolution;
+        (h, dx, dy)
+    }
+
+    /// Upward unit surface normal at (x, y).
+    #[inline]
+    pub fn normal(&self, x: f64, y: f64) -> (f64, f64, f64) {
+        let (_, gx, gy) = self.height_and_gradient(x, y);
+        let inv = 1.0 / (gx * gx + gy * gy + 1.0).sqrt();
+        (-gx * inv, -gy * inv, inv)
+    }
+
+    /// Slope angle at (x, y), radians from horizontal.
+    pub fn slope(&self, x: f64, y: f64) -> f64 {
+        let (_, gx, gy) = self.height_and_gradient(x, y);
+        (gx * gx + gy * gy).sqrt().atan()
+    }
+
+    /// Smallest and largest height.
+    pub fn height_range(&self) -> (f64, f64) {
+        self.heights
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &h| {
+                (lo.min(h as f64), hi.max(h as f64))
+            })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plane(a: f64, b: f64) -> Heightmap {
+        let mut m = Heightmap::flat(11, 11, (-1.0, 2.0), 0.5);
+        for j in 0..11 {
+            for i in 0..11 {
+                let (x, y) = m.position(i, j);
+                m.set(i, j, a * x + b * y);
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn bilinear_is_exact_on_planes() {
+        let m = plane(0.25, -0.5);
+        for &(x, y) in &[(0.3, 3.1), (-1.0, 2.0), (4.0, 7.0), (1.77, 5.5)] {
+            assert!((m.height(x, y) - (0.25 * x - 0.5 * y)).abs() < 1e-6);
+        }
+        let (nx, ny, nz) = m.normal(1.0, 4.0);
+        let len = (0.25f64 * 0.25 + 0.25 + 1.0).sqrt();
+        assert!((nx + 0.25 / len).abs() < 1e-6 && (ny - 0.5 / len).abs() < 1e-6 && (nz - 1.0 / len).abs() < 1e-6);
+        assert!((m.slope(1.0, 4.0) - (0.25f64 * 0.25 + 0.25).sqrt().atan()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn bilinear_interpolates_a_bump() {
+        let mut m = Heightmap::flat(3, 3, (0.0, 0.0), 1.0);
+        m.set(1, 1, 1.0);
+        assert_eq!(m.height(1.0, 1.0), 1.0);
+        assert_eq!(m.height(0.5, 1.0), 0.5);
+        assert_eq!(m.height(0.5, 0.5), 0.25);
+        // Outside the grid the edge value continues.
+        assert_eq!(m.height(-5.0, 1.0), 0.0);
+        assert_eq!(m.bounds(), (0.0, 0.0, 2.0, 2.0));
+    }
+}

@@ -1,0 +1,153 @@
+//! Semantic checks of a vehicle spec: every problem at once, each naming its field.
+
+use super::{ControlLaw, VehicleSpec, WheelRole};
+use crate::diag::Checker;
+
+/// Check `spec`; `c` resolves field paths (prefix `vehicle` when inline in a scenario).
+pub fn validate_vehicle(spec: &VehicleSpec, c: &mut Checker) {
+    if spec.name.trim().is_empty() {
+        c.error("name", "expected a non-empty name");
+    }
+    match spec.control {
+        ControlLaw::FourWheelBasic => {}
+        ControlLaw::SixWheelBasic {
+            middle_rear_speed_factor,
+        } => {
+            c.in_range("control.middle_rear_speed_factor", middle_rear_speed_factor, 0.0, 2.0);
+        }
+        ControlLaw::SixWheelRockerBogie {
+            middle_rear_speed_factor,
+            middle_steer_factor,
+        } => {
+            c.in_range("control.middle_rear_speed_factor", middle_rear_speed_factor, 0.0, 2.0);
+            c.in_range("control.middle_steer_factor", middle_steer_factor, 0.0, 1.0);
+        }
+    }
+    let l = &spec.limits;
+    c.positive("limits.max_velocity", l.max_velocity);
+    c.positive("limits.max_curvature", l.max_curvature);
+    c.positive("limits.max_torque", l.max_torque);
+
+    let b = &spec.body;
+    c.positive("body.width", b.width);
+    c.positive("body.height", b.height);
+    c.positive("body.length", b.length);
+    c.positive("body.mass", b.mass);
+    c.positive("body.inertia", b.inertia.0);
+    c.positive("body.inertia", b.inertia.1);
+    c.positive("body.inertia", b.inertia.2);
+    c.non_negative("body.com_height", b.com_height);
+
+    c.positive("wheel.width", spec.wheel.width);
+    c.positive("wheel.radius", spec.wheel.radius);
+    c.positive("wheel.inertia", spec.wheel.inertia);
+
+    let s = &spec.suspension;
+    c.non_negative("suspension.upper_limit", s.upper_limit);
+    if !(s.lower_limit.is_finite() && s.lower_limit <= 0.0) {
+        c.error(
+            "suspension.lower_limit",
+            format!("expected a finite number <= 0, got {}", s.lower_limit),
+        );
+    }
+    c.positive("suspension.stiffness", s.stiffness);
+    c.non_negative("suspension.damping", s.damping);
+    c.non_negative("suspension.softness", s.softness);
+
+    // The control law must find a wheel for every role it commands, and only those.
+    let n = spec.control.wheel_count();
+    let expected: &[WheelRole] = if n == 4 {
+        &[
+            WheelRole::LeftFront,
+            WheelRole::RightFront,
+            WheelRole::LeftRear,
+            WheelRole::RightRear,
+        ]
+    } else {
+        &WheelRole::ALL
+    };
+    if spec.wheels.len() != n {
+        c.error(
+            "wheels",
+            format!(
+                "control law {} needs {} wheels, the file lists {}",
+                spec.control.label(),
+                n,
+                spec.wheels.len()
+            ),
+        );
+    }
+    for role in expected {
+        let count = spec.wheels.iter().filter(|w| w.role == *role).count();
+        if count != 1 {
+            c.error("wheels", format!("expected exactly one {role:?} wheel, found {count}"));
+        }
+    }
+    for (i, w) in spec.wheels.iter().enumerate() {
+        c.finite(&format!("wheels[{i}].x"), w.x);
+        c.finite(&format!("wheels[{i}].y"), w.y);
+        if !expected.contains(&w.role) {
+            c.error(
+                &format!("wheels[{i}].role"),
+                format!("{:?} is not driven by the {} control law", w.role, spec.control.label()),
+            );
+        }
+        if w.y.is_finite() && (w.y > 0.0) != w.role.is_left() {
+            c.error(
+                &format!("wheels[{i}].y"),
+                format!(
+                    "{:?} must be on the {} side (y {} 0), got {}",
+                    w.role,
+                    if w.role.is_left() { "left" } else { "right" },
+                    if w.role.is_left() { ">" } else { "<" },
+                    w.y
+                ),
+            );
+        }
+    }
+
+    let t = &spec.tip_over;
+    c.in_range("tip_over.max_roll_deg", t.max_roll_deg, 1.0, 89.0);
+    c.in_range("tip_over.max_pitch_deg", t.max_pitch_deg, 1.0, 89.0);
+
+    match (&spec.rocker_bogie, spec.control) {
+        (None, ControlLaw::SixWheelRockerBogie { .. }) => {
+            c.error(
+                "rocker_bogie",
+                "the 6WRB control law needs a rocker_bogie section (Table II)",
+            );
+        }
+        (Some(rb), _) => {
+            c.positive("rocker_bogie.bar_width", rb.bar_width);
+            c.positive("rocker_bogie.bar_height", rb.bar_height);
+            c.positive("rocker_bogie.front_bar_length", rb.front_bar_length);
+            c.positive("rocker_bogie.rear_bar_length", rb.rear_bar_length);
+            c.in_range("rocker_bogie.max_joint_angle_deg", rb.max_joint_angle_deg, 0.0, 89.0);
+            // The bars must be able to reach the wheels they carry.
+            if let Some(front) = spec.mount(WheelRole::LeftFront) {
+                let dx = front.x - rb.rocker_pivot.0;
+                if rb.front_bar_length.is_finite() && dx.abs() > rb.front_bar_length {
+                    c.error(
+                        "rocker_bogie.front_bar_length",
+                        format!(
+                            "{} m cannot reach the front wheel {:.4} m ahead of the rocker pivot",
+                            rb.front_bar_length,
+                            dx.abs()
+                        ),
+                    );
+                }
+            }
+            let dx = (rb.bogie_pivot.0 - rb.rocker_pivot.0).abs();
+            if rb.rear_bar_length.is_finite() && dx > rb.rear_bar_length {
+                c.error(
+                    "rocker_bogie.rear_bar_length",
+                    format!(
+                        "{} m cannot reach the bogie pivot {dx:.4} m behind the rocker pivot",
+                        rb.rear_bar_length
+                    ),
+                );
+            }
+        }
+        _ => {}
+    }
+}

@@ -1,0 +1,119 @@
+//! The command line as a user runs it: check on the shipped files, terrain generation round trips.
+
+use std::path::Path;
+use std::process::Command;
+
+fn prrt(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_prrt"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run prrt");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+#[test]
+fn check_prints_the_derived_geometry_and_command_table() {
+    let (code, out, err) = prrt(&["check", "scenarios/vehicles/6wrb.ron"]);
+    assert_eq!(code, 0, "{err}");
+    // Table II: s = 0.37/2 + 0.1232 = 0.3082, h = 0.456/2 = 0.228, R_min = 1/0.2 = 5.
+    assert!(out.contains("s = 0.3082 m"), "{out}");
+    assert!(out.contains("h = 0.2280 m"), "{out}");
+    assert!(out.contains("wheelbase 2h = 0.4560 m"), "{out}");
+    assert!(out.contains("minimum turn radius 5.0000 m"), "{out}");
+    // Three curvatures x six wheels.
+    let rows = out
+        .lines()
+        .filter(|l| l.trim_start().starts_with(['0', '-']) && l.split_whitespace().count() == 4)
+        .count();
+    assert_eq!(rows, 18, "{out}");
+}
+
+#[test]
+fn every_shipped_scenario_and_vehicle_checks() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut checked = 0;
+    for dir in ["scenarios", "scenarios/vehicles", "scenarios/terrains"] {
+        for e in std::fs::read_dir(root.join(dir)).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "ron") {
+                let rel = p.strip_prefix(root).unwrap().to_str().unwrap().to_owned();
+                let (code, out, err) = prrt(&["check", &rel]);
+                assert_eq!(code, 0, "{rel}: {err}");
+                assert!(out.contains(": ok"), "{rel}: {out}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 8);
+}
+
+#[test]
+fn default_scenario_is_embedded() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_prrt"))
+        .arg("check")
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("<embedded>/scenarios/default.ron: ok"));
+}
+
+#[test]
+fn terrain_generate_writes_every_format_and_reads_back() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (ext, preset) in [("asc", "hills"), ("png", "craters"), ("tif", "very-rough")] {
+        let out = tmp.path().join(format!("t.{ext}"));
+        let (code, stdout, err) = prrt(&[
+            "terrain",
+            "generate",
+            "--preset",
+            preset,
+            "--size",
+            "4x3",
+            "--resolution",
+            "0.1",
+            "--origin",
+            "-2,-1.5",
+            "--seed",
+            "9",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(stdout.contains("41 x 31 samples"), "{stdout}");
+        let bytes = std::fs::read(&out).unwrap();
+        let map = match ext {
+            "asc" => prrt::terrain::io::read_asc(std::str::from_utf8(&bytes).unwrap()).unwrap(),
+            "png" => prrt::terrain::io::read_png16(&bytes, 0.1, (0.0, 1.0), (-2.0, -1.5)).unwrap(),
+            _ => prrt::terrain::io::read_geotiff(&bytes, None).unwrap(),
+        };
+        assert_eq!((map.nx, map.ny), (41, 31));
+        assert!(
+            (map.origin.0 + 2.0).abs() < 1e-9 && (map.origin.1 + 1.5).abs() < 1e-9,
+            "{ext}: {:?}",
+            map.origin
+        );
+        // No temporary file is left beside the output.
+        let leftovers = std::fs::read_dir(tmp.path())
+            .unwrap()
+            .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().contains(".tmp"))
+            .count();
+        assert_eq!(leftovers, 0);
+    }
+}
+
+#[test]
+fn terrain_generate_rejects_bad_arguments() {
+    let (code, _, err) = prrt(&["terrain", "generate", "--size", "abc", "--out", "/tmp/x.asc"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--size"), "{err}");
+    let (code, _, err) = prrt(&["terrain", "generate", "--out", "/tmp/prrt-x.jpg"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--out"), "{err}");
+}
