@@ -13,7 +13,9 @@ fn queries(c: &mut Criterion) {
         layers: vec![Layer::VeryRough],
     };
     let map = generate(&spec, 1);
-    let pts: Vec<(f64, f64)> = (0..1024).map(|k| ((k * 37 % 1999) as f64 * 0.01, (k * 53 % 1999) as f64 * 0.01)).collect();
+    let pts: Vec<(f64, f64)> = (0..1024)
+        .map(|k| ((k * 37 % 1999) as f64 * 0.01, (k * 53 % 1999) as f64 * 0.01))
+        .collect();
     c.bench_function("height_and_gradient x1024 (very_rough 20 m at 5 cm)", |b| {
         b.iter(|| {
             let mut acc = 0.0;
@@ -24,7 +26,9 @@ fn queries(c: &mut Criterion) {
             acc
         })
     });
-    c.bench_function("generate very_rough 20 m at 5 cm", |b| b.iter(|| generate(black_box(&spec), 1)));
+    c.bench_function("generate very_rough 20 m at 5 cm", |b| {
+        b.iter(|| generate(black_box(&spec), 1))
+    });
 }
 
 criterion_group!(benches, queries);

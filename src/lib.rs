@@ -8,6 +8,7 @@ pub mod geom;
 pub mod prior;
 pub mod rng;
 pub mod scenario;
+pub mod sim;
 pub mod source;
 pub mod terrain;
 pub mod vehicle;

@@ -2,6 +2,7 @@
 //! and maps outcomes to exit codes: 0 success, 1 a run that did not succeed, 2 bad input.
 
 mod check;
+mod simulate;
 mod terrain;
 
 use clap::{Parser, Subcommand};
@@ -29,6 +30,26 @@ pub enum Command {
     Plan {
         /// Scenario RON file (default: the embedded default scenario).
         scenario: Option<PathBuf>,
+    },
+    /// Drive the scenario's vehicle with fixed actions on the internal simulator.
+    Simulate {
+        /// Scenario RON file (default: the embedded default scenario).
+        scenario: Option<PathBuf>,
+        /// Action `v,curvature,seconds` (m/s, 1/m, s); repeat for a sequence.
+        #[arg(long = "action", required = true, allow_hyphen_values = true, value_parser = simulate::parse_action)]
+        actions: Vec<simulate::Action>,
+        /// Simulate one body with this friction (default: the scenario's nominal value).
+        #[arg(long, conflicts_with = "particles")]
+        friction: Option<f64>,
+        /// Simulate a Monte Carlo batch with frictions drawn from the scenario's prior.
+        #[arg(long)]
+        particles: Option<usize>,
+        /// Write the trajectory of every body, every step, to this CSV.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Worker threads (default: all cores); results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
     },
     /// Terrain tools.
     Terrain {
@@ -58,6 +79,21 @@ pub fn run(cli: Cli) -> i32 {
         Command::Check { file } => check::run(file),
         Command::Plan { scenario } => check::run(scenario),
         Command::Terrain { command } => terrain::run(command),
+        Command::Simulate {
+            scenario,
+            actions,
+            friction,
+            particles,
+            csv,
+            threads,
+        } => simulate::run(simulate::Args {
+            scenario,
+            actions,
+            friction,
+            particles,
+            csv,
+            threads,
+        }),
     }
 }
 

@@ -4,6 +4,14 @@
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+/// Purpose tags: the first part of every derived stream, so streams for different jobs never
+/// coincide.
+pub mod purpose {
+    pub const TERRAIN: u64 = 0x7e44a1;
+    pub const SIMULATE: u64 = 0x51a7;
+    pub const PLANNER: u64 = 0x9a77;
+}
+
 /// SplitMix64 finaliser: a bijective, well-mixing step used to combine seed parts.
 #[inline]
 pub fn splitmix64(mut z: u64) -> u64 {

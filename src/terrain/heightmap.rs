@@ -12,16 +12,25 @@ pub struct Heightmap {
     pub resolution: f64,
     /// f32 keeps a 20 m x 20 m map at 5 cm inside the L2 cache for the simulator's hot loop.
     pub heights: Vec<f32>,
+    /// 1 / resolution: queries multiply instead of divide (they run for every wheel, every step).
+    inv_resolution: f64,
 }
 
 impl Heightmap {
     pub fn flat(nx: usize, ny: usize, origin: (f64, f64), resolution: f64) -> Heightmap {
+        Heightmap::new(nx, ny, origin, resolution, vec![0.0; nx * ny])
+    }
+
+    /// A grid of `heights` (row-major, row 0 = southern edge); `heights.len()` must be `nx * ny`.
+    pub fn new(nx: usize, ny: usize, origin: (f64, f64), resolution: f64, heights: Vec<f32>) -> Heightmap {
+        assert_eq!(heights.len(), nx * ny, "heightmap size");
         Heightmap {
             nx,
             ny,
             origin,
             resolution,
-            heights: vec![0.0; nx * ny],
+            heights,
+            inv_resolution: 1.0 / resolution,
         }
     }
 
@@ -60,8 +69,8 @@ impl Heightmap {
     /// terrain continues flat at the edge height; leaving the map is detected elsewhere).
     #[inline]
     fn cell(&self, x: f64, y: f64) -> (usize, usize, f64, f64) {
-        let fx = ((x - self.origin.0) / self.resolution).clamp(0.0, (self.nx - 1) as f64);
-        let fy = ((y - self.origin.1) / self.resolution).clamp(0.0, (self.ny - 1) as f64);
+        let fx = ((x - self.origin.0) * self.inv_resolution).clamp(0.0, (self.nx - 1) as f64);
+        let fy = ((y - self.origin.1) * self.inv_resolution).clamp(0.0, (self.ny - 1) as f64);
         let i = (fx as usize).min(self.nx.saturating_sub(2));
         let j = (fy as usize).min(self.ny.saturating_sub(2));
         (i, j, fx - i as f64, fy - j as f64)
@@ -70,11 +79,19 @@ impl Heightmap {
     /// Bilinear height at (x, y).
     #[inline]
     pub fn height(&self, x: f64, y: f64) -> f64 {
-        self.height_and_gradient(x, y).0
+        let (i, j, tx, ty) = self.cell(x, y);
+        let base = j * self.nx + i;
+        let h00 = self.heights[base] as f64;
+        let h10 = self.heights[base + 1] as f64;
+        let h01 = self.heights[base + self.nx] as f64;
+        let h11 = self.heights[base + self.nx + 1] as f64;
+        let h0 = h00 + (h10 - h00) * tx;
+        let h1 = h01 + (h11 - h01) * tx;
+        h0 + (h1 - h0) * ty
     }
 
     /// Bilinear height and its gradient (dh/dx, dh/dy) at (x, y), in one lookup.
-    #[inline]
+    #[inline(always)]
     pub fn height_and_gradient(&self, x: f64, y: f64) -> (f64, f64, f64) {
         let (i, j, tx, ty) = self.cell(x, y);
         let base = j * self.nx + i;
@@ -85,8 +102,8 @@ impl Heightmap {
         let h0 = h00 + (h10 - h00) * tx;
         let h1 = h01 + (h11 - h01) * tx;
         let h = h0 + (h1 - h0) * ty;
-        let dx = ((h10 - h00) * (1.0 - ty) + (h11 - h01) * ty) / self.resolution;
-        let dy = (h1 - h0) / self.resolution;
+        let dx = ((h10 - h00) * (1.0 - ty) + (h11 - h01) * ty) * self.inv_resolution;
+        let dy = (h1 - h0) * self.inv_resolution;
         (h, dx, dy)
     }
 

@@ -160,7 +160,7 @@ pub fn generate(spec: &GeneratedTerrain, seed: u64) -> Heightmap {
         }
     }
     for (k, layer) in layers.iter().enumerate() {
-        let layer_seed = crate::rng::derive(seed, &[0x7e44a1, k as u64]);
+        let layer_seed = crate::rng::derive(seed, &[crate::rng::purpose::TERRAIN, k as u64]);
         apply(&mut map, layer, layer_seed);
     }
     map

@@ -121,13 +121,7 @@ pub fn read_asc(text: &str) -> Result<Heightmap, TerrainFileError> {
         ));
     }
     check_grid(nx, ny, &values)?;
-    Ok(Heightmap {
-        nx,
-        ny,
-        origin: (x0, y0),
-        resolution: cell,
-        heights: flip_rows(nx, ny, &values),
-    })
+    Ok(Heightmap::new(nx, ny, (x0, y0), cell, flip_rows(nx, ny, &values)))
 }
 
 /// Render a heightmap as an ASCII grid (cell-centre header, heights to 0.1 mm).

@@ -78,13 +78,7 @@ pub fn read_geotiff(bytes: &[u8], fallback: Option<GeoRef>) -> Result<Heightmap,
             georef.0
         )));
     }
-    Ok(Heightmap {
-        nx,
-        ny,
-        origin: georef.1,
-        resolution: georef.0,
-        heights: flip_rows(nx, ny, &values),
-    })
+    Ok(Heightmap::new(nx, ny, georef.1, georef.0, flip_rows(nx, ny, &values)))
 }
 
 /// Encode a heightmap as float32 GeoTIFF with pixel scale and tie point tags.

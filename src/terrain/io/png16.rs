@@ -45,13 +45,7 @@ pub fn read_png16(
     };
     let values: Vec<f32> = raw.iter().map(|t| (lo + t * (hi - lo)) as f32).collect();
     check_grid(nx, ny, &values)?;
-    Ok(Heightmap {
-        nx,
-        ny,
-        origin,
-        resolution,
-        heights: flip_rows(nx, ny, &values),
-    })
+    Ok(Heightmap::new(nx, ny, origin, resolution, flip_rows(nx, ny, &values)))
 }
 
 /// Encode a heightmap as 16-bit grayscale; returns the bytes and the height range it maps to

@@ -1,0 +1,179 @@
+//! `prrt simulate`: drive a scenario's vehicle with fixed actions on the internal simulator.
+
+use crate::control::DriveCommand;
+use crate::diag::Diagnostics;
+use crate::rng;
+use crate::scenario::load_scenario;
+use crate::sim::{BatchRunner, BodyState, Observer, SimModel};
+use crate::terrain::io::write_atomic;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+/// One `--action v,curvature,seconds`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Action {
+    pub v: f64,
+    pub curvature: f64,
+    pub seconds: f64,
+}
+
+pub fn parse_action(s: &str) -> Result<Action, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let nums: Option<Vec<f64>> = parts
+        .iter()
+        .map(|p| p.parse::<f64>().ok().filter(|x| x.is_finite()))
+        .collect();
+    match nums.as_deref() {
+        Some(&[v, curvature, seconds]) if seconds >= 0.0 => Ok(Action { v, curvature, seconds }),
+        _ => Err(format!("expected v,curvature,seconds (m/s, 1/m, s >= 0), got `{s}`")),
+    }
+}
+
+pub struct Args {
+    pub scenario: Option<PathBuf>,
+    pub actions: Vec<Action>,
+    pub friction: Option<f64>,
+    pub particles: Option<usize>,
+    pub csv: Option<PathBuf>,
+    pub threads: Option<usize>,
+}
+
+pub fn run(a: Args) -> i32 {
+    let path = a.scenario.unwrap_or_else(crate::source::default_scenario);
+    let loaded = match load_scenario(&path) {
+        Ok(l) => l,
+        Err(d) => return super::report(&d),
+    };
+    let bad = |field: &str, msg: String| {
+        super::report(&Diagnostics::single(
+            Path::new("<command line>"),
+            None,
+            Some(field),
+            msg,
+        ))
+    };
+    if a.actions.is_empty() {
+        return bad("--action", "give at least one --action v,curvature,seconds".into());
+    }
+    if let Some(mu) = a.friction
+        && !(mu.is_finite() && mu >= 0.0)
+    {
+        return bad("--friction", format!("expected a friction >= 0, got {mu}"));
+    }
+    if a.particles == Some(0) {
+        return bad("--particles", "expected at least 1".into());
+    }
+    let sc = &loaded.scenario;
+    let frictions: Vec<f64> = match (a.friction, a.particles) {
+        (Some(mu), n) => vec![mu; n.unwrap_or(1)],
+        (None, Some(n)) => {
+            let mut r = rng::stream(sc.seed, &[rng::purpose::SIMULATE]);
+            (0..n).map(|_| sc.friction.prior.sample(&mut r)).collect()
+        }
+        (None, None) => vec![sc.friction.nominal],
+    };
+    let model = Arc::new(SimModel::from_loaded(&loaded));
+    let start = BodyState::at_rest(&model, sc.start.x, sc.start.y, sc.start.yaw);
+    let mut states = vec![start; frictions.len()];
+    let rows: Mutex<Vec<(u64, usize, [f64; 6])>> = Mutex::new(Vec::new());
+    let record = |i: usize, s: &BodyState| {
+        rows.lock()
+            .expect("csv rows")
+            .push(((s.t / model.config.step).round() as u64, i, s.pose()));
+    };
+    let pool = match rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()
+    {
+        Ok(p) => p,
+        Err(e) => return bad("--threads", e.to_string()),
+    };
+    let mut runner = BatchRunner::new(model.clone());
+    let mut steps = 0;
+    for act in &a.actions {
+        let n = model.steps_for(act.seconds);
+        steps += n;
+        let cmd = DriveCommand {
+            v: act.v,
+            curvature: act.curvature,
+        };
+        let observe: Option<Observer> = if a.csv.is_some() { Some(&record) } else { None };
+        states = pool.install(|| runner.run(&states, &frictions, cmd, n, observe));
+    }
+    print!(
+        "{}",
+        report(
+            &loaded.vehicle.name,
+            &path,
+            &states,
+            &frictions,
+            steps,
+            model.config.step
+        )
+    );
+    if let Some(csv) = &a.csv {
+        let mut rows = rows.into_inner().expect("csv rows");
+        rows.sort_by_key(|r| (r.0, r.1));
+        let mut text = String::from("t,body,x,y,z,yaw,pitch,roll\n");
+        for (k, i, p) in rows {
+            let _ = writeln!(
+                text,
+                "{:.3},{i},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
+                k as f64 * model.config.step,
+                p[0],
+                p[1],
+                p[2],
+                p[3],
+                p[4],
+                p[5]
+            );
+        }
+        if let Err(e) = write_atomic(csv, text.as_bytes()) {
+            return bad("--csv", format!("cannot write {}: {e}", csv.display()));
+        }
+        println!("trajectory written to {}", csv.display());
+    }
+    0
+}
+
+fn report(vehicle: &str, path: &Path, states: &[BodyState], frictions: &[f64], steps: u64, dt: f64) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "simulate {}: {vehicle}, {} bod{}, {:.3} s ({steps} steps of {} ms)",
+        path.display(),
+        states.len(),
+        if states.len() == 1 { "y" } else { "ies" },
+        steps as f64 * dt,
+        dt * 1000.0
+    );
+    let _ = writeln!(
+        s,
+        "{:>4} {:>8} {:>9} {:>9} {:>8} {:>8} {:>8} {:>8} {:>7}  failure",
+        "body", "friction", "x", "y", "z", "yaw", "pitch", "roll", "slip"
+    );
+    for (i, (st, mu)) in states.iter().zip(frictions).enumerate() {
+        let p = st.pose();
+        let _ = writeln!(
+            s,
+            "{i:>4} {mu:>8.4} {:>9.4} {:>9.4} {:>8.4} {:>8.2} {:>8.2} {:>8.2} {:>7.4}  {}",
+            p[0],
+            p[1],
+            p[2],
+            p[3].to_degrees(),
+            p[4].to_degrees(),
+            p[5].to_degrees(),
+            st.slip(),
+            st.health.failure.map_or("none", |f| f.label())
+        );
+    }
+    let failed = states.iter().filter(|s| s.health.failure.is_some()).count();
+    let _ = writeln!(
+        s,
+        "{} of {} failed (angles in degrees; slip = 1 - travelled / commanded distance)",
+        failed,
+        states.len()
+    );
+    s
+}

@@ -1,0 +1,177 @@
+//! Components and resources of the simulator world: a body is an entity, each wheel an entity
+//! related to its body through [`WheelOf`] / [`Wheels`].
+
+use super::model::SimModel;
+use super::physics::RigidState;
+use crate::control::DriveCommand;
+use bevy_ecs::prelude::*;
+use glam::{DMat3, DVec2, DVec3};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// Why a body stopped being simulated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Failure {
+    /// Roll or pitch beyond the vehicle's limit.
+    TipOver,
+    /// Too little progress for the command over the stuck window.
+    Stuck,
+    /// The chassis centre left the heightmap.
+    OutOfMap,
+    /// The chassis underside hit the ground or a rock.
+    RockCollision,
+    /// The chassis entered a keep-out zone.
+    KeepOut,
+    /// The state became non-finite (never leaves a step).
+    NonFinite,
+}
+
+impl Failure {
+    pub fn label(self) -> &'static str {
+        match self {
+            Failure::TipOver => "tip-over",
+            Failure::Stuck => "stuck",
+            Failure::OutOfMap => "out-of-map",
+            Failure::RockCollision => "rock-collision",
+            Failure::KeepOut => "keep-out",
+            Failure::NonFinite => "non-finite",
+        }
+    }
+}
+
+/// Marks a chassis; `index` is its position in the batch.
+#[derive(Component, Clone, Copy, Debug)]
+pub struct Body {
+    pub index: usize,
+}
+
+/// Chassis rigid-body state.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct Chassis(pub RigidState);
+
+/// Quantities of the chassis orientation every wheel needs, computed once per body per step.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct ChassisFrame {
+    pub rotation: DMat3,
+    pub inv_inertia: DMat3,
+}
+
+impl ChassisFrame {
+    pub fn of(s: &RigidState, inertia: DVec3) -> ChassisFrame {
+        ChassisFrame {
+            rotation: DMat3::from_quat(s.q),
+            inv_inertia: super::physics::inv_inertia_world(s.q, inertia),
+        }
+    }
+    pub fn up(&self) -> DVec3 {
+        self.rotation.z_axis
+    }
+}
+
+/// The friction coefficient this body is simulated with (a particle's draw).
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct Friction(pub f64);
+
+/// The body-level command; systems react when it changes.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct BodyCommand(pub DriveCommand);
+
+/// Progress and failure bookkeeping.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct Health {
+    pub failure: Option<Failure>,
+    /// Distance the chassis centre travelled in the plane, m.
+    pub odometer: f64,
+    /// Distance the commands asked for, m.
+    pub commanded: f64,
+    /// Start of the current stuck window: position and time.
+    pub window_origin: DVec2,
+    pub window_start: f64,
+    pub window_commanded: f64,
+    /// Steps simulated while alive.
+    pub steps: u64,
+}
+
+impl Health {
+    pub fn new(at: DVec2, t: f64) -> Health {
+        Health {
+            failure: None,
+            odometer: 0.0,
+            commanded: 0.0,
+            window_origin: at,
+            window_start: t,
+            window_commanded: 0.0,
+            steps: 0,
+        }
+    }
+    pub fn alive(&self) -> bool {
+        self.failure.is_none()
+    }
+}
+
+/// Rocker-bogie joint angles (left side rocker; bogies per side), 6WRB only.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct LinkageAngles {
+    pub rocker: f64,
+    pub bogie: [f64; 2],
+}
+
+/// The wheel's body.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+#[relationship(relationship_target = Wheels)]
+pub struct WheelOf(pub Entity);
+
+/// A body's wheels, in vehicle-file order.
+#[derive(Component, Debug, Default, PartialEq, Eq)]
+#[relationship_target(relationship = WheelOf, linked_spawn)]
+pub struct Wheels(Vec<Entity>);
+
+/// Which wheel of the vehicle this is (index into `VehicleModel::wheels`).
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WheelSlot(pub usize);
+
+/// What the control law asks of the wheel.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct WheelDrive {
+    pub rim_speed: f64,
+    pub steer: f64,
+    /// sin and cos of `steer`, computed when the command changes.
+    pub steer_sin_cos: (f64, f64),
+}
+
+/// Where the wheel meets the ground this step.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct WheelContact {
+    /// Compression for the wheel to touch the ground with the linkage at rest.
+    pub raw: f64,
+    /// Compression after the rocker-bogie lift (equals `raw` without a linkage).
+    pub compression: f64,
+    /// Raw compression of the previous step (for the damper).
+    pub previous: f64,
+    /// Upward ground normal at the wheel.
+    pub normal: DVec3,
+    /// Ground contact point, world frame.
+    pub point: DVec3,
+}
+
+/// Forces the wheel puts on the chassis this step, and its slip.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct WheelForce {
+    pub force: DVec3,
+    pub point: DVec3,
+    pub load: f64,
+    pub rim_speed: f64,
+    pub ground_speed: f64,
+    pub slipping: bool,
+}
+
+/// Shared, read-only simulation constants.
+#[derive(Resource, Clone)]
+pub struct Model(pub Arc<SimModel>);
+
+/// Simulated time.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Clock {
+    pub t: f64,
+    pub steps: u64,
+}

@@ -1,0 +1,148 @@
+//! What the simulator needs to know, derived once from the scenario: vehicle constants, the
+//! terrain, the obstacles and the step. Shared read-only by every world in a batch.
+
+use super::physics::Linkage;
+use crate::geom::Shape;
+use crate::scenario::{Loaded, SimulatorConfig};
+use crate::terrain::Terrain;
+use crate::vehicle::{ControlLaw, Geometry, Limits, VehicleSpec, WheelRole};
+use glam::DVec3;
+use std::sync::Arc;
+
+/// Per-wheel constants.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WheelSpec {
+    pub role: WheelRole,
+    /// Hardpoint relative to the CoM in the body frame (the wheel centre at zero travel).
+    pub hardpoint: DVec3,
+}
+
+/// Vehicle constants in the form the systems use.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VehicleModel {
+    pub name: String,
+    pub law: ControlLaw,
+    pub geometry: Geometry,
+    pub limits: Limits,
+    pub mass: f64,
+    pub inertia: DVec3,
+    pub wheel_radius: f64,
+    pub stiffness: f64,
+    pub damping: f64,
+    pub upper: f64,
+    pub lower: f64,
+    pub wheels: Vec<WheelSpec>,
+    /// Rocker-bogie levers per side (left, right), for 6WRB vehicles.
+    pub linkage: Option<Linkage>,
+    pub max_roll: f64,
+    pub max_pitch: f64,
+    /// Chassis box: half length, half width, and the underside below the CoM (m).
+    pub half_length: f64,
+    pub half_width: f64,
+    pub underside: f64,
+    /// Compression of every spring at rest on flat ground, m*g/(k*n).
+    pub static_compression: f64,
+}
+
+impl VehicleModel {
+    pub fn from_spec(v: &VehicleSpec) -> VehicleModel {
+        let n = v.wheels.len() as f64;
+        let wheels = v
+            .wheels
+            .iter()
+            .map(|w| WheelSpec {
+                role: w.role,
+                hardpoint: DVec3::new(w.x, w.y, -v.body.com_height),
+            })
+            .collect();
+        let linkage = v.rocker_bogie.as_ref().map(|rb| {
+            let x = |role| v.mount(role).map_or(0.0, |m| m.x);
+            Linkage {
+                front: x(WheelRole::LeftFront) - rb.rocker_pivot.0,
+                bogie: rb.bogie_pivot.0 - rb.rocker_pivot.0,
+                middle: x(WheelRole::LeftMiddle) - rb.bogie_pivot.0,
+                rear: x(WheelRole::LeftRear) - rb.bogie_pivot.0,
+                front_bar: rb.front_bar_length,
+                rear_bar: rb.rear_bar_length,
+                max_angle: rb.max_joint_angle_deg.to_radians(),
+            }
+        });
+        VehicleModel {
+            name: v.name.clone(),
+            law: v.control,
+            geometry: v.geometry(),
+            limits: v.limits,
+            mass: v.body.mass,
+            inertia: DVec3::new(v.body.inertia.0, v.body.inertia.1, v.body.inertia.2),
+            wheel_radius: v.wheel.radius,
+            stiffness: v.suspension.stiffness,
+            damping: v.suspension.damping,
+            upper: v.suspension.upper_limit,
+            lower: v.suspension.lower_limit,
+            wheels,
+            linkage,
+            max_roll: v.tip_over.max_roll_deg.to_radians(),
+            max_pitch: v.tip_over.max_pitch_deg.to_radians(),
+            half_length: v.body.length / 2.0,
+            half_width: v.body.width / 2.0,
+            underside: -v.body.height / 2.0,
+            static_compression: v.body.mass * super::physics::GRAVITY / (v.suspension.stiffness * n),
+        }
+    }
+
+    /// Index of each role in `wheels` as [front, middle, rear] for (left, right).
+    pub fn linkage_slots(&self) -> Option<[[usize; 3]; 2]> {
+        let f = |r| self.wheels.iter().position(|w| w.role == r);
+        Some([
+            [
+                f(WheelRole::LeftFront)?,
+                f(WheelRole::LeftMiddle)?,
+                f(WheelRole::LeftRear)?,
+            ],
+            [
+                f(WheelRole::RightFront)?,
+                f(WheelRole::RightMiddle)?,
+                f(WheelRole::RightRear)?,
+            ],
+        ])
+    }
+}
+
+/// Everything shared by the bodies of a batch.
+#[derive(Clone, Debug)]
+pub struct SimModel {
+    pub vehicle: VehicleModel,
+    pub terrain: Arc<Terrain>,
+    pub keep_out: Arc<Vec<Shape>>,
+    pub config: SimulatorConfig,
+}
+
+impl SimModel {
+    pub fn new(
+        vehicle: &VehicleSpec,
+        terrain: Arc<Terrain>,
+        keep_out: Vec<Shape>,
+        config: SimulatorConfig,
+    ) -> SimModel {
+        SimModel {
+            vehicle: VehicleModel::from_spec(vehicle),
+            terrain,
+            keep_out: Arc::new(keep_out),
+            config,
+        }
+    }
+
+    pub fn from_loaded(l: &Loaded) -> SimModel {
+        SimModel::new(
+            &l.vehicle,
+            Arc::new(l.terrain.clone()),
+            l.scenario.obstacles.keep_out.clone(),
+            l.scenario.simulator.clone(),
+        )
+    }
+
+    /// Whole simulator steps in `seconds` (actions are whole steps so replays are exact).
+    pub fn steps_for(&self, seconds: f64) -> u64 {
+        (seconds / self.config.step).round().max(0.0) as u64
+    }
+}

@@ -1,0 +1,272 @@
+//! Thin systems over the physics functions, one stage each, run in [`SimSet`] order every step.
+
+use super::components::*;
+use super::physics::{self, RigidState};
+use crate::control::{clamp_command, wheel_command};
+use bevy_ecs::prelude::*;
+use bevy_ecs::relationship::RelationshipTarget;
+use glam::{DVec2, DVec3};
+
+/// The stages of one simulator step, in order.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SimSet {
+    /// Body command -> wheel speed and steering (control laws).
+    Control,
+    /// Wheel hardpoints against the heightmap.
+    Contact,
+    /// Rocker-bogie joints share the load (6WRB).
+    Conform,
+    /// Suspension and friction-limited tyre forces.
+    Traction,
+    /// Chassis integration.
+    Integrate,
+    /// Failure detection and the clock.
+    Detect,
+}
+
+/// Control law, only for bodies whose command changed.
+pub fn apply_control(
+    model: Res<Model>,
+    bodies: Query<(&BodyCommand, &Wheels), Changed<BodyCommand>>,
+    mut wheels: Query<(&WheelSlot, &mut WheelDrive)>,
+) {
+    let v = &model.0.vehicle;
+    for (cmd, body_wheels) in &bodies {
+        let cmd = clamp_command(cmd.0, &v.limits);
+        for w in body_wheels.iter() {
+            if let Ok((slot, mut drive)) = wheels.get_mut(w) {
+                let c = wheel_command(&v.law, &v.geometry, v.wheels[slot.0].role, cmd);
+                *drive = WheelDrive {
+                    rim_speed: c.speed,
+                    steer: c.steer,
+                    steer_sin_cos: c.steer.sin_cos(),
+                };
+            }
+        }
+    }
+}
+
+/// Raw suspension compression of every wheel of a live body.
+pub fn wheel_contact(
+    model: Res<Model>,
+    bodies: Query<(&Chassis, &ChassisFrame, &Health)>,
+    mut wheels: Query<(&WheelOf, &WheelSlot, &mut WheelContact)>,
+) {
+    let m = &model.0;
+    let (map, v) = (&m.terrain.map, &m.vehicle);
+    for (of, slot, mut contact) in &mut wheels {
+        let Ok((chassis, frame, health)) = bodies.get(of.0) else {
+            continue;
+        };
+        if !health.alive() {
+            continue;
+        }
+        let s = &chassis.0;
+        let up = frame.up();
+        let hp = s.p + frame.rotation * v.wheels[slot.0].hardpoint;
+        let (h, gx, gy) = map.height_and_gradient(hp.x, hp.y);
+        let raw = physics::raw_compression(hp, up.z, h, v.wheel_radius);
+        let normal = DVec3::new(-gx, -gy, 1.0).normalize();
+        contact.raw = raw;
+        contact.compression = raw;
+        contact.normal = normal;
+        contact.point = DVec3::new(hp.x, hp.y, h);
+    }
+}
+
+/// Rocker-bogie conformity: lift wheels so the six springs share the load.
+pub fn rocker_bogie(
+    model: Res<Model>,
+    mut bodies: Query<(&Wheels, &Health, &mut LinkageAngles)>,
+    mut wheels: Query<&mut WheelContact>,
+) {
+    let v = &model.0.vehicle;
+    let (Some(linkage), Some(slots)) = (v.linkage.as_ref(), v.linkage_slots()) else {
+        return;
+    };
+    for (body_wheels, health, mut angles) in &mut bodies {
+        if !health.alive() {
+            continue;
+        }
+        let ids = body_wheels.collection();
+        let mut raw = [[0.0; 3]; 2];
+        for side in 0..2 {
+            for k in 0..3 {
+                raw[side][k] = wheels.get(ids[slots[side][k]]).map_or(0.0, |c| c.raw);
+            }
+        }
+        let (lifts, rocker, bogie) = physics::conform(linkage, raw);
+        angles.rocker = rocker;
+        angles.bogie = bogie;
+        for side in 0..2 {
+            for k in 0..3 {
+                if let Ok(mut c) = wheels.get_mut(ids[slots[side][k]]) {
+                    c.compression = c.raw - lifts[side][k];
+                }
+            }
+        }
+    }
+}
+
+/// Suspension load and friction-limited tyre force of every wheel of a live body.
+pub fn wheel_traction(
+    model: Res<Model>,
+    bodies: Query<(&Chassis, &ChassisFrame, &Friction, &Health)>,
+    mut wheels: Query<(&WheelOf, &WheelDrive, &mut WheelContact, &mut WheelForce)>,
+) {
+    let m = &model.0;
+    let v = &m.vehicle;
+    let dt = m.config.step;
+    let max_force = v.limits.max_torque / v.wheel_radius;
+    let patches = !m.terrain.friction.is_uniform();
+    let n_wheels = v.wheels.len() as f64;
+    for (of, drive, mut contact, mut out) in &mut wheels {
+        let Ok((chassis, frame, friction, health)) = bodies.get(of.0) else {
+            continue;
+        };
+        if !health.alive() {
+            continue;
+        }
+        let s = &chassis.0;
+        // The damper acts on the ground-relative motion of the hardpoint (the raw compression):
+        // the massless linkage re-solves every step and must not feed the damper.
+        let c = contact.compression;
+        let c_dot = (contact.raw - contact.previous) / dt;
+        contact.previous = contact.raw;
+        let spring = physics::suspension_force(c, c_dot, v.stiffness, v.damping, v.lower, v.upper);
+        let n = contact.normal;
+        // The ground pushes along its normal; its component along the suspension axis is the
+        // spring force (applying the spring force along the tilted body axis instead would push
+        // the chassis sideways on slopes).
+        let load = spring / n.dot(frame.up()).max(0.2);
+        let (fwd, lat) = physics::wheel_axes(&frame.rotation, drive.steer_sin_cos, n);
+        let vel = s.v + s.w.cross(contact.point - s.p);
+        let (v_long, v_lat) = (vel.dot(fwd), vel.dot(lat));
+        let mu = if patches {
+            friction.0 * m.terrain.friction.scale_at(contact.point.x, contact.point.y)
+        } else {
+            friction.0
+        };
+        let inv_i = &frame.inv_inertia;
+        let r = contact.point - s.p;
+        let stiffness = (
+            physics::slip_stiffness(load, physics::effective_mass(v.mass, inv_i, r, fwd), n_wheels, dt),
+            physics::slip_stiffness(load, physics::effective_mass(v.mass, inv_i, r, lat), n_wheels, dt),
+        );
+        let t = physics::traction(drive.rim_speed, v_long, v_lat, load, mu, max_force, stiffness);
+        *out = WheelForce {
+            force: n * load + fwd * t.longitudinal + lat * t.lateral,
+            point: contact.point,
+            load,
+            rim_speed: t.rim_speed,
+            ground_speed: v_long,
+            slipping: t.slipping,
+        };
+    }
+}
+
+/// Integrate every live chassis under its wheels' forces; non-finite results fail the body.
+pub fn integrate_bodies(
+    model: Res<Model>,
+    mut bodies: Query<(&mut Chassis, &mut ChassisFrame, &Wheels, &mut Health)>,
+    wheels: Query<&WheelForce>,
+) {
+    let m = &model.0;
+    let v = &m.vehicle;
+    let dt = m.config.step;
+    for (mut chassis, mut frame, body_wheels, mut health) in &mut bodies {
+        if !health.alive() {
+            continue;
+        }
+        let s = chassis.0;
+        let (mut force, mut torque) = (DVec3::ZERO, DVec3::ZERO);
+        for w in body_wheels.iter() {
+            if let Ok(f) = wheels.get(w) {
+                force += f.force;
+                torque += (f.point - s.p).cross(f.force);
+            }
+        }
+        let next: RigidState = physics::integrate(
+            &s,
+            &frame.rotation,
+            &frame.inv_inertia,
+            (force, torque),
+            (v.mass, v.inertia),
+            dt,
+        );
+        if !next.is_finite() {
+            health.failure = Some(Failure::NonFinite);
+            continue;
+        }
+        health.odometer += (next.p.truncate() - s.p.truncate()).length();
+        chassis.0 = next;
+        *frame = ChassisFrame::of(&next, v.inertia);
+    }
+}
+
+/// Tip-over, leaving the map, collisions and lack of progress.
+pub fn detect_failures(
+    model: Res<Model>,
+    clock: Res<Clock>,
+    mut bodies: Query<(&Chassis, &ChassisFrame, &BodyCommand, &mut Health)>,
+) {
+    let m = &model.0;
+    let v = &m.vehicle;
+    let dt = m.config.step;
+    let t = clock.t + dt;
+    for (chassis, frame, cmd, mut health) in &mut bodies {
+        if !health.alive() {
+            continue;
+        }
+        let s = &chassis.0;
+        let asked = cmd.0.v.abs().min(v.limits.max_velocity) * dt;
+        health.commanded += asked;
+        health.window_commanded += asked;
+        health.steps += 1;
+        health.failure = check(m, s, frame, &mut health, t);
+    }
+}
+
+fn check(
+    m: &super::model::SimModel,
+    s: &RigidState,
+    frame: &ChassisFrame,
+    health: &mut Health,
+    t: f64,
+) -> Option<Failure> {
+    let v = &m.vehicle;
+    let map = &m.terrain.map;
+    if !map.contains(s.p.x, s.p.y) {
+        return Some(Failure::OutOfMap);
+    }
+    if physics::tipped(&frame.rotation, v.max_roll, v.max_pitch) {
+        return Some(Failure::TipOver);
+    }
+    // The chassis underside at its four corners.
+    for (sx, sy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+        let corner = s.p + frame.rotation * DVec3::new(sx * v.half_length, sy * v.half_width, v.underside);
+        if corner.z < map.height(corner.x, corner.y) {
+            return Some(Failure::RockCollision);
+        }
+        if m.keep_out.iter().any(|z| z.contains(corner.x, corner.y)) {
+            return Some(Failure::KeepOut);
+        }
+    }
+    let cfg = &m.config;
+    if t - health.window_start >= cfg.stuck_window - 1e-9 {
+        let moved = (s.p.truncate() - health.window_origin).length();
+        let stuck = health.window_commanded > 1e-6 && moved < cfg.stuck_fraction * health.window_commanded;
+        health.window_origin = DVec2::new(s.p.x, s.p.y);
+        health.window_start = t;
+        health.window_commanded = 0.0;
+        if stuck {
+            return Some(Failure::Stuck);
+        }
+    }
+    None
+}
+
+pub fn advance_clock(model: Res<Model>, mut clock: ResMut<Clock>) {
+    clock.steps += 1;
+    clock.t = clock.steps as f64 * model.0.config.step;
+}

@@ -1,0 +1,383 @@
+//! A simulator world: a batch of bodies stepping in lockstep through one schedule, and a runner
+//! that splits a batch over worker threads (one world each) with results independent of the
+//! split, since bodies never interact.
+
+use super::components::*;
+use super::model::SimModel;
+use super::physics::RigidState;
+use super::systems::*;
+use crate::control::DriveCommand;
+use bevy_ecs::prelude::*;
+use bevy_ecs::relationship::RelationshipTarget;
+use bevy_ecs::schedule::{ScheduleLabel, SingleThreadedExecutor};
+use glam::{DQuat, DVec2, DVec3};
+use rayon::prelude::*;
+use std::sync::Arc;
+
+/// The most wheels a vehicle has (6WB, 6WRB).
+pub const MAX_WHEELS: usize = 6;
+
+/// Everything that persists of one wheel between steps.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WheelState {
+    /// Compression after the rocker-bogie lift, m.
+    pub compression: f64,
+    /// Compression with the linkage at rest (the damper's reference), m.
+    pub raw: f64,
+    pub rim_speed: f64,
+    pub load: f64,
+    pub slipping: bool,
+}
+
+/// A complete, copyable body state: what a particle carries between extensions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyState {
+    pub rigid: RigidState,
+    pub wheels: [WheelState; MAX_WHEELS],
+    pub linkage: LinkageAngles,
+    pub health: Health,
+    /// Simulated time of this state, s.
+    pub t: f64,
+}
+
+impl BodyState {
+    /// Resting on the terrain at (x, y, yaw): chassis aligned with the ground normal, springs at
+    /// their static compression, so a run starts without a drop.
+    pub fn at_rest(model: &SimModel, x: f64, y: f64, yaw: f64) -> BodyState {
+        let v = &model.vehicle;
+        let map = &model.terrain.map;
+        let tilt = DQuat::from_rotation_arc(DVec3::Z, ground_plane_normal(model, x, y, yaw));
+        let q = tilt * DQuat::from_rotation_z(yaw);
+        let up = q * DVec3::Z;
+        // Place the CoM so the mean wheel compression equals the static value.
+        let mut z = 0.0;
+        for w in &v.wheels {
+            let hp = q * w.hardpoint;
+            let g = map.height(x + hp.x, y + hp.y);
+            z += g + v.wheel_radius - hp.z - v.static_compression * up.z;
+        }
+        z /= v.wheels.len() as f64;
+        let mut wheels = [WheelState::default(); MAX_WHEELS];
+        for w in wheels.iter_mut().take(v.wheels.len()) {
+            w.compression = v.static_compression;
+            w.raw = v.static_compression;
+        }
+        BodyState {
+            rigid: RigidState {
+                p: DVec3::new(x, y, z),
+                q,
+                v: DVec3::ZERO,
+                w: DVec3::ZERO,
+            },
+            wheels,
+            linkage: LinkageAngles::default(),
+            health: Health::new(DVec2::new(x, y), 0.0),
+            t: 0.0,
+        }
+    }
+
+    /// (x, y, z, yaw, pitch, roll) of the chassis.
+    pub fn pose(&self) -> [f64; 6] {
+        let (yaw, pitch, roll) = self.rigid.euler();
+        [self.rigid.p.x, self.rigid.p.y, self.rigid.p.z, yaw, pitch, roll]
+    }
+
+    /// Longitudinal slip: 1 - travelled / commanded distance (0 = none, 1 = no progress).
+    pub fn slip(&self) -> f64 {
+        if self.health.commanded > 1e-9 {
+            1.0 - self.health.odometer / self.health.commanded
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Upward normal of the least-squares plane through the ground under the wheels at (x, y, yaw):
+/// the rover rests on its wheels, not on the point under its centre.
+fn ground_plane_normal(model: &SimModel, x: f64, y: f64, yaw: f64) -> DVec3 {
+    let map = &model.terrain.map;
+    let rot = DQuat::from_rotation_z(yaw);
+    // Normal equations of z = a + b*dx + c*dy.
+    let (mut s, mut sx, mut sy, mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    let (mut sz, mut sxz, mut syz) = (0.0, 0.0, 0.0);
+    for w in &model.vehicle.wheels {
+        let d = rot * w.hardpoint;
+        let z = map.height(x + d.x, y + d.y);
+        s += 1.0;
+        sx += d.x;
+        sy += d.y;
+        sxx += d.x * d.x;
+        sxy += d.x * d.y;
+        syy += d.y * d.y;
+        sz += z;
+        sxz += d.x * z;
+        syz += d.y * z;
+    }
+    let m = glam::DMat3::from_cols(
+        DVec3::new(s, sx, sy),
+        DVec3::new(sx, sxx, sxy),
+        DVec3::new(sy, sxy, syy),
+    );
+    if m.determinant().abs() < 1e-12 {
+        let (nx, ny, nz) = map.normal(x, y);
+        return DVec3::new(nx, ny, nz);
+    }
+    let abc = m.inverse() * DVec3::new(sz, sxz, syz);
+    DVec3::new(-abc.y, -abc.z, 1.0).normalize()
+}
+
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+struct Step;
+
+/// One world holding a batch of bodies.
+pub struct SimWorld {
+    world: World,
+    schedule: Schedule,
+    bodies: Vec<Entity>,
+    model: Arc<SimModel>,
+}
+
+impl SimWorld {
+    pub fn new(model: Arc<SimModel>) -> SimWorld {
+        let mut world = World::new();
+        world.insert_resource(Model(model.clone()));
+        world.insert_resource(Clock::default());
+        let mut schedule = Schedule::new(Step);
+        // Bodies in a world are few and a step is short: one thread per world, many worlds.
+        schedule.set_executor(SingleThreadedExecutor::new());
+        schedule.configure_sets(
+            (
+                SimSet::Control,
+                SimSet::Contact,
+                SimSet::Conform,
+                SimSet::Traction,
+                SimSet::Integrate,
+                SimSet::Detect,
+            )
+                .chain(),
+        );
+        schedule.add_systems((
+            apply_control.in_set(SimSet::Control),
+            wheel_contact.in_set(SimSet::Contact),
+            rocker_bogie.in_set(SimSet::Conform),
+            wheel_traction.in_set(SimSet::Traction),
+            integrate_bodies.in_set(SimSet::Integrate),
+            (detect_failures, advance_clock).chain().in_set(SimSet::Detect),
+        ));
+        SimWorld {
+            world,
+            schedule,
+            bodies: Vec::new(),
+            model,
+        }
+    }
+
+    pub fn model(&self) -> &Arc<SimModel> {
+        &self.model
+    }
+
+    fn spawn_body(&mut self, index: usize) -> Entity {
+        let v = &self.model.vehicle;
+        let rest = BodyState::at_rest(&self.model, 0.0, 0.0, 0.0);
+        let mut e = self.world.spawn((
+            Body { index },
+            Chassis(rest.rigid),
+            ChassisFrame::of(&rest.rigid, v.inertia),
+            Friction(1.0),
+            BodyCommand(DriveCommand { v: 0.0, curvature: 0.0 }),
+            rest.health,
+        ));
+        if v.linkage.is_some() {
+            e.insert(LinkageAngles::default());
+        }
+        let body = e.id();
+        for slot in 0..v.wheels.len() {
+            self.world.spawn((
+                WheelOf(body),
+                WheelSlot(slot),
+                WheelDrive::default(),
+                WheelContact::default(),
+                WheelForce::default(),
+            ));
+        }
+        body
+    }
+
+    /// Put `states` (with their frictions) into the world, spawning or removing bodies so the
+    /// world holds exactly that many; every body gets `cmd`.
+    pub fn load(&mut self, states: &[BodyState], frictions: &[f64], cmd: DriveCommand) {
+        while self.bodies.len() < states.len() {
+            let b = self.spawn_body(self.bodies.len());
+            self.bodies.push(b);
+        }
+        while self.bodies.len() > states.len() {
+            let b = self.bodies.pop().expect("non-empty");
+            self.world.despawn(b);
+        }
+        let t = states.first().map_or(0.0, |s| s.t);
+        *self.world.resource_mut::<Clock>() = Clock {
+            t,
+            steps: (t / self.model.config.step).round() as u64,
+        };
+        for (i, (s, mu)) in states.iter().zip(frictions).enumerate() {
+            let b = self.bodies[i];
+            let wheels: Vec<Entity> = self
+                .world
+                .get::<Wheels>(b)
+                .map(|w| w.collection().clone())
+                .unwrap_or_default();
+            let mut e = self.world.entity_mut(b);
+            let frame = ChassisFrame::of(&s.rigid, self.model.vehicle.inertia);
+            e.insert((Chassis(s.rigid), frame, Friction(*mu), s.health, BodyCommand(cmd)));
+            if e.contains::<LinkageAngles>() {
+                e.insert(s.linkage);
+            }
+            for (k, w) in wheels.into_iter().enumerate() {
+                let ws = s.wheels[k];
+                let mut we = self.world.entity_mut(w);
+                we.insert(WheelContact {
+                    previous: ws.raw,
+                    raw: ws.raw,
+                    compression: ws.compression,
+                    ..Default::default()
+                });
+                we.insert(WheelForce {
+                    load: ws.load,
+                    rim_speed: ws.rim_speed,
+                    slipping: ws.slipping,
+                    ..Default::default()
+                });
+            }
+        }
+    }
+
+    /// Change every body's command (a new control cycle).
+    pub fn command(&mut self, cmd: DriveCommand) {
+        for &b in &self.bodies {
+            if let Some(mut c) = self.world.get_mut::<BodyCommand>(b)
+                && c.0 != cmd
+            {
+                c.0 = cmd;
+            }
+        }
+    }
+
+    /// BodyCommand one body.
+    pub fn command_body(&mut self, index: usize, cmd: DriveCommand) {
+        if let Some(mut c) = self.world.get_mut::<BodyCommand>(self.bodies[index]) {
+            c.0 = cmd;
+        }
+    }
+
+    pub fn step(&mut self) {
+        self.schedule.run(&mut self.world);
+    }
+
+    pub fn len(&self) -> usize {
+        self.bodies.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.bodies.is_empty()
+    }
+
+    /// True when every body has failed (nothing left to simulate).
+    pub fn all_failed(&self) -> bool {
+        self.bodies
+            .iter()
+            .all(|&b| self.world.get::<Health>(b).is_some_and(|h| !h.alive()))
+    }
+
+    /// Current state of body `index`.
+    pub fn state(&self, index: usize) -> BodyState {
+        let b = self.bodies[index];
+        let w = &self.world;
+        let mut wheels = [WheelState::default(); MAX_WHEELS];
+        if let Some(list) = w.get::<Wheels>(b) {
+            for (k, e) in list.iter().enumerate() {
+                let c = w.get::<WheelContact>(e).copied().unwrap_or_default();
+                let f = w.get::<WheelForce>(e).copied().unwrap_or_default();
+                wheels[k] = WheelState {
+                    compression: c.compression,
+                    raw: c.previous,
+                    rim_speed: f.rim_speed,
+                    load: f.load,
+                    slipping: f.slipping,
+                };
+            }
+        }
+        BodyState {
+            rigid: w.get::<Chassis>(b).expect("body").0,
+            wheels,
+            linkage: w.get::<LinkageAngles>(b).copied().unwrap_or_default(),
+            health: *w.get::<Health>(b).expect("body"),
+            t: w.resource::<Clock>().t,
+        }
+    }
+
+    pub fn states(&self) -> Vec<BodyState> {
+        (0..self.bodies.len()).map(|i| self.state(i)).collect()
+    }
+}
+
+/// Sees (body index, state) after every step of a batch run.
+pub type Observer<'a> = &'a (dyn Fn(usize, &BodyState) + Sync);
+
+/// Runs batches over worker threads: the batch is cut into one contiguous shard per thread of
+/// the current rayon pool, each shard in its own world.
+pub struct BatchRunner {
+    model: Arc<SimModel>,
+    worlds: Vec<SimWorld>,
+}
+
+impl BatchRunner {
+    pub fn new(model: Arc<SimModel>) -> BatchRunner {
+        BatchRunner {
+            model,
+            worlds: Vec::new(),
+        }
+    }
+
+    /// Simulate every state with its friction under `cmd` for `steps` steps; `observe` (if any)
+    /// sees (body index, state) after every step, in body order per shard.
+    pub fn run(
+        &mut self,
+        states: &[BodyState],
+        frictions: &[f64],
+        cmd: DriveCommand,
+        steps: u64,
+        observe: Option<Observer>,
+    ) -> Vec<BodyState> {
+        let threads = rayon::current_num_threads().max(1).min(states.len().max(1));
+        while self.worlds.len() < threads {
+            self.worlds.push(SimWorld::new(self.model.clone()));
+        }
+        let chunk = states.len().div_ceil(threads).max(1);
+        let shards: Vec<(usize, &[BodyState], &[f64])> = states
+            .chunks(chunk)
+            .zip(frictions.chunks(chunk))
+            .enumerate()
+            .map(|(i, (s, f))| (i * chunk, s, f))
+            .collect();
+        let results: Vec<Vec<BodyState>> = self.worlds[..shards.len()]
+            .par_iter_mut()
+            .zip(shards.par_iter())
+            .map(|(world, &(offset, s, f))| {
+                world.load(s, f, cmd);
+                for _ in 0..steps {
+                    world.step();
+                    if let Some(obs) = observe {
+                        for i in 0..world.len() {
+                            obs(offset + i, &world.state(i));
+                        }
+                    }
+                    if world.all_failed() {
+                        break;
+                    }
+                }
+                world.states()
+            })
+            .collect();
+        results.into_iter().flatten().collect()
+    }
+}
