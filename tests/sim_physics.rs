@@ -130,24 +130,9 @@ fn fit_circle_radius(pts: &[(f64, f64)]) -> f64 {
     (sol[2] + (sol[0] * sol[0] + sol[1] * sol[1]) / 4.0).sqrt()
 }
 
-fn solve3(mut a: [[f64; 3]; 3], mut b: [f64; 3]) -> [f64; 3] {
-    for i in 0..3 {
-        let p = (i..3).max_by(|&x, &y| a[x][i].abs().total_cmp(&a[y][i].abs())).unwrap();
-        a.swap(i, p);
-        b.swap(i, p);
-        for r in i + 1..3 {
-            let f = a[r][i] / a[i][i];
-            for c in i..3 {
-                a[r][c] -= f * a[i][c];
-            }
-            b[r] -= f * b[i];
-        }
-    }
-    let mut x = [0.0; 3];
-    for i in (0..3).rev() {
-        x[i] = (b[i] - (i + 1..3).map(|c| a[i][c] * x[c]).sum::<f64>()) / a[i][i];
-    }
-    x
+fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
+    let m = glam::DMat3::from_cols_array_2d(&a).transpose();
+    (m.inverse() * glam::DVec3::from_array(b)).to_array()
 }
 
 #[test]
