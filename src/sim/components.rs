@@ -45,22 +45,25 @@ pub struct Body {
     pub index: usize,
 }
 
-/// Chassis rigid-body state.
+/// Chassis rigid-body state, with what every wheel needs of its orientation computed once per
+/// body per step, and whether it is still simulated (so wheel systems fetch one component).
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
-pub struct Chassis(pub RigidState);
-
-/// Quantities of the chassis orientation every wheel needs, computed once per body per step.
-#[derive(Component, Clone, Copy, Debug, PartialEq)]
-pub struct ChassisFrame {
+pub struct Chassis {
+    pub state: RigidState,
     pub rotation: DMat3,
     pub inv_inertia: DMat3,
+    pub alive: bool,
 }
 
-impl ChassisFrame {
-    pub fn of(s: &RigidState, inertia: DVec3) -> ChassisFrame {
-        ChassisFrame {
-            rotation: DMat3::from_quat(s.q),
-            inv_inertia: super::physics::inv_inertia_world(s.q, inertia),
+impl Chassis {
+    pub fn new(state: RigidState, inertia: DVec3, alive: bool) -> Chassis {
+        let rotation = DMat3::from_quat(state.q);
+        let inv_inertia = super::physics::inv_inertia_from_rotation(&rotation, inertia);
+        Chassis {
+            state,
+            rotation,
+            inv_inertia,
+            alive,
         }
     }
     pub fn up(&self) -> DVec3 {
@@ -137,6 +140,9 @@ pub struct WheelDrive {
     pub steer: f64,
     /// sin and cos of `steer`, computed when the command changes.
     pub steer_sin_cos: (f64, f64),
+    /// `wheels * dt / m_eff` along and across the wheel, for the implicit tyre stiffness
+    /// (depends on the steering, so it is computed when the command changes).
+    pub implicit: (f64, f64),
 }
 
 /// Where the wheel meets the ground this step.

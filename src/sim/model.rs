@@ -34,8 +34,9 @@ pub struct VehicleModel {
     pub wheels: Vec<WheelSpec>,
     /// Rocker-bogie levers per side (left, right), for 6WRB vehicles.
     pub linkage: Option<Linkage>,
-    pub max_roll: f64,
-    pub max_pitch: f64,
+    /// tan of the roll limit and sin of the pitch limit (see `physics::tipped`).
+    pub tan_max_roll: f64,
+    pub sin_max_pitch: f64,
     /// Chassis box: half length, half width, and the underside below the CoM (m).
     pub half_length: f64,
     pub half_width: f64,
@@ -81,13 +82,24 @@ impl VehicleModel {
             lower: v.suspension.lower_limit,
             wheels,
             linkage,
-            max_roll: v.tip_over.max_roll_deg.to_radians(),
-            max_pitch: v.tip_over.max_pitch_deg.to_radians(),
+            tan_max_roll: v.tip_over.max_roll_deg.to_radians().tan(),
+            sin_max_pitch: v.tip_over.max_pitch_deg.to_radians().sin(),
             half_length: v.body.length / 2.0,
             half_width: v.body.width / 2.0,
             underside: -v.body.height / 2.0,
             static_compression: v.body.mass * super::physics::GRAVITY / (v.suspension.stiffness * n),
         }
+    }
+
+    /// `wheels * dt / m_eff` of wheel `slot` steered by `steer`, along and across the wheel: the
+    /// chassis' effective mass at the wheel's contact point (body frame, at rest) per direction.
+    pub fn implicit_factors(&self, slot: usize, steer: f64, dt: f64) -> (f64, f64) {
+        let r = self.wheels[slot].hardpoint - DVec3::new(0.0, 0.0, self.wheel_radius);
+        let inv_i = glam::DMat3::from_diagonal(self.inertia.recip());
+        let (s, c) = steer.sin_cos();
+        let n = self.wheels.len() as f64;
+        let k = |d: DVec3| n * dt / super::physics::effective_mass(self.mass, &inv_i, r, d);
+        (k(DVec3::new(c, s, 0.0)), k(DVec3::new(-s, c, 0.0)))
     }
 
     /// Index of each role in `wheels` as [front, middle, rear] for (left, right).

@@ -45,11 +45,11 @@ impl RigidState {
 /// True when the chassis with rotation `r` is rolled or pitched beyond the limits (ZYX Euler
 /// angles), tested on the rotation matrix without trigonometry.
 #[inline]
-pub fn tipped(r: &DMat3, max_roll: f64, max_pitch: f64) -> bool {
+pub fn tipped(r: &DMat3, tan_max_roll: f64, sin_max_pitch: f64) -> bool {
     // pitch = asin(-r20), roll = atan2(r21, r22) with r_ij = row i, column j.
     let (r20, r21, r22) = (r.x_axis.z, r.y_axis.z, r.z_axis.z);
-    let pitch_out = r20.abs() > max_pitch.sin();
-    let roll_out = r22 <= 0.0 || r21.abs() > max_roll.tan() * r22;
+    let pitch_out = r20.abs() > sin_max_pitch;
+    let roll_out = r22 <= 0.0 || r21.abs() > tan_max_roll * r22;
     pitch_out || roll_out
 }
 
@@ -141,8 +141,14 @@ pub fn traction(
 /// slip velocity within one step, however light the chassis is about that direction.
 #[inline]
 pub fn slip_stiffness(load: f64, m_eff: f64, wheels: f64, dt: f64) -> f64 {
+    implicit_stiffness(load, wheels * dt / m_eff)
+}
+
+/// [`slip_stiffness`] with `wheels * dt / m_eff` precomputed as `k`.
+#[inline]
+pub fn implicit_stiffness(load: f64, k: f64) -> f64 {
     let c = SLIP_STIFFNESS * load;
-    c / (1.0 + wheels * c * dt / m_eff)
+    c / (1.0 + c * k)
 }
 
 /// Effective mass of a rigid body at offset `r` from its CoM along unit direction `d`.
@@ -155,8 +161,15 @@ pub fn effective_mass(mass: f64, inv_inertia_world: &DMat3, r: DVec3, d: DVec3) 
 /// Inverse inertia in the world frame for orientation `q` and body-frame principal moments.
 #[inline]
 pub fn inv_inertia_world(q: DQuat, inertia_body: DVec3) -> DMat3 {
-    let r = DMat3::from_quat(q);
-    r * DMat3::from_diagonal(inertia_body.recip()) * r.transpose()
+    inv_inertia_from_rotation(&DMat3::from_quat(q), inertia_body)
+}
+
+/// R diag(1/I) R^T as a sum of three scaled outer products of R's columns.
+#[inline]
+pub fn inv_inertia_from_rotation(r: &DMat3, inertia_body: DVec3) -> DMat3 {
+    let inv = inertia_body.recip();
+    let outer = |c: DVec3, k: f64| DMat3::from_cols(c * (c.x * k), c * (c.y * k), c * (c.z * k));
+    outer(r.x_axis, inv.x) + outer(r.y_axis, inv.y) + outer(r.z_axis, inv.z)
 }
 
 /// Rolling (forward) and axle (lateral) unit vectors of a wheel steered by `steer` on a surface
@@ -237,30 +250,39 @@ pub fn conform(l: &Linkage, raw: [[f64; 3]; 2]) -> ([[f64; 3]; 2], f64, [f64; 2]
     };
     let mut lifts = [[0.0; 3]; 2];
     let mut phis = [0.0; 2];
+    let (sin_t, cos_t) = t.sin_cos();
     for (side, sign) in [(0usize, 1.0), (1, -1.0)] {
-        let th = sign * t;
-        let lift_f = arc_offset_up(l.front, l.front_bar, th);
-        let lift_b = arc_offset_up(l.bogie, l.rear_bar, th);
+        let (sin_th, cos_th) = (sign * sin_t, cos_t);
+        let lift_f = arc_lift(l.front, bar_drop(l.front, l.front_bar), sin_th, cos_th);
+        let lift_b = arc_lift(l.bogie, bar_drop(l.bogie, l.rear_bar), sin_th, cos_th);
         let phi = bogie_angle(&raw[side], lift_b).clamp(-l.max_angle, l.max_angle);
         phis[side] = phi;
-        lifts[side] = [lift_f, lift_b + l.middle * phi.sin(), lift_b + l.rear * phi.sin()];
+        let sin_phi = phi.sin();
+        lifts[side] = [lift_f, lift_b + l.middle * sin_phi, lift_b + l.rear * sin_phi];
     }
     (lifts, t, phis)
 }
 
-/// Upward displacement of a bar end at signed horizontal lever `a` (bar length `len`) when the
-/// bar turns by `theta` (positive lifts points ahead of the pivot).
+/// How far a bar end at horizontal lever `a` hangs below its pivot when the bar of length `len`
+/// is at rest.
 #[inline]
+pub fn bar_drop(a: f64, len: f64) -> f64 {
+    let len = len.max(a.abs());
+    (len * len - a * a).max(0.0).sqrt()
+}
+
+/// Upward displacement of a bar end at (a, -drop) from the pivot when the bar turns by an angle
+/// with the given sine and cosine (positive lifts points ahead of the pivot): the exact arc, so
+/// the bar keeps its Table II length; small angles give `a * theta`.
+#[inline]
+pub fn arc_lift(a: f64, drop: f64, sin: f64, cos: f64) -> f64 {
+    a * sin + drop * (1.0 - cos)
+}
+
+/// [`arc_lift`] for a bar of length `len` turned by `theta`.
 pub fn arc_offset_up(a: f64, len: f64, theta: f64) -> f64 {
-    // The bar end hangs below the pivot at angle alpha; its position is
-    // (a, -d) = len * (cos(alpha) * sign(a), -sin(alpha)). Rotating by theta about the pivot:
-    let len = len.max(a.abs()).max(1e-9);
-    let d = (len * len - a * a).max(0.0).sqrt();
     let (s, c) = theta.sin_cos();
-    // z after rotation minus z before: rotate (a, -d) by theta in the x-z plane (x forward, z up,
-    // positive theta raises +x).
-    let z_new = a * s + (-d) * c;
-    z_new + d
+    arc_lift(a, bar_drop(a, len), s, c)
 }
 
 #[cfg(test)]
@@ -335,7 +357,7 @@ mod tests {
             let r = DMat3::from_quat(q);
             let limit = 0.7f64;
             let want = roll.abs() > limit || pitch.abs() > limit;
-            assert_eq!(tipped(&r, limit, limit), want, "roll {roll} pitch {pitch}");
+            assert_eq!(tipped(&r, limit.tan(), limit.sin()), want, "roll {roll} pitch {pitch}");
         }
     }
 

@@ -40,6 +40,7 @@ pub fn apply_control(
                     rim_speed: c.speed,
                     steer: c.steer,
                     steer_sin_cos: c.steer.sin_cos(),
+                    implicit: v.implicit_factors(slot.0, c.steer, model.0.config.step),
                 };
             }
         }
@@ -49,21 +50,20 @@ pub fn apply_control(
 /// Raw suspension compression of every wheel of a live body.
 pub fn wheel_contact(
     model: Res<Model>,
-    bodies: Query<(&Chassis, &ChassisFrame, &Health)>,
+    bodies: Query<&Chassis>,
     mut wheels: Query<(&WheelOf, &WheelSlot, &mut WheelContact)>,
 ) {
     let m = &model.0;
     let (map, v) = (&m.terrain.map, &m.vehicle);
     for (of, slot, mut contact) in &mut wheels {
-        let Ok((chassis, frame, health)) = bodies.get(of.0) else {
+        let Ok(frame) = bodies.get(of.0) else {
             continue;
         };
-        if !health.alive() {
+        if !frame.alive {
             continue;
         }
-        let s = &chassis.0;
         let up = frame.up();
-        let hp = s.p + frame.rotation * v.wheels[slot.0].hardpoint;
+        let hp = frame.state.p + frame.rotation * v.wheels[slot.0].hardpoint;
         let (h, gx, gy) = map.height_and_gradient(hp.x, hp.y);
         let raw = physics::raw_compression(hp, up.z, h, v.wheel_radius);
         let normal = DVec3::new(-gx, -gy, 1.0).normalize();
@@ -111,27 +111,27 @@ pub fn rocker_bogie(
 /// Suspension load and friction-limited tyre force of every wheel of a live body.
 pub fn wheel_traction(
     model: Res<Model>,
-    bodies: Query<(&Chassis, &ChassisFrame, &Friction, &Health)>,
+    bodies: Query<(&Chassis, &Friction)>,
     mut wheels: Query<(&WheelOf, &WheelDrive, &mut WheelContact, &mut WheelForce)>,
 ) {
     let m = &model.0;
     let v = &m.vehicle;
     let dt = m.config.step;
     let max_force = v.limits.max_torque / v.wheel_radius;
+    let inv_dt = 1.0 / dt;
     let patches = !m.terrain.friction.is_uniform();
-    let n_wheels = v.wheels.len() as f64;
     for (of, drive, mut contact, mut out) in &mut wheels {
-        let Ok((chassis, frame, friction, health)) = bodies.get(of.0) else {
+        let Ok((frame, friction)) = bodies.get(of.0) else {
             continue;
         };
-        if !health.alive() {
+        if !frame.alive {
             continue;
         }
-        let s = &chassis.0;
+        let s = &frame.state;
         // The damper acts on the ground-relative motion of the hardpoint (the raw compression):
         // the massless linkage re-solves every step and must not feed the damper.
         let c = contact.compression;
-        let c_dot = (contact.raw - contact.previous) / dt;
+        let c_dot = (contact.raw - contact.previous) * inv_dt;
         contact.previous = contact.raw;
         let spring = physics::suspension_force(c, c_dot, v.stiffness, v.damping, v.lower, v.upper);
         let n = contact.normal;
@@ -147,11 +147,9 @@ pub fn wheel_traction(
         } else {
             friction.0
         };
-        let inv_i = &frame.inv_inertia;
-        let r = contact.point - s.p;
         let stiffness = (
-            physics::slip_stiffness(load, physics::effective_mass(v.mass, inv_i, r, fwd), n_wheels, dt),
-            physics::slip_stiffness(load, physics::effective_mass(v.mass, inv_i, r, lat), n_wheels, dt),
+            physics::implicit_stiffness(load, drive.implicit.0),
+            physics::implicit_stiffness(load, drive.implicit.1),
         );
         let t = physics::traction(drive.rim_speed, v_long, v_lat, load, mu, max_force, stiffness);
         *out = WheelForce {
@@ -168,17 +166,17 @@ pub fn wheel_traction(
 /// Integrate every live chassis under its wheels' forces; non-finite results fail the body.
 pub fn integrate_bodies(
     model: Res<Model>,
-    mut bodies: Query<(&mut Chassis, &mut ChassisFrame, &Wheels, &mut Health)>,
+    mut bodies: Query<(&mut Chassis, &Wheels, &mut Health)>,
     wheels: Query<&WheelForce>,
 ) {
     let m = &model.0;
     let v = &m.vehicle;
     let dt = m.config.step;
-    for (mut chassis, mut frame, body_wheels, mut health) in &mut bodies {
-        if !health.alive() {
+    for (mut chassis, body_wheels, mut health) in &mut bodies {
+        if !chassis.alive {
             continue;
         }
-        let s = chassis.0;
+        let s = chassis.state;
         let (mut force, mut torque) = (DVec3::ZERO, DVec3::ZERO);
         for w in body_wheels.iter() {
             if let Ok(f) = wheels.get(w) {
@@ -188,19 +186,19 @@ pub fn integrate_bodies(
         }
         let next: RigidState = physics::integrate(
             &s,
-            &frame.rotation,
-            &frame.inv_inertia,
+            &chassis.rotation,
+            &chassis.inv_inertia,
             (force, torque),
             (v.mass, v.inertia),
             dt,
         );
         if !next.is_finite() {
             health.failure = Some(Failure::NonFinite);
+            chassis.alive = false;
             continue;
         }
         health.odometer += (next.p.truncate() - s.p.truncate()).length();
-        chassis.0 = next;
-        *frame = ChassisFrame::of(&next, v.inertia);
+        *chassis = Chassis::new(next, v.inertia, true);
     }
 }
 
@@ -208,42 +206,46 @@ pub fn integrate_bodies(
 pub fn detect_failures(
     model: Res<Model>,
     clock: Res<Clock>,
-    mut bodies: Query<(&Chassis, &ChassisFrame, &BodyCommand, &mut Health)>,
+    mut bodies: Query<(&mut Chassis, &BodyCommand, &mut Health)>,
 ) {
     let m = &model.0;
     let v = &m.vehicle;
     let dt = m.config.step;
     let t = clock.t + dt;
-    for (chassis, frame, cmd, mut health) in &mut bodies {
-        if !health.alive() {
+    for (mut chassis, cmd, mut health) in &mut bodies {
+        if !chassis.alive {
             continue;
         }
-        let s = &chassis.0;
         let asked = cmd.0.v.abs().min(v.limits.max_velocity) * dt;
         health.commanded += asked;
         health.window_commanded += asked;
         health.steps += 1;
-        health.failure = check(m, s, frame, &mut health, t);
+        health.failure = check(m, &chassis, &mut health, t, clock.steps % COLLISION_EVERY == 0);
+        chassis.alive = health.failure.is_none();
     }
 }
 
-fn check(
-    m: &super::model::SimModel,
-    s: &RigidState,
-    frame: &ChassisFrame,
-    health: &mut Health,
-    t: f64,
-) -> Option<Failure> {
+/// Chassis-terrain collisions are tested every this many steps (100 Hz at the default 5 ms:
+/// the chassis moves about 1.4 cm between tests at the paper's 5 km/h).
+pub const COLLISION_EVERY: u64 = 2;
+
+fn check(m: &super::model::SimModel, frame: &Chassis, health: &mut Health, t: f64, collide: bool) -> Option<Failure> {
+    let s = &frame.state;
     let v = &m.vehicle;
     let map = &m.terrain.map;
     if !map.contains(s.p.x, s.p.y) {
         return Some(Failure::OutOfMap);
     }
-    if physics::tipped(&frame.rotation, v.max_roll, v.max_pitch) {
+    if physics::tipped(&frame.rotation, v.tan_max_roll, v.sin_max_pitch) {
         return Some(Failure::TipOver);
     }
     // The chassis underside at its four corners.
-    for (sx, sy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+    let corners: &[(f64, f64)] = if collide {
+        &[(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+    } else {
+        &[]
+    };
+    for &(sx, sy) in corners {
         let corner = s.p + frame.rotation * DVec3::new(sx * v.half_length, sy * v.half_width, v.underside);
         if corner.z < map.height(corner.x, corner.y) {
             return Some(Failure::RockCollision);

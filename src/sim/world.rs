@@ -181,8 +181,7 @@ impl SimWorld {
         let rest = BodyState::at_rest(&self.model, 0.0, 0.0, 0.0);
         let mut e = self.world.spawn((
             Body { index },
-            Chassis(rest.rigid),
-            ChassisFrame::of(&rest.rigid, v.inertia),
+            Chassis::new(rest.rigid, v.inertia, true),
             Friction(1.0),
             BodyCommand(DriveCommand { v: 0.0, curvature: 0.0 }),
             rest.health,
@@ -227,8 +226,13 @@ impl SimWorld {
                 .map(|w| w.collection().clone())
                 .unwrap_or_default();
             let mut e = self.world.entity_mut(b);
-            let frame = ChassisFrame::of(&s.rigid, self.model.vehicle.inertia);
-            e.insert((Chassis(s.rigid), frame, Friction(*mu), s.health, BodyCommand(cmd)));
+            // A state that arrives non-finite is failed at once: no NaN ever enters a step.
+            let mut health = s.health;
+            if !s.rigid.is_finite() {
+                health.failure = Some(Failure::NonFinite);
+            }
+            let chassis = Chassis::new(s.rigid, self.model.vehicle.inertia, health.alive());
+            e.insert((chassis, Friction(*mu), health, BodyCommand(cmd)));
             if e.contains::<LinkageAngles>() {
                 e.insert(s.linkage);
             }
@@ -307,7 +311,7 @@ impl SimWorld {
             }
         }
         BodyState {
-            rigid: w.get::<Chassis>(b).expect("body").0,
+            rigid: w.get::<Chassis>(b).expect("body").state,
             wheels,
             linkage: w.get::<LinkageAngles>(b).copied().unwrap_or_default(),
             health: *w.get::<Health>(b).expect("body"),
@@ -364,14 +368,15 @@ impl BatchRunner {
             .zip(shards.par_iter())
             .map(|(world, &(offset, s, f))| {
                 world.load(s, f, cmd);
-                for _ in 0..steps {
+                for k in 0..steps {
                     world.step();
                     if let Some(obs) = observe {
                         for i in 0..world.len() {
                             obs(offset + i, &world.state(i));
                         }
                     }
-                    if world.all_failed() {
+                    // Failed bodies cost nothing, but stop early when none is left.
+                    if k % 32 == 31 && world.all_failed() {
                         break;
                     }
                 }
