@@ -220,7 +220,7 @@ pub fn detect_failures(
         health.commanded += asked;
         health.window_commanded += asked;
         health.steps += 1;
-        health.failure = check(m, &chassis, &mut health, t, clock.steps % COLLISION_EVERY == 0);
+        health.failure = check(m, &chassis, &mut health, t, clock.steps.is_multiple_of(COLLISION_EVERY));
         chassis.alive = health.failure.is_none();
     }
 }

@@ -376,7 +376,7 @@ impl BatchRunner {
                         }
                     }
                     // Failed bodies cost nothing, but stop early when none is left.
-                    if k % 32 == 31 && world.all_failed() {
+                    if (k + 1).is_multiple_of(32) && world.all_failed() {
                         break;
                     }
                 }
