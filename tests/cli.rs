@@ -117,3 +117,36 @@ fn terrain_generate_rejects_bad_arguments() {
     assert_eq!(code, 2);
     assert!(err.contains("--out"), "{err}");
 }
+
+#[test]
+fn simulate_prints_bodies_and_writes_the_trajectory_csv() {
+    let tmp = tempfile::tempdir().unwrap();
+    let csv = tmp.path().join("traj.csv");
+    let args = |threads: &str, out: &str| {
+        prrt(&[
+            "simulate", "scenarios/terrains/hills_asc.ron", "--action", "1.0,0.1,1.5", "--action", "0.5,-0.2,0.5",
+            "--particles", "6", "--threads", threads, "--csv", out,
+        ])
+    };
+    let (code, out, err) = args("1", csv.to_str().unwrap());
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("6 bodies, 2.000 s (400 steps of 5 ms)"), "{out}");
+    assert_eq!(out.lines().filter(|l| l.split_whitespace().count() == 10).count(), 1 + 6, "{out}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header = text.lines().next().unwrap();
+    assert_eq!(header, "t,body,x,y,z,yaw,pitch,roll");
+    assert_eq!(text.lines().count(), 1 + 6 * 400);
+    // The same run on two threads writes the same bytes.
+    let csv2 = tmp.path().join("traj2.csv");
+    let (code, out2, _) = args("2", csv2.to_str().unwrap());
+    assert_eq!(code, 0);
+    assert_eq!(std::fs::read(&csv).unwrap(), std::fs::read(&csv2).unwrap());
+    assert_eq!(out.replace("traj.csv", ""), out2.replace("traj2.csv", ""));
+}
+
+#[test]
+fn simulate_rejects_a_bad_action() {
+    let (code, _, err) = prrt(&["simulate", "--action", "1.0,abc,2"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("v,curvature,seconds"), "{err}");
+}
