@@ -5,6 +5,7 @@ pub mod cli;
 pub mod control;
 pub mod diag;
 pub mod geom;
+pub mod planner;
 pub mod prior;
 pub mod rng;
 pub mod scenario;

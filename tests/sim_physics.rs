@@ -289,7 +289,7 @@ fn same_seed_same_trajectories_whatever_the_threads() {
                     curvature: 0.05,
                 },
                 400,
-                None,
+                Some(10),
             )
         })
     };
@@ -297,7 +297,9 @@ fn same_seed_same_trajectories_whatever_the_threads() {
     assert_eq!(one, run(1));
     assert_eq!(one, run(2));
     // Different frictions really give different outcomes.
-    assert!(one.iter().any(|s| (s.rigid.p - one[0].rigid.p).length() > 1e-3));
+    assert!(one.states.iter().any(|s| (s.rigid.p - one.states[0].rigid.p).length() > 1e-3));
+    assert_eq!(one.paths.len(), 16);
+    assert_eq!(one.paths[0].len(), 40);
 }
 
 /// Fraction of steps (after settling) in which every wheel carries load.

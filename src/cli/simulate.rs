@@ -4,11 +4,11 @@ use crate::control::DriveCommand;
 use crate::diag::Diagnostics;
 use crate::rng;
 use crate::scenario::load_scenario;
-use crate::sim::{BatchRunner, BodyState, Observer, SimModel};
+use crate::sim::{BatchRunner, BodyState, SimModel};
 use crate::terrain::io::write_atomic;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 /// One `--action v,curvature,seconds`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,14 +45,7 @@ pub fn run(a: Args) -> i32 {
         Ok(l) => l,
         Err(d) => return super::report(&d),
     };
-    let bad = |field: &str, msg: String| {
-        super::report(&Diagnostics::single(
-            Path::new("<command line>"),
-            None,
-            Some(field),
-            msg,
-        ))
-    };
+    let bad = |field: &str, msg: String| super::report(&Diagnostics::single(Path::new("<command line>"), None, Some(field), msg));
     if a.actions.is_empty() {
         return bad("--action", "give at least one --action v,curvature,seconds".into());
     }
@@ -76,58 +69,35 @@ pub fn run(a: Args) -> i32 {
     let model = Arc::new(SimModel::from_loaded(&loaded));
     let start = BodyState::at_rest(&model, sc.start.x, sc.start.y, sc.start.yaw);
     let mut states = vec![start; frictions.len()];
-    let rows: Mutex<Vec<(u64, usize, [f64; 6])>> = Mutex::new(Vec::new());
-    let record = |i: usize, s: &BodyState| {
-        rows.lock()
-            .expect("csv rows")
-            .push(((s.t / model.config.step).round() as u64, i, s.pose()));
-    };
-    let pool = match rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads.unwrap_or(0))
-        .build()
-    {
+    let pool = match rayon::ThreadPoolBuilder::new().num_threads(a.threads.unwrap_or(0)).build() {
         Ok(p) => p,
         Err(e) => return bad("--threads", e.to_string()),
     };
     let mut runner = BatchRunner::new(model.clone());
     let mut steps = 0;
+    let record = a.csv.as_ref().map(|_| 1);
+    // Per body: the pose after every step.
+    let mut tracks: Vec<Vec<[f64; 6]>> = vec![Vec::new(); frictions.len()];
     for act in &a.actions {
         let n = model.steps_for(act.seconds);
+        let cmd = DriveCommand { v: act.v, curvature: act.curvature };
+        let out = pool.install(|| runner.run(&states, &frictions, cmd, n, record));
+        for (track, path) in tracks.iter_mut().zip(&out.paths) {
+            track.extend_from_slice(path);
+        }
+        states = out.states;
         steps += n;
-        let cmd = DriveCommand {
-            v: act.v,
-            curvature: act.curvature,
-        };
-        let observe: Option<Observer> = if a.csv.is_some() { Some(&record) } else { None };
-        states = pool.install(|| runner.run(&states, &frictions, cmd, n, observe));
     }
-    print!(
-        "{}",
-        report(
-            &loaded.vehicle.name,
-            &path,
-            &states,
-            &frictions,
-            steps,
-            model.config.step
-        )
-    );
+    print!("{}", report(&loaded.vehicle.name, &path, &states, &frictions, steps, model.config.step));
     if let Some(csv) = &a.csv {
-        let mut rows = rows.into_inner().expect("csv rows");
-        rows.sort_by_key(|r| (r.0, r.1));
         let mut text = String::from("t,body,x,y,z,yaw,pitch,roll\n");
-        for (k, i, p) in rows {
-            let _ = writeln!(
-                text,
-                "{:.3},{i},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
-                k as f64 * model.config.step,
-                p[0],
-                p[1],
-                p[2],
-                p[3],
-                p[4],
-                p[5]
-            );
+        for k in 0..steps as usize {
+            for (i, track) in tracks.iter().enumerate() {
+                if let Some(p) = track.get(k) {
+                    let t = (k + 1) as f64 * model.config.step;
+                    let _ = writeln!(text, "{t:.3},{i},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}", p[0], p[1], p[2], p[3], p[4], p[5]);
+                }
+            }
         }
         if let Err(e) = write_atomic(csv, text.as_bytes()) {
             return bad("--csv", format!("cannot write {}: {e}", csv.display()));

@@ -12,4 +12,4 @@ mod world;
 pub use components::Failure;
 pub use model::{SimModel, VehicleModel};
 pub use systems::SimSet;
-pub use world::{BatchRunner, BodyState, MAX_WHEELS, Observer, SimWorld, WheelState};
+pub use world::{BatchResult, BatchRunner, BodyState, MAX_WHEELS, SimWorld, WheelState};

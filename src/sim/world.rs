@@ -319,13 +319,25 @@ impl SimWorld {
         }
     }
 
+    /// (x, y, z, yaw, pitch, roll) of body `index`.
+    pub fn pose(&self, index: usize) -> [f64; 6] {
+        let c = self.world.get::<Chassis>(self.bodies[index]).expect("body");
+        let (yaw, pitch, roll) = c.state.euler();
+        [c.state.p.x, c.state.p.y, c.state.p.z, yaw, pitch, roll]
+    }
+
     pub fn states(&self) -> Vec<BodyState> {
         (0..self.bodies.len()).map(|i| self.state(i)).collect()
     }
 }
 
-/// Sees (body index, state) after every step of a batch run.
-pub type Observer<'a> = &'a (dyn Fn(usize, &BodyState) + Sync);
+/// What a batch run returns: end states and, when asked, each body's pose track.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BatchResult {
+    pub states: Vec<BodyState>,
+    /// Per body: (x, y, z, yaw, pitch, roll) after every `record_every` steps and after the last.
+    pub paths: Vec<Vec<[f64; 6]>>,
+}
 
 /// Runs batches over worker threads: the batch is cut into one contiguous shard per thread of
 /// the current rayon pool, each shard in its own world.
@@ -336,53 +348,58 @@ pub struct BatchRunner {
 
 impl BatchRunner {
     pub fn new(model: Arc<SimModel>) -> BatchRunner {
-        BatchRunner {
-            model,
-            worlds: Vec::new(),
-        }
+        BatchRunner { model, worlds: Vec::new() }
     }
 
-    /// Simulate every state with its friction under `cmd` for `steps` steps; `observe` (if any)
-    /// sees (body index, state) after every step, in body order per shard.
+    pub fn model(&self) -> &Arc<SimModel> {
+        &self.model
+    }
+
+    /// Simulate every state with its friction under `cmd` for `steps` steps, recording poses
+    /// every `record_every` steps when given.
     pub fn run(
         &mut self,
         states: &[BodyState],
         frictions: &[f64],
         cmd: DriveCommand,
         steps: u64,
-        observe: Option<Observer>,
-    ) -> Vec<BodyState> {
+        record_every: Option<u64>,
+    ) -> BatchResult {
         let threads = rayon::current_num_threads().max(1).min(states.len().max(1));
         while self.worlds.len() < threads {
             self.worlds.push(SimWorld::new(self.model.clone()));
         }
         let chunk = states.len().div_ceil(threads).max(1);
-        let shards: Vec<(usize, &[BodyState], &[f64])> = states
-            .chunks(chunk)
-            .zip(frictions.chunks(chunk))
-            .enumerate()
-            .map(|(i, (s, f))| (i * chunk, s, f))
-            .collect();
-        let results: Vec<Vec<BodyState>> = self.worlds[..shards.len()]
+        let shards: Vec<(&[BodyState], &[f64])> = states.chunks(chunk).zip(frictions.chunks(chunk)).collect();
+        let results: Vec<(Vec<BodyState>, Vec<Vec<[f64; 6]>>)> = self.worlds[..shards.len()]
             .par_iter_mut()
             .zip(shards.par_iter())
-            .map(|(world, &(offset, s, f))| {
+            .map(|(world, &(s, f))| {
                 world.load(s, f, cmd);
+                let mut paths = vec![Vec::new(); if record_every.is_some() { world.len() } else { 0 }];
                 for k in 0..steps {
                     world.step();
-                    if let Some(obs) = observe {
-                        for i in 0..world.len() {
-                            obs(offset + i, &world.state(i));
+                    if let Some(every) = record_every
+                        && ((k + 1).is_multiple_of(every.max(1)) || k + 1 == steps)
+                    {
+                        for (i, p) in paths.iter_mut().enumerate() {
+                            p.push(world.pose(i));
                         }
                     }
-                    // Failed bodies cost nothing, but stop early when none is left.
-                    if (k + 1).is_multiple_of(32) && world.all_failed() {
+                    // Failed bodies cost nothing, but stop early when none is left (tracks
+                    // then end early too: a failed body no longer moves).
+                    if record_every.is_none() && (k + 1).is_multiple_of(32) && world.all_failed() {
                         break;
                     }
                 }
-                world.states()
+                (world.states(), paths)
             })
             .collect();
-        results.into_iter().flatten().collect()
+        let mut out = BatchResult::default();
+        for (s, p) in results {
+            out.states.extend(s);
+            out.paths.extend(p);
+        }
+        out
     }
 }

@@ -1,0 +1,125 @@
+//! Single-linkage clustering of particle end states (ALGORITHM.md §2.5): connected components
+//! of the graph whose edges join states closer than `eps` under the planner's weighted
+//! (x, y, yaw) distance. What separates "climbed the rock" from "slid off it".
+
+use super::index::{Target, distance};
+
+/// Cluster `points` (x, y, yaw); returns the clusters as lists of indices, each sorted, in
+/// order of their smallest index. Clusters smaller than `min_size` are dropped.
+pub fn single_linkage(points: &[(f64, f64, f64)], eps: f64, w_yaw: f64, min_size: usize) -> Vec<Vec<usize>> {
+    let n = points.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn find(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    for i in 0..n {
+        let t = Target { x: points[i].0, y: points[i].1, yaw: Some(points[i].2) };
+        for j in i + 1..n {
+            if distance(points[j], &t, w_yaw) < eps {
+                let (a, b) = (find(&mut parent, i), find(&mut parent, j));
+                if a != b {
+                    parent[a.max(b)] = a.min(b);
+                }
+            }
+        }
+    }
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut slot = vec![usize::MAX; n];
+    for i in 0..n {
+        let r = find(&mut parent, i);
+        if slot[r] == usize::MAX {
+            slot[r] = groups.len();
+            groups.push(Vec::new());
+        }
+        groups[slot[r]].push(i);
+    }
+    groups.retain(|g| g.len() >= min_size);
+    groups
+}
+
+/// Weighted mean of poses with a circular mean of the heading.
+pub fn mean_pose(points: &[(f64, f64, f64)], weights: &[f64]) -> (f64, f64, f64) {
+    let (mut x, mut y, mut s, mut c, mut w) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (p, &wt) in points.iter().zip(weights) {
+        x += wt * p.0;
+        y += wt * p.1;
+        s += wt * p.2.sin();
+        c += wt * p.2.cos();
+        w += wt;
+    }
+    if w <= 0.0 {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    (x / w, y / w, s.atan2(c))
+}
+
+/// Weighted covariance of (x, y, yaw) about `mean` (heading deviations wrapped).
+pub fn covariance(points: &[(f64, f64, f64)], weights: &[f64], mean: (f64, f64, f64)) -> [[f64; 3]; 3] {
+    let mut m = [[0.0; 3]; 3];
+    let w: f64 = weights.iter().sum();
+    if w <= 0.0 {
+        return m;
+    }
+    for (p, &wt) in points.iter().zip(weights) {
+        let d = [p.0 - mean.0, p.1 - mean.1, crate::geom::wrap_angle(p.2 - mean.2)];
+        for (i, row) in m.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v += wt * d[i] * d[j];
+            }
+        }
+    }
+    for row in m.iter_mut() {
+        for v in row.iter_mut() {
+            *v /= w;
+        }
+    }
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    fn blob(rng: &mut impl rand::Rng, c: (f64, f64), n: usize) -> Vec<(f64, f64, f64)> {
+        (0..n).map(|_| (c.0 + rng.random_range(-0.1..0.1), c.1 + rng.random_range(-0.1..0.1), rng.random_range(-0.05..0.05))).collect()
+    }
+
+    #[test]
+    fn two_separated_blobs_make_two_clusters() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+        let mut pts = blob(&mut rng, (0.0, 0.0), 16);
+        pts.extend(blob(&mut rng, (2.0, 0.5), 16));
+        let c = single_linkage(&pts, 0.285, 0.5, 2);
+        assert_eq!(c.len(), 2);
+        assert_eq!(c[0], (0..16).collect::<Vec<_>>());
+        assert_eq!(c[1], (16..32).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn one_blob_makes_one_cluster_and_stragglers_drop() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(2);
+        let mut pts = blob(&mut rng, (1.0, 1.0), 31);
+        pts.push((5.0, 5.0, 0.0));
+        let c = single_linkage(&pts, 0.285, 0.5, 2);
+        assert_eq!(c.len(), 1);
+        assert_eq!(c[0].len(), 31);
+        // Heading alone separates states too.
+        let turned = vec![(0.0, 0.0, 0.0), (0.0, 0.0, 0.02), (0.0, 0.0, 2.0), (0.0, 0.0, 2.01)];
+        assert_eq!(single_linkage(&turned, 0.285, 0.5, 1).len(), 2);
+    }
+
+    #[test]
+    fn circular_mean_and_covariance() {
+        let pts = [(0.0, 0.0, 3.1), (2.0, 0.0, -3.1)];
+        let m = mean_pose(&pts, &[1.0, 1.0]);
+        assert!((m.0 - 1.0).abs() < 1e-12 && (m.2.abs() - std::f64::consts::PI).abs() < 1e-9);
+        let c = covariance(&pts, &[1.0, 1.0], m);
+        assert!((c[0][0] - 1.0).abs() < 1e-12 && c[1][1].abs() < 1e-12);
+        assert!(c[2][2] < 0.01, "wrapped heading spread {}", c[2][2]);
+    }
+}

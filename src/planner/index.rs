@@ -1,0 +1,142 @@
+//! Nearest-node lookup over node means with the weighted heading term of ALGORITHM.md §2:
+//! `d = |mean_xy - t_xy| + w_yaw * |wrap(mean_yaw - t_yaw)|`.
+//!
+//! The k-d tree (kiddo) indexes (x, y) only. Since `d >= |dxy|`, the nearest node under `d`
+//! lies within `d(c)` of the target in the plane for any candidate `c`: a radius query around
+//! the planar nearest neighbour, re-ranked by the exact `d`, is exact.
+
+use crate::geom::wrap_angle;
+use kiddo::{MutableKdTree, SquaredEuclidean};
+use std::num::NonZero;
+
+/// A target for nearest-node lookup: position, and heading when it matters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Target {
+    pub x: f64,
+    pub y: f64,
+    pub yaw: Option<f64>,
+}
+
+/// The distance of ALGORITHM.md §2 between a node mean and a target.
+#[inline]
+pub fn distance(mean: (f64, f64, f64), t: &Target, w_yaw: f64) -> f64 {
+    let dxy = ((mean.0 - t.x).powi(2) + (mean.1 - t.y).powi(2)).sqrt();
+    match t.yaw {
+        Some(yaw) if w_yaw > 0.0 => dxy + w_yaw * wrap_angle(mean.2 - yaw).abs(),
+        _ => dxy,
+    }
+}
+
+/// Node means indexed for nearest queries; items are node ids (insertion order).
+pub struct NodeIndex {
+    tree: MutableKdTree<f64, 2>,
+    means: Vec<(f64, f64, f64)>,
+    w_yaw: f64,
+}
+
+impl NodeIndex {
+    pub fn new(w_yaw: f64) -> NodeIndex {
+        NodeIndex { tree: MutableKdTree::default(), means: Vec::new(), w_yaw }
+    }
+
+    pub fn len(&self) -> usize {
+        self.means.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.means.is_empty()
+    }
+
+    /// Add a node mean; returns its id.
+    pub fn add(&mut self, mean: (f64, f64, f64)) -> u32 {
+        let id = self.means.len() as u32;
+        self.tree.add(&[mean.0, mean.1], id).expect("k-d tree insert");
+        self.means.push(mean);
+        id
+    }
+
+    pub fn mean(&self, id: u32) -> (f64, f64, f64) {
+        self.means[id as usize]
+    }
+
+    fn exact(&self, id: u32, t: &Target) -> f64 {
+        distance(self.means[id as usize], t, self.w_yaw)
+    }
+
+    /// The node nearest to `t` under the weighted distance (ties: lower id).
+    pub fn nearest(&self, t: &Target) -> Option<(u32, f64)> {
+        self.k_nearest(t, 1).into_iter().next()
+    }
+
+    /// The `k` nearest nodes to `t` under the weighted distance, nearest first (ties: lower id).
+    pub fn k_nearest(&self, t: &Target, k: usize) -> Vec<(u32, f64)> {
+        if self.means.is_empty() || k == 0 {
+            return Vec::new();
+        }
+        let p = [t.x, t.y];
+        let k = k.min(self.means.len());
+        let planar = self.tree.query(&p).nearest_n::<SquaredEuclidean<f64>>(NonZero::new(k).expect("k > 0")).execute();
+        // The k-th best weighted distance among the planar k nearest bounds the answer.
+        let bound = planar.iter().map(|r| self.exact(r.item, t)).fold(0.0, f64::max);
+        let mut cands: Vec<(u32, f64)> = if t.yaw.is_some() && self.w_yaw > 0.0 {
+            self.tree
+                .query(&p)
+                .within::<SquaredEuclidean<f64>>(bound * bound * (1.0 + 1e-12) + 1e-18)
+                .unsorted()
+                .execute()
+                .into_iter()
+                .map(|r| (r.item, self.exact(r.item, t)))
+                .collect()
+        } else {
+            planar.into_iter().map(|r| (r.item, self.exact(r.item, t))).collect()
+        };
+        cands.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        cands.truncate(k);
+        cands
+    }
+
+    /// Reference answer by linear scan (tests and small trees).
+    pub fn linear_k_nearest(&self, t: &Target, k: usize) -> Vec<(u32, f64)> {
+        let mut all: Vec<(u32, f64)> = (0..self.means.len() as u32).map(|i| (i, self.exact(i, t))).collect();
+        all.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        all.truncate(k);
+        all
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn matches_a_linear_scan_on_10k_random_nodes() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        let mut idx = NodeIndex::new(0.5);
+        for _ in 0..10_000 {
+            idx.add((rng.random_range(0.0..50.0), rng.random_range(0.0..50.0), rng.random_range(-3.14..3.14)));
+        }
+        for q in 0..500 {
+            let yaw = if q % 2 == 0 { Some(rng.random_range(-3.14..3.14)) } else { None };
+            let t = Target { x: rng.random_range(-5.0..55.0), y: rng.random_range(-5.0..55.0), yaw };
+            let k = 1 + q % 7;
+            let fast = idx.k_nearest(&t, k);
+            let slow = idx.linear_k_nearest(&t, k);
+            assert_eq!(fast.len(), slow.len());
+            for (a, b) in fast.iter().zip(&slow) {
+                assert!((a.1 - b.1).abs() < 1e-12, "query {q}: {fast:?} vs {slow:?}");
+            }
+            assert_eq!(fast[0].0, slow[0].0, "query {q}");
+        }
+    }
+
+    #[test]
+    fn heading_term_changes_the_answer() {
+        let mut idx = NodeIndex::new(0.5);
+        idx.add((0.0, 0.0, 0.0));
+        idx.add((0.3, 0.0, 3.0));
+        let t = Target { x: 0.3, y: 0.0, yaw: Some(0.0) };
+        assert_eq!(idx.nearest(&t).unwrap().0, 0);
+        assert_eq!(idx.nearest(&Target { yaw: None, ..t }).unwrap().0, 1);
+    }
+}

@@ -1,0 +1,86 @@
+//! Steering (ALGORITHM.md §2.3) and the probability bias (§4), as pure functions.
+
+use super::index::Target;
+
+/// A drive action: speed, curvature and a whole number of simulator steps.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Action {
+    pub v: f64,
+    pub curvature: f64,
+    pub steps: u64,
+}
+
+/// The constant-curvature arc tangent to the heading at `from` through `to`:
+/// `kappa = 2 y_l / (x_l^2 + y_l^2)` in `from`'s frame, clipped to `max_curvature`; arc length
+/// up to `extend_length` or to the target. Returns (curvature, arc length).
+pub fn arc_to(from: (f64, f64, f64), to: &Target, max_curvature: f64, extend_length: f64) -> (f64, f64) {
+    let (dx, dy) = (to.x - from.0, to.y - from.1);
+    let (s, c) = from.2.sin_cos();
+    let (xl, yl) = (c * dx + s * dy, -s * dx + c * dy);
+    let d2 = xl * xl + yl * yl;
+    if d2 < 1e-18 {
+        return (0.0, 0.0);
+    }
+    let k_exact = 2.0 * yl / d2;
+    let k = k_exact.clamp(-max_curvature, max_curvature);
+    // Arc length to the target along the exact arc (swept angle 2 * atan2(|y|, x) over |k|).
+    let to_target = if k_exact.abs() < 1e-9 {
+        xl.max(0.0)
+    } else {
+        2.0 * yl.abs().atan2(xl) / k_exact.abs()
+    };
+    let len = if (k - k_exact).abs() > 1e-12 { extend_length } else { to_target.min(extend_length) };
+    (k, len)
+}
+
+/// Node cost `C = -ln P_reach + lambda * trace(Sigma_xy)`.
+pub fn cost(ln_p: f64, cov: &[[f64; 3]; 3], lambda: f64) -> f64 {
+    -ln_p + lambda * (cov[0][0] + cov[1][1])
+}
+
+/// Urmson quality `q = 1 - (C - C_opt) / (C_max - C_opt)` with `C_opt = 0` (the root); 1 while
+/// every node costs nothing.
+pub fn quality(c: f64, c_max: f64) -> f64 {
+    if c_max <= 0.0 { 1.0 } else { (1.0 - c / c_max).clamp(0.0, 1.0) }
+}
+
+/// Accept a node for extension when the draw `r ~ U(0, 1)` falls below `max(q, q_floor)`.
+pub fn accept(q: f64, q_floor: f64, r: f64) -> bool {
+    r < q.max(q_floor)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arcs() {
+        // Straight ahead.
+        let (k, l) = arc_to((0.0, 0.0, 0.0), &Target { x: 0.6, y: 0.0, yaw: None }, 0.2, 1.0);
+        assert_eq!((k, l), (0.0, 0.6));
+        // A point on the unit-radius... left circle of radius 10 (k = 0.1): (10 sin a, 10 (1 - cos a)).
+        let a: f64 = 0.05;
+        let t = Target { x: 10.0 * a.sin(), y: 10.0 * (1.0 - a.cos()), yaw: None };
+        let (k, l) = arc_to((0.0, 0.0, 0.0), &t, 0.2, 5.0);
+        assert!((k - 0.1).abs() < 1e-9 && (l - 0.5).abs() < 1e-9, "{k} {l}");
+        // Clipped to the vehicle's limit, full extension length.
+        let (k, l) = arc_to((1.0, 1.0, 1.0), &Target { x: 0.0, y: 5.0, yaw: None }, 0.2, 1.0);
+        assert_eq!((k, l), (0.2, 1.0));
+        // Mirror.
+        let (k2, _) = arc_to((0.0, 0.0, 0.0), &Target { x: 1.0, y: -0.3, yaw: None }, 0.2, 1.0);
+        let (k3, _) = arc_to((0.0, 0.0, 0.0), &Target { x: 1.0, y: 0.3, yaw: None }, 0.2, 1.0);
+        assert_eq!(k2, -k3);
+    }
+
+    #[test]
+    fn bias() {
+        assert_eq!(quality(0.0, 0.0), 1.0);
+        assert_eq!(quality(1.0, 2.0), 0.5);
+        assert_eq!(quality(2.0, 2.0), 0.0);
+        assert!(accept(0.0, 0.1, 0.05));
+        assert!(!accept(0.0, 0.1, 0.2));
+        assert!(accept(0.5, 0.1, 0.4));
+        let cov = [[0.1, 0.0, 0.0], [0.0, 0.2, 0.0], [0.0, 0.0, 9.0]];
+        assert!((cost((0.5f64).ln(), &cov, 2.0) - (0.5f64.ln().abs() + 0.6)).abs() < 1e-12);
+    }
+}
