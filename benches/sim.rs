@@ -32,7 +32,9 @@ fn setup(name: &str) -> (Arc<SimModel>, Vec<BodyState>, Vec<f64>) {
     for k in 0..400 {
         let (x, y) = (2.0 + (k % 20) as f64 * 0.8, 2.0 + (k / 20) as f64 * 0.8);
         let starts = vec![BodyState::at_rest(&model, x, y, 0.0); BODIES];
-        let end = BatchRunner::new(model.clone()).run(&starts, &frictions, command(), STEPS, None).states;
+        let end = BatchRunner::new(model.clone())
+            .run(&starts, &frictions, command(), STEPS, None)
+            .states;
         if end
             .iter()
             .all(|s| s.health.failure.is_none() && s.health.steps == STEPS)

@@ -124,14 +124,28 @@ fn simulate_prints_bodies_and_writes_the_trajectory_csv() {
     let csv = tmp.path().join("traj.csv");
     let args = |threads: &str, out: &str| {
         prrt(&[
-            "simulate", "scenarios/terrains/hills_asc.ron", "--action", "1.0,0.1,1.5", "--action", "0.5,-0.2,0.5",
-            "--particles", "6", "--threads", threads, "--csv", out,
+            "simulate",
+            "scenarios/terrains/hills_asc.ron",
+            "--action",
+            "1.0,0.1,1.5",
+            "--action",
+            "0.5,-0.2,0.5",
+            "--particles",
+            "6",
+            "--threads",
+            threads,
+            "--csv",
+            out,
         ])
     };
     let (code, out, err) = args("1", csv.to_str().unwrap());
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("6 bodies, 2.000 s (400 steps of 5 ms)"), "{out}");
-    assert_eq!(out.lines().filter(|l| l.split_whitespace().count() == 10).count(), 1 + 6, "{out}");
+    assert_eq!(
+        out.lines().filter(|l| l.split_whitespace().count() == 10).count(),
+        1 + 6,
+        "{out}"
+    );
     let text = std::fs::read_to_string(&csv).unwrap();
     let header = text.lines().next().unwrap();
     assert_eq!(header, "t,body,x,y,z,yaw,pitch,roll");

@@ -297,7 +297,11 @@ fn same_seed_same_trajectories_whatever_the_threads() {
     assert_eq!(one, run(1));
     assert_eq!(one, run(2));
     // Different frictions really give different outcomes.
-    assert!(one.states.iter().any(|s| (s.rigid.p - one.states[0].rigid.p).length() > 1e-3));
+    assert!(
+        one.states
+            .iter()
+            .any(|s| (s.rigid.p - one.states[0].rigid.p).length() > 1e-3)
+    );
     assert_eq!(one.paths.len(), 16);
     assert_eq!(one.paths[0].len(), 40);
 }

@@ -2,6 +2,7 @@
 //! and maps outcomes to exit codes: 0 success, 1 a run that did not succeed, 2 bad input.
 
 mod check;
+mod plan;
 mod simulate;
 mod terrain;
 
@@ -26,10 +27,31 @@ pub enum Command {
         /// Scenario or vehicle RON file (default: the embedded default scenario).
         file: Option<PathBuf>,
     },
-    /// Plan on a scenario (until the planner lands: check it).
+    /// Plan a path with pRRT (or RRT) and write it.
     Plan {
         /// Scenario RON file (default: the embedded default scenario).
         scenario: Option<PathBuf>,
+        /// Planner: prrt or rrt (default: the scenario's).
+        #[arg(long = "planner", value_enum)]
+        algorithm: Option<AlgorithmArg>,
+        /// Seed (default: the scenario's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Monte Carlo batch size N (pRRT).
+        #[arg(long)]
+        particles: Option<usize>,
+        /// Write the plan (RON) here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores); the plan does not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Add wall-clock timings to the plan file (which then differs run to run).
+        #[arg(long)]
+        timing: bool,
+        /// Add a time budget, s (the plan then depends on machine speed).
+        #[arg(long)]
+        seconds: Option<f64>,
     },
     /// Drive the scenario's vehicle with fixed actions on the internal simulator.
     Simulate {
@@ -58,6 +80,21 @@ pub enum Command {
     },
 }
 
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum AlgorithmArg {
+    Prrt,
+    Rrt,
+}
+
+impl From<AlgorithmArg> for crate::scenario::Algorithm {
+    fn from(a: AlgorithmArg) -> Self {
+        match a {
+            AlgorithmArg::Prrt => crate::scenario::Algorithm::Prrt,
+            AlgorithmArg::Rrt => crate::scenario::Algorithm::Rrt,
+        }
+    }
+}
+
 /// Exit code for input the user must fix.
 pub const EXIT_BAD_INPUT: i32 = 2;
 
@@ -77,7 +114,25 @@ pub fn main() -> i32 {
 pub fn run(cli: Cli) -> i32 {
     match cli.command {
         Command::Check { file } => check::run(file),
-        Command::Plan { scenario } => check::run(scenario),
+        Command::Plan {
+            scenario,
+            algorithm,
+            seed,
+            particles,
+            out,
+            threads,
+            timing,
+            seconds,
+        } => plan::run(plan::Args {
+            scenario,
+            algorithm: algorithm.map(Into::into),
+            seed,
+            particles,
+            out,
+            threads,
+            timing,
+            seconds,
+        }),
         Command::Terrain { command } => terrain::run(command),
         Command::Simulate {
             scenario,

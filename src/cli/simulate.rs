@@ -45,7 +45,14 @@ pub fn run(a: Args) -> i32 {
         Ok(l) => l,
         Err(d) => return super::report(&d),
     };
-    let bad = |field: &str, msg: String| super::report(&Diagnostics::single(Path::new("<command line>"), None, Some(field), msg));
+    let bad = |field: &str, msg: String| {
+        super::report(&Diagnostics::single(
+            Path::new("<command line>"),
+            None,
+            Some(field),
+            msg,
+        ))
+    };
     if a.actions.is_empty() {
         return bad("--action", "give at least one --action v,curvature,seconds".into());
     }
@@ -69,7 +76,10 @@ pub fn run(a: Args) -> i32 {
     let model = Arc::new(SimModel::from_loaded(&loaded));
     let start = BodyState::at_rest(&model, sc.start.x, sc.start.y, sc.start.yaw);
     let mut states = vec![start; frictions.len()];
-    let pool = match rayon::ThreadPoolBuilder::new().num_threads(a.threads.unwrap_or(0)).build() {
+    let pool = match rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()
+    {
         Ok(p) => p,
         Err(e) => return bad("--threads", e.to_string()),
     };
@@ -80,7 +90,10 @@ pub fn run(a: Args) -> i32 {
     let mut tracks: Vec<Vec<[f64; 6]>> = vec![Vec::new(); frictions.len()];
     for act in &a.actions {
         let n = model.steps_for(act.seconds);
-        let cmd = DriveCommand { v: act.v, curvature: act.curvature };
+        let cmd = DriveCommand {
+            v: act.v,
+            curvature: act.curvature,
+        };
         let out = pool.install(|| runner.run(&states, &frictions, cmd, n, record));
         for (track, path) in tracks.iter_mut().zip(&out.paths) {
             track.extend_from_slice(path);
@@ -88,14 +101,28 @@ pub fn run(a: Args) -> i32 {
         states = out.states;
         steps += n;
     }
-    print!("{}", report(&loaded.vehicle.name, &path, &states, &frictions, steps, model.config.step));
+    print!(
+        "{}",
+        report(
+            &loaded.vehicle.name,
+            &path,
+            &states,
+            &frictions,
+            steps,
+            model.config.step
+        )
+    );
     if let Some(csv) = &a.csv {
         let mut text = String::from("t,body,x,y,z,yaw,pitch,roll\n");
         for k in 0..steps as usize {
             for (i, track) in tracks.iter().enumerate() {
                 if let Some(p) = track.get(k) {
                     let t = (k + 1) as f64 * model.config.step;
-                    let _ = writeln!(text, "{t:.3},{i},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}", p[0], p[1], p[2], p[3], p[4], p[5]);
+                    let _ = writeln!(
+                        text,
+                        "{t:.3},{i},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
+                        p[0], p[1], p[2], p[3], p[4], p[5]
+                    );
                 }
             }
         }

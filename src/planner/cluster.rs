@@ -17,9 +17,13 @@ pub fn single_linkage(points: &[(f64, f64, f64)], eps: f64, w_yaw: f64, min_size
         i
     }
     for i in 0..n {
-        let t = Target { x: points[i].0, y: points[i].1, yaw: Some(points[i].2) };
-        for j in i + 1..n {
-            if distance(points[j], &t, w_yaw) < eps {
+        let t = Target {
+            x: points[i].0,
+            y: points[i].1,
+            yaw: Some(points[i].2),
+        };
+        for (j, pj) in points.iter().enumerate().skip(i + 1) {
+            if distance(*pj, &t, w_yaw) < eps {
                 let (a, b) = (find(&mut parent, i), find(&mut parent, j));
                 if a != b {
                     parent[a.max(b)] = a.min(b);
@@ -86,7 +90,15 @@ mod tests {
     use rand::{RngExt, SeedableRng};
 
     fn blob(rng: &mut impl rand::Rng, c: (f64, f64), n: usize) -> Vec<(f64, f64, f64)> {
-        (0..n).map(|_| (c.0 + rng.random_range(-0.1..0.1), c.1 + rng.random_range(-0.1..0.1), rng.random_range(-0.05..0.05))).collect()
+        (0..n)
+            .map(|_| {
+                (
+                    c.0 + rng.random_range(-0.1..0.1),
+                    c.1 + rng.random_range(-0.1..0.1),
+                    rng.random_range(-0.05..0.05),
+                )
+            })
+            .collect()
     }
 
     #[test]

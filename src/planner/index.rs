@@ -30,13 +30,21 @@ pub fn distance(mean: (f64, f64, f64), t: &Target, w_yaw: f64) -> f64 {
 /// Node means indexed for nearest queries; items are node ids (insertion order).
 pub struct NodeIndex {
     tree: MutableKdTree<f64, 2>,
+    /// Nodes the k-d tree cannot take (more than a bucket of equal coordinates), scanned
+    /// linearly; stays tiny in practice.
+    overflow: Vec<u32>,
     means: Vec<(f64, f64, f64)>,
     w_yaw: f64,
 }
 
 impl NodeIndex {
     pub fn new(w_yaw: f64) -> NodeIndex {
-        NodeIndex { tree: MutableKdTree::default(), means: Vec::new(), w_yaw }
+        NodeIndex {
+            tree: MutableKdTree::default(),
+            overflow: Vec::new(),
+            means: Vec::new(),
+            w_yaw,
+        }
     }
 
     pub fn len(&self) -> usize {
@@ -50,7 +58,9 @@ impl NodeIndex {
     /// Add a node mean; returns its id.
     pub fn add(&mut self, mean: (f64, f64, f64)) -> u32 {
         let id = self.means.len() as u32;
-        self.tree.add(&[mean.0, mean.1], id).expect("k-d tree insert");
+        if self.tree.add(&[mean.0, mean.1], id).is_err() {
+            self.overflow.push(id);
+        }
         self.means.push(mean);
         id
     }
@@ -75,9 +85,23 @@ impl NodeIndex {
         }
         let p = [t.x, t.y];
         let k = k.min(self.means.len());
-        let planar = self.tree.query(&p).nearest_n::<SquaredEuclidean<f64>>(NonZero::new(k).expect("k > 0")).execute();
+        let mut planar: Vec<u32> = if self.tree.size() > 0 {
+            let kt = NonZero::new(k.min(self.tree.size())).expect("k > 0");
+            self.tree
+                .query(&p)
+                .nearest_n::<SquaredEuclidean<f64>>(kt)
+                .execute()
+                .into_iter()
+                .map(|r| r.item)
+                .collect()
+        } else {
+            Vec::new()
+        };
+        planar.extend_from_slice(&self.overflow);
         // The k-th best weighted distance among the planar k nearest bounds the answer.
-        let bound = planar.iter().map(|r| self.exact(r.item, t)).fold(0.0, f64::max);
+        let mut by_exact: Vec<f64> = planar.iter().map(|&i| self.exact(i, t)).collect();
+        by_exact.sort_by(f64::total_cmp);
+        let bound = by_exact[k - 1];
         let mut cands: Vec<(u32, f64)> = if t.yaw.is_some() && self.w_yaw > 0.0 {
             self.tree
                 .query(&p)
@@ -85,10 +109,12 @@ impl NodeIndex {
                 .unsorted()
                 .execute()
                 .into_iter()
-                .map(|r| (r.item, self.exact(r.item, t)))
+                .map(|r| r.item)
+                .chain(self.overflow.iter().copied())
+                .map(|i| (i, self.exact(i, t)))
                 .collect()
         } else {
-            planar.into_iter().map(|r| (r.item, self.exact(r.item, t))).collect()
+            planar.into_iter().map(|i| (i, self.exact(i, t))).collect()
         };
         cands.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
         cands.truncate(k);
@@ -114,11 +140,23 @@ mod tests {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
         let mut idx = NodeIndex::new(0.5);
         for _ in 0..10_000 {
-            idx.add((rng.random_range(0.0..50.0), rng.random_range(0.0..50.0), rng.random_range(-3.14..3.14)));
+            idx.add((
+                rng.random_range(0.0..50.0),
+                rng.random_range(0.0..50.0),
+                rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+            ));
         }
         for q in 0..500 {
-            let yaw = if q % 2 == 0 { Some(rng.random_range(-3.14..3.14)) } else { None };
-            let t = Target { x: rng.random_range(-5.0..55.0), y: rng.random_range(-5.0..55.0), yaw };
+            let yaw = if q % 2 == 0 {
+                Some(rng.random_range(-std::f64::consts::PI..std::f64::consts::PI))
+            } else {
+                None
+            };
+            let t = Target {
+                x: rng.random_range(-5.0..55.0),
+                y: rng.random_range(-5.0..55.0),
+                yaw,
+            };
             let k = 1 + q % 7;
             let fast = idx.k_nearest(&t, k);
             let slow = idx.linear_k_nearest(&t, k);
@@ -131,11 +169,37 @@ mod tests {
     }
 
     #[test]
+    fn many_equal_points_still_index() {
+        let mut idx = NodeIndex::new(0.5);
+        for i in 0..200 {
+            idx.add((1.0, 1.0, i as f64 * 0.01));
+        }
+        idx.add((5.0, 5.0, 0.0));
+        let t = Target {
+            x: 4.0,
+            y: 4.0,
+            yaw: Some(0.0),
+        };
+        assert_eq!(idx.nearest(&t).unwrap().0, 200);
+        assert_eq!(idx.k_nearest(&t, 3), idx.linear_k_nearest(&t, 3));
+        let t = Target {
+            x: 1.0,
+            y: 1.0,
+            yaw: Some(1.0),
+        };
+        assert_eq!(idx.nearest(&t).unwrap().0, 100);
+    }
+
+    #[test]
     fn heading_term_changes_the_answer() {
         let mut idx = NodeIndex::new(0.5);
         idx.add((0.0, 0.0, 0.0));
         idx.add((0.3, 0.0, 3.0));
-        let t = Target { x: 0.3, y: 0.0, yaw: Some(0.0) };
+        let t = Target {
+            x: 0.3,
+            y: 0.0,
+            yaw: Some(0.0),
+        };
         assert_eq!(idx.nearest(&t).unwrap().0, 0);
         assert_eq!(idx.nearest(&Target { yaw: None, ..t }).unwrap().0, 1);
     }

@@ -29,7 +29,11 @@ pub fn arc_to(from: (f64, f64, f64), to: &Target, max_curvature: f64, extend_len
     } else {
         2.0 * yl.abs().atan2(xl) / k_exact.abs()
     };
-    let len = if (k - k_exact).abs() > 1e-12 { extend_length } else { to_target.min(extend_length) };
+    let len = if (k - k_exact).abs() > 1e-12 {
+        extend_length
+    } else {
+        to_target.min(extend_length)
+    };
     (k, len)
 }
 
@@ -41,7 +45,11 @@ pub fn cost(ln_p: f64, cov: &[[f64; 3]; 3], lambda: f64) -> f64 {
 /// Urmson quality `q = 1 - (C - C_opt) / (C_max - C_opt)` with `C_opt = 0` (the root); 1 while
 /// every node costs nothing.
 pub fn quality(c: f64, c_max: f64) -> f64 {
-    if c_max <= 0.0 { 1.0 } else { (1.0 - c / c_max).clamp(0.0, 1.0) }
+    if c_max <= 0.0 {
+        1.0
+    } else {
+        (1.0 - c / c_max).clamp(0.0, 1.0)
+    }
 }
 
 /// Accept a node for extension when the draw `r ~ U(0, 1)` falls below `max(q, q_floor)`.
@@ -56,19 +64,59 @@ mod tests {
     #[test]
     fn arcs() {
         // Straight ahead.
-        let (k, l) = arc_to((0.0, 0.0, 0.0), &Target { x: 0.6, y: 0.0, yaw: None }, 0.2, 1.0);
+        let (k, l) = arc_to(
+            (0.0, 0.0, 0.0),
+            &Target {
+                x: 0.6,
+                y: 0.0,
+                yaw: None,
+            },
+            0.2,
+            1.0,
+        );
         assert_eq!((k, l), (0.0, 0.6));
         // A point on the unit-radius... left circle of radius 10 (k = 0.1): (10 sin a, 10 (1 - cos a)).
         let a: f64 = 0.05;
-        let t = Target { x: 10.0 * a.sin(), y: 10.0 * (1.0 - a.cos()), yaw: None };
+        let t = Target {
+            x: 10.0 * a.sin(),
+            y: 10.0 * (1.0 - a.cos()),
+            yaw: None,
+        };
         let (k, l) = arc_to((0.0, 0.0, 0.0), &t, 0.2, 5.0);
         assert!((k - 0.1).abs() < 1e-9 && (l - 0.5).abs() < 1e-9, "{k} {l}");
         // Clipped to the vehicle's limit, full extension length.
-        let (k, l) = arc_to((1.0, 1.0, 1.0), &Target { x: 0.0, y: 5.0, yaw: None }, 0.2, 1.0);
+        let (k, l) = arc_to(
+            (1.0, 1.0, 1.0),
+            &Target {
+                x: 0.0,
+                y: 5.0,
+                yaw: None,
+            },
+            0.2,
+            1.0,
+        );
         assert_eq!((k, l), (0.2, 1.0));
         // Mirror.
-        let (k2, _) = arc_to((0.0, 0.0, 0.0), &Target { x: 1.0, y: -0.3, yaw: None }, 0.2, 1.0);
-        let (k3, _) = arc_to((0.0, 0.0, 0.0), &Target { x: 1.0, y: 0.3, yaw: None }, 0.2, 1.0);
+        let (k2, _) = arc_to(
+            (0.0, 0.0, 0.0),
+            &Target {
+                x: 1.0,
+                y: -0.3,
+                yaw: None,
+            },
+            0.2,
+            1.0,
+        );
+        let (k3, _) = arc_to(
+            (0.0, 0.0, 0.0),
+            &Target {
+                x: 1.0,
+                y: 0.3,
+                yaw: None,
+            },
+            0.2,
+            1.0,
+        );
         assert_eq!(k2, -k3);
     }
 

@@ -38,6 +38,30 @@ pub enum Mode {
     Anytime,
 }
 
+/// The point robot of the OMPL comparison (`scenarios/bench/six_discs.ron`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct KinematicCar {
+    /// Integration step, s.
+    pub step: f64,
+    /// Speed range (uniform), m/s.
+    pub speed: (f64, f64),
+    /// Curvature range (uniform), 1/m.
+    pub curvature: (f64, f64),
+    /// Duration range in steps (uniform, inclusive).
+    pub steps: (u64, u64),
+}
+
+/// What the planner grows its tree with.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum PropagatorKind {
+    /// The internal simulator with the scenario's vehicle and terrain (arc steering).
+    Simulator,
+    /// A kinematic point robot with random controls; obstacles are the keep-out discs and the
+    /// bounds the terrain's extent. The vehicle is not used.
+    KinematicCar(KinematicCar),
+}
+
 /// Stop conditions; whichever is reached first ends planning.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -96,6 +120,9 @@ fn d_selection() -> Selection {
 fn d_mode() -> Mode {
     Mode::FirstSolution
 }
+fn d_propagator() -> PropagatorKind {
+    PropagatorKind::Simulator
+}
 
 /// The `planner` section (ALGORITHM.md §2-4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -140,6 +167,12 @@ pub struct PlannerConfig {
     pub mode: Mode,
     #[serde(default)]
     pub budget: Budget,
+    #[serde(default = "d_propagator")]
+    pub propagator: PropagatorKind,
+    /// Sample a uniform heading with every target (OMPL samples full SE(2) states); otherwise
+    /// targets carry a heading only when the goal has one.
+    #[serde(default)]
+    pub sample_heading: bool,
 }
 
 impl Default for PlannerConfig {

@@ -301,6 +301,35 @@ fn validate_planner(sc: &Scenario, c: &mut Checker) {
     if let Some(s) = seconds {
         c.positive("planner.budget.seconds", s);
     }
+    if let super::PropagatorKind::KinematicCar(k) = p.propagator {
+        c.positive("planner.propagator.step", k.step);
+        if !(k.speed.0 > 0.0 && k.speed.0 <= k.speed.1 && k.speed.1.is_finite()) {
+            c.error(
+                "planner.propagator.speed",
+                format!("expected (low, high) with 0 < low <= high, got {:?}", k.speed),
+            );
+        }
+        if !(k.curvature.0 <= k.curvature.1 && k.curvature.0.is_finite() && k.curvature.1.is_finite()) {
+            c.error(
+                "planner.propagator.curvature",
+                format!("expected (low, high) with low <= high, got {:?}", k.curvature),
+            );
+        }
+        if !(k.steps.0 >= 1 && k.steps.0 <= k.steps.1) {
+            c.error(
+                "planner.propagator.steps",
+                format!("expected (low, high) with 1 <= low <= high, got {:?}", k.steps),
+            );
+        }
+        if sc
+            .obstacles
+            .keep_out
+            .iter()
+            .any(|z| !matches!(z, crate::geom::Shape::Disc { .. }))
+        {
+            c.error("obstacles.keep_out", "the kinematic car knows disc obstacles only");
+        }
+    }
 }
 
 /// Checks that need the built map and the vehicle.

@@ -348,7 +348,10 @@ pub struct BatchRunner {
 
 impl BatchRunner {
     pub fn new(model: Arc<SimModel>) -> BatchRunner {
-        BatchRunner { model, worlds: Vec::new() }
+        BatchRunner {
+            model,
+            worlds: Vec::new(),
+        }
     }
 
     pub fn model(&self) -> &Arc<SimModel> {
@@ -371,7 +374,7 @@ impl BatchRunner {
         }
         let chunk = states.len().div_ceil(threads).max(1);
         let shards: Vec<(&[BodyState], &[f64])> = states.chunks(chunk).zip(frictions.chunks(chunk)).collect();
-        let results: Vec<(Vec<BodyState>, Vec<Vec<[f64; 6]>>)> = self.worlds[..shards.len()]
+        let results: Vec<BatchResult> = self.worlds[..shards.len()]
             .par_iter_mut()
             .zip(shards.par_iter())
             .map(|(world, &(s, f))| {
@@ -392,13 +395,13 @@ impl BatchRunner {
                         break;
                     }
                 }
-                (world.states(), paths)
+                BatchResult { states: world.states(), paths }
             })
             .collect();
         let mut out = BatchResult::default();
-        for (s, p) in results {
-            out.states.extend(s);
-            out.paths.extend(p);
+        for r in results {
+            out.states.extend(r.states);
+            out.paths.extend(r.paths);
         }
         out
     }

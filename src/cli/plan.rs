@@ -1,0 +1,131 @@
+//! `prrt plan`: grow a pRRT (or RRT) tree on a scenario and write the plan.
+
+use crate::diag::Diagnostics;
+use crate::planner::{self, Overrides, Stop};
+use crate::scenario::{Algorithm, load_scenario};
+use crate::terrain::io::write_atomic;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+pub struct Args {
+    pub scenario: Option<PathBuf>,
+    pub algorithm: Option<Algorithm>,
+    pub seed: Option<u64>,
+    pub particles: Option<usize>,
+    pub out: Option<PathBuf>,
+    pub threads: Option<usize>,
+    pub timing: bool,
+    pub seconds: Option<f64>,
+}
+
+pub fn run(a: Args) -> i32 {
+    let path = a.scenario.unwrap_or_else(crate::source::default_scenario);
+    let loaded = match load_scenario(&path) {
+        Ok(l) => l,
+        Err(d) => return super::report(&d),
+    };
+    let bad = |field: &str, msg: String| {
+        super::report(&Diagnostics::single(
+            Path::new("<command line>"),
+            None,
+            Some(field),
+            msg,
+        ))
+    };
+    if a.particles == Some(0) {
+        return bad("--particles", "expected at least 1".into());
+    }
+    if let Some(s) = a.seconds
+        && !(s.is_finite() && s > 0.0)
+    {
+        return bad("--seconds", format!("expected a time budget > 0 s, got {s}"));
+    }
+    let pool = match rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()
+    {
+        Ok(p) => p,
+        Err(e) => return bad("--threads", e.to_string()),
+    };
+    let o = Overrides {
+        algorithm: a.algorithm,
+        seed: a.seed,
+        particles: a.particles,
+        disable_goal: false,
+        budget_seconds: a.seconds,
+    };
+    let out = pool.install(|| planner::plan(&loaded, &o));
+    print!("{}", summary(&path, &out));
+    let Some(mut plan) = out.plan else {
+        let s = &out.stats;
+        eprintln!(
+            "no solution: the {} ran out after {} iterations and {} nodes; the closest node came within {:.3} m of the goal (P_reach {:.3})",
+            out.stop.label(),
+            s.iterations,
+            s.nodes,
+            s.closest_distance,
+            s.closest_p_reach
+        );
+        return 1;
+    };
+    if a.timing {
+        plan.timing = Some(out.timing.clone());
+    }
+    if let Some(file) = &a.out {
+        if let Err(e) = write_atomic(file, plan.to_ron().as_bytes()) {
+            return bad("--out", format!("cannot write {}: {e}", file.display()));
+        }
+        println!("plan written to {}", file.display());
+    }
+    0
+}
+
+fn summary(path: &Path, out: &planner::Outcome) -> String {
+    let mut s = String::new();
+    let st = &out.stats;
+    let t = &out.timing;
+    let _ = writeln!(s, "plan {}:", path.display());
+    match &out.plan {
+        Some(p) => {
+            let _ = writeln!(
+                s,
+                "  solved ({:?}, N = {}): P_succ {:.4}, path length {:.4} m, {} actions, {:.2} s to drive",
+                p.algorithm,
+                p.particles,
+                p.p_succ,
+                p.path_length,
+                p.actions.len(),
+                p.duration()
+            );
+            let e = p.end();
+            let _ = writeln!(
+                s,
+                "  planned end ({:.4}, {:.4}), goal ({}, {}) +- {}",
+                e.0, e.1, p.goal.0, p.goal.1, p.goal.2
+            );
+        }
+        None => {
+            let _ = writeln!(s, "  not solved ({})", out.stop.label());
+        }
+    }
+    let _ = writeln!(
+        s,
+        "  build time {:.4} s, {} iterations, {} nodes, {} particles simulated, {} simulator steps",
+        t.build_seconds, st.iterations, st.nodes, st.particles_simulated, st.simulator_steps
+    );
+    let _ = writeln!(
+        s,
+        "  {} rejected selections, {} cluster splits, {} dead extensions, {} pruned, {} failed particles",
+        st.rejected_selections, st.cluster_splits, st.dead_extensions, st.pruned, st.failed_particles
+    );
+    let stages: Vec<String> = t.stages.iter().map(|(n, v)| format!("{n} {:.4}", v)).collect();
+    let _ = writeln!(s, "  time per stage (s): {}", stages.join(", "));
+    if out.stop != Stop::Solved && out.plan.is_some() {
+        let _ = writeln!(
+            s,
+            "  (anytime: best goal node kept when the {} ran out)",
+            out.stop.label()
+        );
+    }
+    s
+}

@@ -1,0 +1,153 @@
+//! The kinematic car of the OMPL control-RRT comparison: a point robot with unicycle
+//! kinematics integrated exactly per step, random controls, disc obstacles, square bounds.
+//! Operation order follows `tests/data/README.md` so a reference OMPL path is reproduced bit
+//! for bit.
+
+use super::index::Target;
+use super::propagate::{Propagation, Propagator};
+use super::steer::Action;
+use crate::scenario::KinematicCar;
+use rand::RngExt;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// (x, y, yaw) of the point robot.
+pub type CarState = (f64, f64, f64);
+
+/// One exact unicycle step of `dt` seconds at speed `v` and curvature `k`.
+#[inline]
+pub fn step((x, y, yaw): CarState, v: f64, k: f64, dt: f64) -> CarState {
+    let ds = v * dt;
+    let dth = k * ds;
+    let (nx, ny) = if k.abs() > 1e-9 {
+        (
+            x + ((yaw + dth).sin() - yaw.sin()) / k,
+            y - ((yaw + dth).cos() - yaw.cos()) / k,
+        )
+    } else {
+        (x + ds * yaw.cos(), y + ds * yaw.sin())
+    };
+    (nx, ny, wrap_so2(yaw + dth))
+}
+
+/// `remainder(a, 2 pi)` mapped into [-pi, pi), as OMPL's SO(2) space does.
+pub fn wrap_so2(a: f64) -> f64 {
+    let pi = std::f64::consts::PI;
+    let mut v = libm::remainder(a, 2.0 * pi);
+    if v < -pi {
+        v += 2.0 * pi;
+    } else if v >= pi {
+        v -= 2.0 * pi;
+    }
+    v
+}
+
+/// The car with its world: bounds (min_x, min_y, max_x, max_y) and disc obstacles (cx, cy, r).
+pub struct Kinematic {
+    pub car: KinematicCar,
+    pub bounds: (f64, f64, f64, f64),
+    pub discs: Vec<(f64, f64, f64)>,
+}
+
+impl Kinematic {
+    /// Valid: inside the bounds and strictly outside every disc (a point at distance <= r is
+    /// in collision).
+    pub fn valid(&self, (x, y, _): CarState) -> bool {
+        let (x0, y0, x1, y1) = self.bounds;
+        if !(x >= x0 && x <= x1 && y >= y0 && y <= y1) {
+            return false;
+        }
+        self.discs
+            .iter()
+            .all(|&(cx, cy, r)| (x - cx).powi(2) + (y - cy).powi(2) > r * r)
+    }
+}
+
+impl Propagator for Kinematic {
+    type State = CarState;
+
+    fn root(&self, x: f64, y: f64, yaw: f64) -> CarState {
+        (x, y, yaw)
+    }
+
+    fn pose(&self, s: &CarState) -> (f64, f64, f64) {
+        *s
+    }
+
+    /// A random control (not steered): v, curvature and duration uniform in their ranges.
+    fn choose(&self, _from: (f64, f64, f64), _target: &Target, rng: &mut Xoshiro256PlusPlus) -> Option<Action> {
+        let c = &self.car;
+        let v = rng.random_range(c.speed.0..=c.speed.1);
+        let k = rng.random_range(c.curvature.0..=c.curvature.1);
+        let steps = rng.random_range(c.steps.0..=c.steps.1);
+        Some(Action { v, curvature: k, steps })
+    }
+
+    /// Integrate step by step, cutting the edge at the first invalid state; an edge with no
+    /// valid step fails.
+    fn propagate(&mut self, starts: &[CarState], _frictions: &[f64], action: &Action) -> Propagation<CarState> {
+        let (mut ends, mut failed, mut paths) = (Vec::new(), Vec::new(), Vec::new());
+        let mut applied = action.steps;
+        let mut sim_steps = 0;
+        for &s in starts {
+            let mut cur = s;
+            let mut path = Vec::with_capacity(action.steps as usize);
+            let mut valid = 0;
+            for _ in 0..action.steps {
+                let next = step(cur, action.v, action.curvature, self.car.step);
+                sim_steps += 1;
+                if !self.valid(next) {
+                    break;
+                }
+                cur = next;
+                path.push(cur);
+                valid += 1;
+            }
+            applied = applied.min(valid);
+            failed.push(valid == 0);
+            ends.push(cur);
+            paths.push(path);
+        }
+        Propagation {
+            ends,
+            failed,
+            paths,
+            action: Action {
+                steps: applied,
+                ..*action
+            },
+            sim_steps,
+        }
+    }
+
+    fn step_seconds(&self) -> f64 {
+        self.car.step
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wraps_like_ompl() {
+        let pi = std::f64::consts::PI;
+        assert_eq!(wrap_so2(pi), -pi);
+        assert_eq!(wrap_so2(0.5), 0.5);
+        assert!((wrap_so2(3.0 * pi + 0.1) - (-pi + 0.1)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn straight_and_turning_steps() {
+        let s = step((0.0, 0.0, 0.0), 1.0, 0.0, 0.1);
+        assert!((s.0 - 0.1).abs() < 1e-15 && s.1 == 0.0);
+        // A quarter turn on a circle of radius 1 ends at (1, 1) facing +y.
+        let mut s = (0.0, 0.0, 0.0);
+        let n = 1000;
+        for _ in 0..n {
+            s = step(s, std::f64::consts::FRAC_PI_2 / (n as f64 * 0.1), 1.0, 0.1);
+        }
+        assert!(
+            (s.0 - 1.0).abs() < 1e-9 && (s.1 - 1.0).abs() < 1e-9 && (s.2 - std::f64::consts::FRAC_PI_2).abs() < 1e-9
+        );
+    }
+}

@@ -1,0 +1,121 @@
+//! The seam between the planner and the world it plans in (after OMPL's control planners): a
+//! propagator picks an action from a node towards a target and simulates a batch of particle
+//! states under it. The dynamic propagator runs the internal simulator; the kinematic car is
+//! the point robot of the OMPL comparison (`scenarios/bench/six_discs.ron`).
+
+use super::index::Target;
+use super::steer::{Action, arc_to};
+use crate::control::DriveCommand;
+use crate::sim::{BatchRunner, BodyState, SimModel};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::sync::Arc;
+
+/// What one propagation produced.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Propagation<S> {
+    pub ends: Vec<S>,
+    /// Per particle: failed (tip-over, stuck, out of map, collision, invalid).
+    pub failed: Vec<bool>,
+    /// Per particle: (x, y, yaw) along the way, ending at the end state.
+    pub paths: Vec<Vec<(f64, f64, f64)>>,
+    /// The action actually applied (a kinematic edge may be cut short).
+    pub action: Action,
+    /// Simulator steps run, summed over particles.
+    pub sim_steps: u64,
+}
+
+/// A model the planner can grow a tree in.
+pub trait Propagator: Send + Sync + 'static {
+    type State: Copy + Send + Sync + std::fmt::Debug + PartialEq + 'static;
+
+    /// A state at rest at the given pose.
+    fn root(&self, x: f64, y: f64, yaw: f64) -> Self::State;
+    /// (x, y, yaw) of a state.
+    fn pose(&self, s: &Self::State) -> (f64, f64, f64);
+    /// The action to try from `from` towards `target`; `None` when there is nothing to do.
+    fn choose(&self, from: (f64, f64, f64), target: &Target, rng: &mut Xoshiro256PlusPlus) -> Option<Action>;
+    /// Simulate every start with its friction under `action`.
+    fn propagate(&mut self, starts: &[Self::State], frictions: &[f64], action: &Action) -> Propagation<Self::State>;
+    /// Seconds per action step.
+    fn step_seconds(&self) -> f64;
+}
+
+/// The internal simulator as a propagator: arc steering at a fixed speed.
+pub struct Dynamic {
+    runner: BatchRunner,
+    speed: f64,
+    extend_length: f64,
+    max_curvature: f64,
+    /// Record the mean path every this many steps.
+    record_every: u64,
+}
+
+impl Dynamic {
+    pub fn new(model: Arc<SimModel>, speed: f64, extend_length: f64) -> Dynamic {
+        let max_curvature = model.vehicle.limits.max_curvature;
+        Dynamic {
+            runner: BatchRunner::new(model),
+            speed,
+            extend_length,
+            max_curvature,
+            record_every: 5,
+        }
+    }
+}
+
+/// Shortest extension worth simulating, m.
+const MIN_EXTENSION: f64 = 0.05;
+
+impl Propagator for Dynamic {
+    type State = BodyState;
+
+    fn root(&self, x: f64, y: f64, yaw: f64) -> BodyState {
+        BodyState::at_rest(self.runner.model(), x, y, yaw)
+    }
+
+    fn pose(&self, s: &BodyState) -> (f64, f64, f64) {
+        let p = s.pose();
+        (p[0], p[1], p[3])
+    }
+
+    fn choose(&self, from: (f64, f64, f64), target: &Target, _rng: &mut Xoshiro256PlusPlus) -> Option<Action> {
+        let (k, len) = arc_to(from, target, self.max_curvature, self.extend_length);
+        if len < MIN_EXTENSION {
+            return None;
+        }
+        let dt = self.runner.model().config.step;
+        let steps = (len / (self.speed * dt)).round().max(1.0) as u64;
+        Some(Action {
+            v: self.speed,
+            curvature: k,
+            steps,
+        })
+    }
+
+    fn propagate(&mut self, starts: &[BodyState], frictions: &[f64], action: &Action) -> Propagation<BodyState> {
+        let cmd = DriveCommand {
+            v: action.v,
+            curvature: action.curvature,
+        };
+        let out = self
+            .runner
+            .run(starts, frictions, cmd, action.steps, Some(self.record_every));
+        let failed = out.states.iter().map(|s| s.health.failure.is_some()).collect();
+        let paths = out
+            .paths
+            .iter()
+            .map(|p| p.iter().map(|q| (q[0], q[1], q[3])).collect())
+            .collect();
+        Propagation {
+            sim_steps: action.steps * starts.len() as u64,
+            ends: out.states,
+            failed,
+            paths,
+            action: *action,
+        }
+    }
+
+    fn step_seconds(&self) -> f64 {
+        self.runner.model().config.step
+    }
+}
