@@ -210,6 +210,8 @@ pub struct Work<S: Send + Sync + 'static> {
     pub rng: Xoshiro256PlusPlus,
     pub target: Option<Target>,
     pub selected: Option<u32>,
+    /// Nodes that passed selection, in order (the first is tried first).
+    pub candidates: Vec<u32>,
     /// Nodes the bias turned down this iteration.
     pub rejected: Vec<u32>,
     pub action: Option<Action>,
@@ -225,6 +227,7 @@ impl<S: Send + Sync + 'static> Default for Work<S> {
             rng: Xoshiro256PlusPlus::seed_from_u64(0),
             target: None,
             selected: None,
+            candidates: Vec::new(),
             rejected: Vec::new(),
             action: None,
             frictions: Vec::new(),

@@ -46,6 +46,8 @@ pub struct Dynamic {
     speed: f64,
     extend_length: f64,
     max_curvature: f64,
+    /// Body centre ahead of the rear-axle reference point, m.
+    offset: f64,
     /// Record the mean path every this many steps.
     record_every: u64,
 }
@@ -53,13 +55,8 @@ pub struct Dynamic {
 impl Dynamic {
     pub fn new(model: Arc<SimModel>, speed: f64, extend_length: f64) -> Dynamic {
         let max_curvature = model.vehicle.limits.max_curvature;
-        Dynamic {
-            runner: BatchRunner::new(model),
-            speed,
-            extend_length,
-            max_curvature,
-            record_every: 5,
-        }
+        let offset = model.vehicle.geometry.h;
+        Dynamic { runner: BatchRunner::new(model), speed, extend_length, max_curvature, offset, record_every: 5 }
     }
 }
 
@@ -79,7 +76,7 @@ impl Propagator for Dynamic {
     }
 
     fn choose(&self, from: (f64, f64, f64), target: &Target, _rng: &mut Xoshiro256PlusPlus) -> Option<Action> {
-        let (k, len) = arc_to(from, target, self.max_curvature, self.extend_length);
+        let (k, len) = arc_to(from, target, self.max_curvature, self.extend_length, self.offset);
         if len < MIN_EXTENSION {
             return None;
         }

@@ -10,10 +10,17 @@ pub struct Action {
     pub steps: u64,
 }
 
-/// The constant-curvature arc tangent to the heading at `from` through `to`:
-/// `kappa = 2 y_l / (x_l^2 + y_l^2)` in `from`'s frame, clipped to `max_curvature`; arc length
-/// up to `extend_length` or to the target. Returns (curvature, arc length).
-pub fn arc_to(from: (f64, f64, f64), to: &Target, max_curvature: f64, extend_length: f64) -> (f64, f64) {
+/// The constant-curvature arc tangent to the heading at `from` through `to`, clipped to
+/// `max_curvature`; arc length up to `extend_length` or to the target. Returns (curvature, arc
+/// length of the reference point).
+///
+/// `offset` is how far the planned point (the body centre) sits ahead of the point the
+/// curvature command applies to (the rear-axle midpoint, on whose line the instantaneous
+/// centre of rotation lies, PAPER.md §2). The centre then moves on a circle about
+/// `(-offset, 1/kappa)` in the body frame, which passes through the target (x_l, y_l) for
+/// `kappa = 2 y_l / (x_l^2 + y_l^2 + 2 offset x_l)`: ALGORITHM.md's `2 y_l / (x_l^2 + y_l^2)`
+/// at `offset = 0`.
+pub fn arc_to(from: (f64, f64, f64), to: &Target, max_curvature: f64, extend_length: f64, offset: f64) -> (f64, f64) {
     let (dx, dy) = (to.x - from.0, to.y - from.1);
     let (s, c) = from.2.sin_cos();
     let (xl, yl) = (c * dx + s * dy, -s * dx + c * dy);
@@ -21,20 +28,24 @@ pub fn arc_to(from: (f64, f64, f64), to: &Target, max_curvature: f64, extend_len
     if d2 < 1e-18 {
         return (0.0, 0.0);
     }
-    let k_exact = 2.0 * yl / d2;
+    let denom = d2 + 2.0 * offset * xl;
+    let k_exact = if denom.abs() < 1e-12 { f64::INFINITY.copysign(yl) } else { 2.0 * yl / denom };
     let k = k_exact.clamp(-max_curvature, max_curvature);
-    // Arc length to the target along the exact arc (swept angle 2 * atan2(|y|, x) over |k|).
+    // Reference-point arc length to the target: swept angle about the centre of rotation
+    // times the reference point's radius 1/|k|.
     let to_target = if k_exact.abs() < 1e-9 {
         xl.max(0.0)
+    } else if k != k_exact {
+        f64::INFINITY
     } else {
-        2.0 * yl.abs().atan2(xl) / k_exact.abs()
+        let r = 1.0 / k_exact;
+        let (ax, ay) = (offset, -r);
+        let (bx, by) = (xl + offset, yl - r);
+        let swept = (ax * by - ay * bx).atan2(ax * bx + ay * by) * r.signum();
+        let swept = if swept < 0.0 { swept + std::f64::consts::TAU } else { swept };
+        swept * r.abs()
     };
-    let len = if (k - k_exact).abs() > 1e-12 {
-        extend_length
-    } else {
-        to_target.min(extend_length)
-    };
-    (k, len)
+    (k, to_target.min(extend_length))
 }
 
 /// Node cost `C = -ln P_reach + lambda * trace(Sigma_xy)`.
@@ -82,7 +93,13 @@ mod tests {
             y: 10.0 * (1.0 - a.cos()),
             yaw: None,
         };
-        let (k, l) = arc_to((0.0, 0.0, 0.0), &t, 0.2, 5.0);
+        let (k, l) = arc_to((0.0, 0.0, 0.0), &t, 0.2, 5.0, 0.0);
+        assert!((k - 0.1).abs() < 1e-9 && (l - 0.5).abs() < 1e-9, "{k} {l}");
+        // With the body centre h ahead of the rear axle: the centre of rotation is (-h, 10);
+        // the centre after the rear axle turns by a lies at (-h, 10) + R(a) (h, -10).
+        let h = 0.285;
+        let (x, y) = (-h + h * a.cos() + 10.0 * a.sin(), 10.0 + h * a.sin() - 10.0 * a.cos());
+        let (k, l) = arc_to((0.0, 0.0, 0.0), &Target { x, y, yaw: None }, 0.2, 5.0, h);
         assert!((k - 0.1).abs() < 1e-9 && (l - 0.5).abs() < 1e-9, "{k} {l}");
         // Clipped to the vehicle's limit, full extension length.
         let (k, l) = arc_to(

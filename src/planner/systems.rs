@@ -68,7 +68,12 @@ pub fn sample<P: Propagator>(
     timed(&mut times, 0, t0);
 }
 
+/// Nodes kept in order behind the selected one, tried when its action would repeat.
+const FALLBACKS: usize = 4;
+
 /// Nearest node, then the probability bias (Urmson quality with a floor; RRT has no bias).
+/// The selection is the first candidate that passes; the ones after it (each with its own draw)
+/// are fallbacks for the steer stage.
 pub fn select<P: Propagator>(
     params: Res<Params>,
     tree: Res<Tree>,
@@ -79,32 +84,41 @@ pub fn select<P: Propagator>(
     let t0 = Instant::now();
     let w = &mut *work;
     let Some(target) = w.target else { return };
-    let k = match params.selection {
-        Selection::Nearest => 1,
-        Selection::KNearest { k } => k,
+    w.candidates.clear();
+    let mut cands = match params.selection {
+        Selection::Nearest => tree.index.k_nearest(&target, 1 + FALLBACKS),
+        Selection::KNearest { k } => tree.index.k_nearest(&target, k.max(1 + FALLBACKS)),
     };
-    let mut cands = tree.index.k_nearest(&target, if params.is_rrt() { 1 } else { k });
     if params.is_rrt() {
-        w.selected = cands.first().map(|c| c.0);
+        w.candidates.extend(cands.iter().map(|c| c.0));
     } else {
-        // Best quality first (ties: nearer, then older).
         let q = |id: u32| quality(tree.costs[id as usize], tree.c_max);
-        cands.sort_by(|a, b| q(b.0).total_cmp(&q(a.0)).then(a.1.total_cmp(&b.1)).then(a.0.cmp(&b.0)));
-        for (id, _) in cands {
-            if accept(q(id), params.q_floor, w.rng.random::<f64>()) {
-                w.selected = Some(id);
-                break;
-            }
-            w.rejected.push(id);
+        if let Selection::KNearest { k } = params.selection {
+            // Best quality first (ties: nearer, then older) among the k nearest.
+            let head = k.min(cands.len());
+            cands[..head].sort_by(|a, b| q(b.0).total_cmp(&q(a.0)).then(a.1.total_cmp(&b.1)).then(a.0.cmp(&b.0)));
         }
-        if w.selected.is_none() {
+        for (i, (id, _)) in cands.into_iter().enumerate() {
+            if accept(q(id), params.q_floor, w.rng.random::<f64>()) {
+                w.candidates.push(id);
+            } else if w.candidates.is_empty() {
+                w.rejected.push(id);
+                // The Nearest variant draws a new target when the nearest node is turned down.
+                if params.selection == Selection::Nearest && i == 0 {
+                    break;
+                }
+            }
+        }
+        if w.candidates.is_empty() {
             stats.rejected_selections += 1;
         }
     }
+    w.selected = w.candidates.first().copied();
     timed(&mut times, 1, t0);
 }
 
-/// The action from the selected node towards the target.
+/// The action from the selected node towards the target; when that node already had this
+/// action (deterministic: it would only copy an existing child), the next candidate is tried.
 pub fn steer<P: Propagator>(
     prop: Res<Prop<P>>,
     mut tree: ResMut<Tree>,
@@ -114,15 +128,19 @@ pub fn steer<P: Propagator>(
 ) {
     let t0 = Instant::now();
     let w = &mut *work;
-    if let (Some(id), Some(target)) = (w.selected, w.target) {
-        w.action = prop.0.choose(tree.index.mean(id), &target, &mut w.rng);
-        if let Some(a) = w.action
-            && !tree.tried.insert((id, [a.v.to_bits(), a.curvature.to_bits(), a.steps]))
-        {
-            stats.repeated_actions += 1;
-            w.action = None;
+    w.selected = None;
+    let Some(target) = w.target else { return };
+    let cands = std::mem::take(&mut w.candidates);
+    for &id in &cands {
+        let Some(a) = prop.0.choose(tree.index.mean(id), &target, &mut w.rng) else { continue };
+        if tree.tried.insert((id, [a.v.to_bits(), a.curvature.to_bits(), a.steps])) {
+            w.selected = Some(id);
+            w.action = Some(a);
+            break;
         }
+        stats.repeated_actions += 1;
     }
+    w.candidates = cands;
     timed(&mut times, 2, t0);
 }
 

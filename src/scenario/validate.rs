@@ -191,6 +191,12 @@ pub fn validate_generated(g: &GeneratedTerrain, c: &mut Checker) {
                 c.in_range(&format!("{f}.height_ratio"), height_ratio, 0.0, 2.0);
             }
             Layer::VeryRough => {}
+            Layer::Mound { x, y, height, radius } => {
+                c.finite(&format!("{f}.x"), x);
+                c.finite(&format!("{f}.y"), y);
+                c.finite(&format!("{f}.height"), height);
+                c.positive(&format!("{f}.radius"), radius);
+            }
         }
     }
 }

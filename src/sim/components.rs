@@ -91,6 +91,8 @@ pub struct Health {
     pub window_origin: DVec2,
     pub window_start: f64,
     pub window_commanded: f64,
+    /// +1 driving forwards, -1 in reverse (the direction progress is measured in).
+    pub window_direction: f64,
     /// Steps simulated while alive.
     pub steps: u64,
 }
@@ -104,6 +106,7 @@ impl Health {
             window_origin: at,
             window_start: t,
             window_commanded: 0.0,
+            window_direction: 1.0,
             steps: 0,
         }
     }

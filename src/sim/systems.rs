@@ -217,6 +217,9 @@ pub fn detect_failures(
             continue;
         }
         let asked = cmd.0.v.abs().min(v.limits.max_velocity) * dt;
+        if cmd.0.v != 0.0 {
+            health.window_direction = cmd.0.v.signum();
+        }
         health.commanded += asked;
         health.window_commanded += asked;
         health.steps += 1;
@@ -256,8 +259,11 @@ fn check(m: &super::model::SimModel, frame: &Chassis, health: &mut Health, t: f6
     }
     let cfg = &m.config;
     if t - health.window_start >= cfg.stuck_window - 1e-9 {
-        let moved = (s.p.truncate() - health.window_origin).length();
-        let stuck = health.window_commanded > 1e-6 && moved < cfg.stuck_fraction * health.window_commanded;
+        // Progress counts along the heading in the commanded direction: sliding back is no
+        // progress.
+        let heading = frame.rotation.x_axis.truncate().normalize_or_zero();
+        let progress = (s.p.truncate() - health.window_origin).dot(heading) * health.window_direction;
+        let stuck = health.window_commanded > 1e-6 && progress < cfg.stuck_fraction * health.window_commanded;
         health.window_origin = DVec2::new(s.p.x, s.p.y);
         health.window_start = t;
         health.window_commanded = 0.0;

@@ -72,6 +72,8 @@ pub enum Layer {
     },
     /// The `very_rough` preset: rolling hills, fine roughness, craters and a dense rock field.
     VeryRough,
+    /// One Gaussian mound (or pit, with a negative height) at (x, y): height * exp(-r^2 / 2 radius^2).
+    Mound { x: f64, y: f64, height: f64, radius: f64 },
 }
 
 impl Layer {
@@ -113,6 +115,7 @@ impl Layer {
             Layer::Craters { .. } => "Craters",
             Layer::RockField { .. } => "RockField",
             Layer::VeryRough => "VeryRough",
+            Layer::Mound { .. } => "Mound",
         }
     }
 }
@@ -214,6 +217,9 @@ fn apply(map: &mut Heightmap, layer: &Layer, seed: u64) {
                 height_ratio,
             );
             stamp_rocks(map, &rocks);
+        }
+        Layer::Mound { x, y, height, radius } => {
+            add_field(map, |px, py| height * (-((px - x).powi(2) + (py - y).powi(2)) / (2.0 * radius * radius)).exp());
         }
         Layer::VeryRough => unreachable!("presets are expanded before apply"),
     }
