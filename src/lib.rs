@@ -4,6 +4,7 @@
 pub mod cli;
 pub mod control;
 pub mod diag;
+pub mod exec;
 pub mod geom;
 pub mod planner;
 pub mod prior;

@@ -116,7 +116,12 @@ fn summary(path: &Path, out: &planner::Outcome) -> String {
     let _ = writeln!(
         s,
         "  {} rejected selections, {} repeated actions, {} cluster splits, {} dead extensions, {} pruned, {} failed particles",
-        st.rejected_selections, st.repeated_actions, st.cluster_splits, st.dead_extensions, st.pruned, st.failed_particles
+        st.rejected_selections,
+        st.repeated_actions,
+        st.cluster_splits,
+        st.dead_extensions,
+        st.pruned,
+        st.failed_particles
     );
     let stages: Vec<String> = t.stages.iter().map(|(n, v)| format!("{n} {:.4}", v)).collect();
     let _ = writeln!(s, "  time per stage (s): {}", stages.join(", "));

@@ -56,7 +56,14 @@ impl Dynamic {
     pub fn new(model: Arc<SimModel>, speed: f64, extend_length: f64) -> Dynamic {
         let max_curvature = model.vehicle.limits.max_curvature;
         let offset = model.vehicle.geometry.h;
-        Dynamic { runner: BatchRunner::new(model), speed, extend_length, max_curvature, offset, record_every: 5 }
+        Dynamic {
+            runner: BatchRunner::new(model),
+            speed,
+            extend_length,
+            max_curvature,
+            offset,
+            record_every: 5,
+        }
     }
 }
 

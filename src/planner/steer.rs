@@ -29,7 +29,11 @@ pub fn arc_to(from: (f64, f64, f64), to: &Target, max_curvature: f64, extend_len
         return (0.0, 0.0);
     }
     let denom = d2 + 2.0 * offset * xl;
-    let k_exact = if denom.abs() < 1e-12 { f64::INFINITY.copysign(yl) } else { 2.0 * yl / denom };
+    let k_exact = if denom.abs() < 1e-12 {
+        f64::INFINITY.copysign(yl)
+    } else {
+        2.0 * yl / denom
+    };
     let k = k_exact.clamp(-max_curvature, max_curvature);
     // Reference-point arc length to the target: swept angle about the centre of rotation
     // times the reference point's radius 1/|k|.
@@ -42,7 +46,11 @@ pub fn arc_to(from: (f64, f64, f64), to: &Target, max_curvature: f64, extend_len
         let (ax, ay) = (offset, -r);
         let (bx, by) = (xl + offset, yl - r);
         let swept = (ax * by - ay * bx).atan2(ax * bx + ay * by) * r.signum();
-        let swept = if swept < 0.0 { swept + std::f64::consts::TAU } else { swept };
+        let swept = if swept < 0.0 {
+            swept + std::f64::consts::TAU
+        } else {
+            swept
+        };
         swept * r.abs()
     };
     (k, to_target.min(extend_length))

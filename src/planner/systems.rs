@@ -132,7 +132,9 @@ pub fn steer<P: Propagator>(
     let Some(target) = w.target else { return };
     let cands = std::mem::take(&mut w.candidates);
     for &id in &cands {
-        let Some(a) = prop.0.choose(tree.index.mean(id), &target, &mut w.rng) else { continue };
+        let Some(a) = prop.0.choose(tree.index.mean(id), &target, &mut w.rng) else {
+            continue;
+        };
         if tree.tried.insert((id, [a.v.to_bits(), a.curvature.to_bits(), a.steps])) {
             w.selected = Some(id);
             w.action = Some(a);

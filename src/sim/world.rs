@@ -395,7 +395,10 @@ impl BatchRunner {
                         break;
                     }
                 }
-                BatchResult { states: world.states(), paths }
+                BatchResult {
+                    states: world.states(),
+                    paths,
+                }
             })
             .collect();
         let mut out = BatchResult::default();

@@ -219,7 +219,9 @@ fn apply(map: &mut Heightmap, layer: &Layer, seed: u64) {
             stamp_rocks(map, &rocks);
         }
         Layer::Mound { x, y, height, radius } => {
-            add_field(map, |px, py| height * (-((px - x).powi(2) + (py - y).powi(2)) / (2.0 * radius * radius)).exp());
+            add_field(map, |px, py| {
+                height * (-((px - x).powi(2) + (py - y).powi(2)) / (2.0 * radius * radius)).exp()
+            });
         }
         Layer::VeryRough => unreachable!("presets are expanded before apply"),
     }
