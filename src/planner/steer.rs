@@ -82,66 +82,24 @@ mod tests {
 
     #[test]
     fn arcs() {
+        let t = |x: f64, y: f64| Target { x, y, yaw: None };
         // Straight ahead.
-        let (k, l) = arc_to(
-            (0.0, 0.0, 0.0),
-            &Target {
-                x: 0.6,
-                y: 0.0,
-                yaw: None,
-            },
-            0.2,
-            1.0,
-        );
-        assert_eq!((k, l), (0.0, 0.6));
-        // A point on the unit-radius... left circle of radius 10 (k = 0.1): (10 sin a, 10 (1 - cos a)).
+        assert_eq!(arc_to((0.0, 0.0, 0.0), &t(0.6, 0.0), 0.2, 1.0, 0.0), (0.0, 0.6));
+        // A point on the left circle of radius 10 (k = 0.1): (10 sin a, 10 (1 - cos a)).
         let a: f64 = 0.05;
-        let t = Target {
-            x: 10.0 * a.sin(),
-            y: 10.0 * (1.0 - a.cos()),
-            yaw: None,
-        };
-        let (k, l) = arc_to((0.0, 0.0, 0.0), &t, 0.2, 5.0, 0.0);
+        let (k, l) = arc_to((0.0, 0.0, 0.0), &t(10.0 * a.sin(), 10.0 * (1.0 - a.cos())), 0.2, 5.0, 0.0);
         assert!((k - 0.1).abs() < 1e-9 && (l - 0.5).abs() < 1e-9, "{k} {l}");
         // With the body centre h ahead of the rear axle: the centre of rotation is (-h, 10);
         // the centre after the rear axle turns by a lies at (-h, 10) + R(a) (h, -10).
         let h = 0.285;
         let (x, y) = (-h + h * a.cos() + 10.0 * a.sin(), 10.0 + h * a.sin() - 10.0 * a.cos());
-        let (k, l) = arc_to((0.0, 0.0, 0.0), &Target { x, y, yaw: None }, 0.2, 5.0, h);
+        let (k, l) = arc_to((0.0, 0.0, 0.0), &t(x, y), 0.2, 5.0, h);
         assert!((k - 0.1).abs() < 1e-9 && (l - 0.5).abs() < 1e-9, "{k} {l}");
         // Clipped to the vehicle's limit, full extension length.
-        let (k, l) = arc_to(
-            (1.0, 1.0, 1.0),
-            &Target {
-                x: 0.0,
-                y: 5.0,
-                yaw: None,
-            },
-            0.2,
-            1.0,
-        );
-        assert_eq!((k, l), (0.2, 1.0));
+        assert_eq!(arc_to((1.0, 1.0, 1.0), &t(0.0, 5.0), 0.2, 1.0, 0.0), (0.2, 1.0));
         // Mirror.
-        let (k2, _) = arc_to(
-            (0.0, 0.0, 0.0),
-            &Target {
-                x: 1.0,
-                y: -0.3,
-                yaw: None,
-            },
-            0.2,
-            1.0,
-        );
-        let (k3, _) = arc_to(
-            (0.0, 0.0, 0.0),
-            &Target {
-                x: 1.0,
-                y: 0.3,
-                yaw: None,
-            },
-            0.2,
-            1.0,
-        );
+        let (k2, _) = arc_to((0.0, 0.0, 0.0), &t(1.0, -0.3), 0.2, 1.0, h);
+        let (k3, _) = arc_to((0.0, 0.0, 0.0), &t(1.0, 0.3), 0.2, 1.0, h);
         assert_eq!(k2, -k3);
     }
 
