@@ -1,6 +1,7 @@
 //! The `prrt` command line. Each subcommand lives in its own file; this one parses arguments
 //! and maps outcomes to exit codes: 0 success, 1 a run that did not succeed, 2 bad input.
 
+mod bench;
 mod check;
 mod plan;
 mod simulate;
@@ -73,6 +74,18 @@ pub enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Planner benchmarks as medians over seeds (run from the repository root).
+    Bench {
+        /// Seeds per figure.
+        #[arg(long, default_value_t = 9)]
+        seeds: u64,
+        /// Worker threads for pRRT's Monte Carlo batches.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// Repository root holding scenarios/.
+        #[arg(long, default_value = ".")]
+        root: PathBuf,
+    },
     /// Terrain tools.
     Terrain {
         #[command(subcommand)]
@@ -134,6 +147,7 @@ pub fn run(cli: Cli) -> i32 {
             seconds,
         }),
         Command::Terrain { command } => terrain::run(command),
+        Command::Bench { seeds, threads, root } => bench::run(bench::Args { seeds, threads, root }),
         Command::Simulate {
             scenario,
             actions,

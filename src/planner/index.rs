@@ -1,12 +1,19 @@
 //! Nearest-node lookup over node means with the weighted heading term of ALGORITHM.md §2:
 //! `d = |mean_xy - t_xy| + w_yaw * |wrap(mean_yaw - t_yaw)|`.
 //!
-//! The k-d tree (kiddo) indexes (x, y) only. Since `d >= |dxy|`, the nearest node under `d`
-//! lies within `d(c)` of the target in the plane for any candidate `c`: a radius query around
-//! the planar nearest neighbour, re-ranked by the exact `d`, is exact.
+//! Two k-d trees (kiddo): one over (x, y) for targets without heading, one over
+//! (x, y, w cos yaw, w sin yaw) for targets with one. In the second, the Euclidean distance `e`
+//! never exceeds `d` (the chord `2 w sin(|dyaw| / 2)` is at most the arc `w |dyaw|`, and
+//! `sqrt(a^2 + b^2) <= a + b`), so every node with `d <= B` lies within `B` of the target there:
+//! a radius query with `B` = the k-th best `d` among the k nearest in `e`, re-ranked by the
+//! exact `d`, is exact. Without heading, `d` is the planar distance itself.
 
 use crate::geom::wrap_angle;
-use kiddo::{MutableKdTree, SquaredEuclidean};
+use kiddo::{Eytzinger, KdTree, SquaredEuclidean, VecOfArrays};
+
+/// Bucket size measured on `six_discs` tree growth (64 beat 8, 16, 32, 128 and 256 there).
+type Tree<const K: usize> = KdTree<f64, u32, Eytzinger, VecOfArrays<f64, u32, K, BUCKET>, K, BUCKET>;
+const BUCKET: usize = 64;
 use std::num::NonZero;
 
 /// A target for nearest-node lookup: position, and heading when it matters.
@@ -29,10 +36,12 @@ pub fn distance(mean: (f64, f64, f64), t: &Target, w_yaw: f64) -> f64 {
 
 /// Node means indexed for nearest queries; items are node ids (insertion order).
 pub struct NodeIndex {
-    tree: MutableKdTree<f64, 2>,
+    tree: Tree<2>,
+    tree4: Tree<4>,
     /// Nodes the k-d tree cannot take (more than a bucket of equal coordinates), scanned
     /// linearly; stays tiny in practice.
     overflow: Vec<u32>,
+    overflow4: Vec<u32>,
     means: Vec<(f64, f64, f64)>,
     w_yaw: f64,
 }
@@ -40,7 +49,9 @@ pub struct NodeIndex {
 impl NodeIndex {
     pub fn new(w_yaw: f64) -> NodeIndex {
         NodeIndex {
-            tree: MutableKdTree::default(),
+            tree: Tree::default(),
+            tree4: Tree::default(),
+            overflow4: Vec::new(),
             overflow: Vec::new(),
             means: Vec::new(),
             w_yaw,
@@ -61,6 +72,9 @@ impl NodeIndex {
         if self.tree.add(&[mean.0, mean.1], id).is_err() {
             self.overflow.push(id);
         }
+        if self.tree4.add(&self.embed(mean.0, mean.1, mean.2), id).is_err() {
+            self.overflow4.push(id);
+        }
         self.means.push(mean);
         id
     }
@@ -78,47 +92,57 @@ impl NodeIndex {
         self.k_nearest(t, 1).into_iter().next()
     }
 
+    fn embed(&self, x: f64, y: f64, yaw: f64) -> [f64; 4] {
+        [x, y, self.w_yaw * yaw.cos(), self.w_yaw * yaw.sin()]
+    }
+
     /// The `k` nearest nodes to `t` under the weighted distance, nearest first (ties: lower id).
     pub fn k_nearest(&self, t: &Target, k: usize) -> Vec<(u32, f64)> {
         if self.means.is_empty() || k == 0 {
             return Vec::new();
         }
-        let p = [t.x, t.y];
         let k = k.min(self.means.len());
-        let mut planar: Vec<u32> = if self.tree.size() > 0 {
-            let kt = NonZero::new(k.min(self.tree.size())).expect("k > 0");
-            self.tree
-                .query(&p)
-                .nearest_n::<SquaredEuclidean<f64>>(kt)
-                .execute()
-                .into_iter()
-                .map(|r| r.item)
-                .collect()
-        } else {
-            Vec::new()
-        };
-        planar.extend_from_slice(&self.overflow);
-        // The k-th best weighted distance among the planar k nearest bounds the answer.
-        let mut by_exact: Vec<f64> = planar.iter().map(|&i| self.exact(i, t)).collect();
-        by_exact.sort_by(f64::total_cmp);
-        let bound = by_exact[k - 1];
-        let mut cands: Vec<(u32, f64)> = if t.yaw.is_some() && self.w_yaw > 0.0 {
-            self.tree
-                .query(&p)
-                .within::<SquaredEuclidean<f64>>(bound * bound * (1.0 + 1e-12) + 1e-18)
-                .unsorted()
-                .execute()
-                .into_iter()
-                .map(|r| r.item)
-                .chain(self.overflow.iter().copied())
-                .map(|i| (i, self.exact(i, t)))
-                .collect()
-        } else {
-            planar.into_iter().map(|i| (i, self.exact(i, t))).collect()
+        let mut cands: Vec<(u32, f64)> = match t.yaw {
+            Some(yaw) if self.w_yaw > 0.0 => {
+                let p = self.embed(t.x, t.y, yaw);
+                let mut seeds = self.nearest_in(&self.tree4, &p, k, &self.overflow4, t);
+                seeds.sort_by(|a, b| a.1.total_cmp(&b.1));
+                let bound = seeds[k - 1].1;
+                self.tree4
+                    .query(&p)
+                    .within::<SquaredEuclidean<f64>>(bound * bound * (1.0 + 1e-12) + 1e-18)
+                    .unsorted()
+                    .execute()
+                    .into_iter()
+                    .map(|r| r.item)
+                    .chain(self.overflow4.iter().copied())
+                    .map(|i| (i, self.exact(i, t)))
+                    .collect()
+            }
+            _ => self.nearest_in(&self.tree, &[t.x, t.y], k, &self.overflow, t),
         };
         cands.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
         cands.truncate(k);
         cands
+    }
+
+    /// The k nearest in one tree's own metric, plus the overflow, with exact distances.
+    fn nearest_in<const K: usize>(
+        &self,
+        tree: &Tree<K>,
+        p: &[f64; K],
+        k: usize,
+        overflow: &[u32],
+        t: &Target,
+    ) -> Vec<(u32, f64)> {
+        let mut out: Vec<(u32, f64)> = Vec::with_capacity(k + overflow.len());
+        if tree.size() > 0 {
+            let kt = NonZero::new(k.min(tree.size())).expect("k > 0");
+            let res = tree.query(p).nearest_n::<SquaredEuclidean<f64>>(kt).execute();
+            out.extend(res.into_iter().map(|r| (r.item, self.exact(r.item, t))));
+        }
+        out.extend(overflow.iter().map(|&i| (i, self.exact(i, t))));
+        out
     }
 
     /// Reference answer by linear scan (tests and small trees).

@@ -87,7 +87,13 @@ mod tests {
         assert_eq!(arc_to((0.0, 0.0, 0.0), &t(0.6, 0.0), 0.2, 1.0, 0.0), (0.0, 0.6));
         // A point on the left circle of radius 10 (k = 0.1): (10 sin a, 10 (1 - cos a)).
         let a: f64 = 0.05;
-        let (k, l) = arc_to((0.0, 0.0, 0.0), &t(10.0 * a.sin(), 10.0 * (1.0 - a.cos())), 0.2, 5.0, 0.0);
+        let (k, l) = arc_to(
+            (0.0, 0.0, 0.0),
+            &t(10.0 * a.sin(), 10.0 * (1.0 - a.cos())),
+            0.2,
+            5.0,
+            0.0,
+        );
         assert!((k - 0.1).abs() < 1e-9 && (l - 0.5).abs() < 1e-9, "{k} {l}");
         // With the body centre h ahead of the rear axle: the centre of rotation is (-h, 10);
         // the centre after the rear axle turns by a lies at (-h, 10) + R(a) (h, -10).

@@ -68,12 +68,22 @@ pub fn sample<P: Propagator>(
     timed(&mut times, 0, t0);
 }
 
-/// Nodes kept in order behind the selected one, tried when its action would repeat.
+/// Nodes tried, nearest first, when the selected node's action would repeat.
 const FALLBACKS: usize = 4;
 
-/// Nearest node, then the probability bias (Urmson quality with a floor; RRT has no bias).
-/// The selection is the first candidate that passes; the ones after it (each with its own draw)
-/// are fallbacks for the steer stage.
+/// Whether node `id` passes the probability bias (always, for RRT).
+fn passes(params: &Params, tree: &Tree, id: u32, rng: &mut rand_xoshiro::Xoshiro256PlusPlus) -> bool {
+    params.is_rrt()
+        || accept(
+            quality(tree.costs[id as usize], tree.c_max),
+            params.q_floor,
+            rng.random::<f64>(),
+        )
+}
+
+/// Nearest node, then the probability bias (Urmson quality with a floor; RRT has no bias):
+/// the Nearest variant tests the nearest node and draws a new target when it fails; KNearest
+/// tests the k nearest best quality first, each with its own draw.
 pub fn select<P: Propagator>(
     params: Res<Params>,
     tree: Res<Tree>,
@@ -86,40 +96,33 @@ pub fn select<P: Propagator>(
     let Some(target) = w.target else { return };
     w.candidates.clear();
     let mut cands = match params.selection {
-        Selection::Nearest => tree.index.k_nearest(&target, 1 + FALLBACKS),
-        Selection::KNearest { k } => tree.index.k_nearest(&target, k.max(1 + FALLBACKS)),
+        Selection::Nearest => tree.index.k_nearest(&target, 1),
+        Selection::KNearest { k } => tree.index.k_nearest(&target, k),
     };
-    if params.is_rrt() {
-        w.candidates.extend(cands.iter().map(|c| c.0));
-    } else {
+    if let (false, Selection::KNearest { .. }) = (params.is_rrt(), params.selection) {
+        // Best quality first (ties: nearer, then older).
         let q = |id: u32| quality(tree.costs[id as usize], tree.c_max);
-        if let Selection::KNearest { k } = params.selection {
-            // Best quality first (ties: nearer, then older) among the k nearest.
-            let head = k.min(cands.len());
-            cands[..head].sort_by(|a, b| q(b.0).total_cmp(&q(a.0)).then(a.1.total_cmp(&b.1)).then(a.0.cmp(&b.0)));
+        cands.sort_by(|a, b| q(b.0).total_cmp(&q(a.0)).then(a.1.total_cmp(&b.1)).then(a.0.cmp(&b.0)));
+    }
+    for (id, _) in cands {
+        if passes(&params, &tree, id, &mut w.rng) {
+            w.candidates.push(id);
+            break;
         }
-        for (i, (id, _)) in cands.into_iter().enumerate() {
-            if accept(q(id), params.q_floor, w.rng.random::<f64>()) {
-                w.candidates.push(id);
-            } else if w.candidates.is_empty() {
-                w.rejected.push(id);
-                // The Nearest variant draws a new target when the nearest node is turned down.
-                if params.selection == Selection::Nearest && i == 0 {
-                    break;
-                }
-            }
-        }
-        if w.candidates.is_empty() {
-            stats.rejected_selections += 1;
-        }
+        w.rejected.push(id);
+    }
+    if w.candidates.is_empty() {
+        stats.rejected_selections += 1;
     }
     w.selected = w.candidates.first().copied();
     timed(&mut times, 1, t0);
 }
 
-/// The action from the selected node towards the target; when that node already had this
-/// action (deterministic: it would only copy an existing child), the next candidate is tried.
+/// The action from the selected node towards the target. When that node already had this
+/// action (simulation is deterministic: it would only copy an existing child), the next
+/// nearest nodes that pass the bias are tried instead.
 pub fn steer<P: Propagator>(
+    params: Res<Params>,
     prop: Res<Prop<P>>,
     mut tree: ResMut<Tree>,
     mut stats: ResMut<Stats>,
@@ -128,21 +131,28 @@ pub fn steer<P: Propagator>(
 ) {
     let t0 = Instant::now();
     let w = &mut *work;
-    w.selected = None;
-    let Some(target) = w.target else { return };
-    let cands = std::mem::take(&mut w.candidates);
-    for &id in &cands {
+    let (Some(first), Some(target)) = (w.selected.take(), w.target) else {
+        return;
+    };
+    let mut try_node = |id: u32, w: &mut Work<P::State>, tree: &mut Tree| -> bool {
         let Some(a) = prop.0.choose(tree.index.mean(id), &target, &mut w.rng) else {
-            continue;
+            return false;
         };
         if tree.tried.insert((id, [a.v.to_bits(), a.curvature.to_bits(), a.steps])) {
             w.selected = Some(id);
             w.action = Some(a);
-            break;
+            return true;
         }
         stats.repeated_actions += 1;
+        false
+    };
+    if !try_node(first, w, &mut tree) {
+        for (id, _) in tree.index.k_nearest(&target, 1 + FALLBACKS) {
+            if id != first && passes(&params, &tree, id, &mut w.rng) && try_node(id, w, &mut tree) {
+                break;
+            }
+        }
     }
-    w.candidates = cands;
     timed(&mut times, 2, t0);
 }
 

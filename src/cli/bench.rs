@@ -1,0 +1,175 @@
+//! `prrt bench`: planner figures as medians over seeds (build time of the paper's ATRV-Jr
+//! scenarios, tree growth and first solution on `six_discs`, nearest-node lookups).
+
+use crate::planner::index::{NodeIndex, Target};
+use crate::planner::{Overrides, plan};
+use crate::scenario::{Algorithm, Loaded, load_scenario};
+use rand::{RngExt, SeedableRng};
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+pub struct Args {
+    pub seeds: u64,
+    pub threads: usize,
+    pub root: PathBuf,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// CPU seconds used by the process so far (user + system, all threads).
+fn cpu_seconds() -> f64 {
+    let mut u = std::mem::MaybeUninit::<libc::rusage>::uninit();
+    // SAFETY: getrusage fills the struct it is given.
+    let r = unsafe { libc::getrusage(libc::RUSAGE_SELF, u.as_mut_ptr()) };
+    if r != 0 {
+        return f64::NAN;
+    }
+    let u = unsafe { u.assume_init() };
+    let t = |tv: libc::timeval| tv.tv_sec as f64 + tv.tv_usec as f64 * 1e-6;
+    t(u.ru_utime) + t(u.ru_stime)
+}
+
+fn load(root: &Path, rel: &str) -> Result<Loaded, i32> {
+    load_scenario(&root.join(rel)).map_err(|d| super::report(&d))
+}
+
+pub fn run(a: Args) -> i32 {
+    let pool = match rayon::ThreadPoolBuilder::new().num_threads(a.threads).build() {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: --threads: {e}");
+            return 2;
+        }
+    };
+    let single = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("one-thread pool");
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "prrt bench: medians over seeds 1..={} ({} worker threads for pRRT)",
+        a.seeds, a.threads
+    );
+    let _ = writeln!(
+        out,
+        "{:<12} {:<6} {:>12} {:>12} {:>12} {:>8}",
+        "scenario", "planner", "median (s)", "min (s)", "max (s)", "solved"
+    );
+    for name in ["atrv_test1", "atrv_test2", "atrv_test3"] {
+        let l = match load(&a.root, &format!("scenarios/{name}.ron")) {
+            Ok(l) => l,
+            Err(c) => return c,
+        };
+        for alg in [Algorithm::Prrt, Algorithm::Rrt] {
+            let mut times = Vec::new();
+            let mut solved = 0;
+            for seed in 1..=a.seeds {
+                let o = Overrides {
+                    algorithm: Some(alg),
+                    seed: Some(seed),
+                    particles: Some(32),
+                    ..Default::default()
+                };
+                let r = pool.install(|| plan(&l, &o));
+                times.push(r.timing.build_seconds);
+                solved += r.plan.is_some() as u64;
+            }
+            let (lo, hi) = (
+                times.iter().cloned().fold(f64::INFINITY, f64::min),
+                times.iter().cloned().fold(0.0, f64::max),
+            );
+            let label = if alg == Algorithm::Prrt { "pRRT" } else { "RRT" };
+            let _ = writeln!(
+                out,
+                "{name:<12} {label:<6} {:>12.4} {lo:>12.4} {hi:>12.4} {:>5}/{}",
+                median(times),
+                solved,
+                a.seeds
+            );
+        }
+    }
+    // six_discs: first solution, and growth with the goal disabled at a 1 s budget (one thread).
+    let l = match load(&a.root, "scenarios/bench/six_discs.ron") {
+        Ok(l) => l,
+        Err(c) => return c,
+    };
+    let mut first = Vec::new();
+    let mut growth = Vec::new();
+    for seed in 1..=a.seeds {
+        let o = Overrides {
+            seed: Some(seed),
+            ..Default::default()
+        };
+        let r = single.install(|| plan(&l, &o));
+        first.push(r.timing.build_seconds);
+        let o = Overrides {
+            seed: Some(seed),
+            disable_goal: true,
+            budget_seconds: Some(1.0),
+            ..Default::default()
+        };
+        let c0 = cpu_seconds();
+        let r = single.install(|| plan(&l, &o));
+        let cpu = cpu_seconds() - c0;
+        growth.push(r.stats.nodes as f64 / cpu);
+    }
+    let _ = writeln!(
+        out,
+        "six_discs    RRT    time to first solution: median {:.4} s ({:.2} ms)",
+        median(first.clone()),
+        1e3 * median(first)
+    );
+    let _ = writeln!(
+        out,
+        "six_discs    RRT    tree growth, goal disabled, 1 s budget: median {:.0} states per CPU-second",
+        median(growth)
+    );
+    // Nearest-node lookups.
+    for n in [10_000usize, 100_000] {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(n as u64);
+        let mut idx = NodeIndex::new(0.5);
+        for _ in 0..n {
+            idx.add((
+                rng.random_range(0.0..100.0),
+                rng.random_range(0.0..100.0),
+                rng.random_range(-3.1..3.1),
+            ));
+        }
+        let queries: Vec<Target> = (0..20_000)
+            .map(|k| Target {
+                x: rng.random_range(0.0..100.0),
+                y: rng.random_range(0.0..100.0),
+                yaw: (k % 2 == 0).then(|| rng.random_range(-3.1..3.1)),
+            })
+            .collect();
+        let mut per = Vec::new();
+        for _ in 0..5 {
+            let t0 = Instant::now();
+            let mut acc = 0u64;
+            for q in &queries {
+                acc += idx.nearest(q).map_or(0, |r| r.0 as u64);
+            }
+            std::hint::black_box(acc);
+            per.push(t0.elapsed().as_secs_f64() / queries.len() as f64);
+        }
+        let _ = writeln!(
+            out,
+            "nearest lookup, {n} nodes (half with the heading term): median {:.0} ns per query",
+            1e9 * median(per)
+        );
+    }
+    print!("{out}");
+    0
+}
