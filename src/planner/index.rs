@@ -136,7 +136,10 @@ impl NodeIndex {
         t: &Target,
     ) -> Vec<(u32, f64)> {
         let mut out: Vec<(u32, f64)> = Vec::with_capacity(k + overflow.len());
-        if tree.size() > 0 {
+        if tree.size() > 0 && k == 1 {
+            let r = tree.query(p).nearest_one::<SquaredEuclidean<f64>>().execute();
+            out.push((r.item, self.exact(r.item, t)));
+        } else if tree.size() > 0 {
             let kt = NonZero::new(k.min(tree.size())).expect("k > 0");
             let res = tree.query(p).nearest_n::<SquaredEuclidean<f64>>(kt).execute();
             out.extend(res.into_iter().map(|r| (r.item, self.exact(r.item, t))));

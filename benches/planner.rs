@@ -1,0 +1,56 @@
+//! Planner benchmarks (criterion): build time on the paper's ATRV-Jr scenarios (pRRT with
+//! N = 32 and RRT), six_discs time to first solution, and nearest-node lookups. `prrt bench`
+//! reports the same figures as medians over seeds.
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use prrt::planner::index::{NodeIndex, Target};
+use prrt::planner::{Overrides, plan};
+use prrt::scenario::{Algorithm, load_scenario};
+use rand::{RngExt, SeedableRng};
+use std::path::Path;
+
+fn scenario(rel: &str) -> prrt::scenario::Loaded {
+    load_scenario(&Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)).unwrap()
+}
+
+fn build_times(c: &mut Criterion) {
+    let mut g = c.benchmark_group("plan");
+    g.sample_size(20);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    for name in ["atrv_test1", "atrv_test2", "atrv_test3"] {
+        let l = scenario(&format!("scenarios/{name}.ron"));
+        for (alg, label) in [(Algorithm::Prrt, "pRRT N=32"), (Algorithm::Rrt, "RRT")] {
+            let o = Overrides { algorithm: Some(alg), particles: Some(32), ..Default::default() };
+            g.bench_function(BenchmarkId::new(name, label), |b| b.iter(|| pool.install(|| plan(&l, &o))));
+        }
+    }
+    let l = scenario("scenarios/bench/six_discs.ron");
+    let single = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    g.bench_function("six_discs first solution", |b| b.iter(|| single.install(|| plan(&l, &Overrides::default()))));
+    g.finish();
+}
+
+fn nearest(c: &mut Criterion) {
+    let mut g = c.benchmark_group("nearest");
+    for n in [10_000usize, 100_000] {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+        let mut idx = NodeIndex::new(0.5);
+        for _ in 0..n {
+            idx.add((rng.random_range(0.0..100.0), rng.random_range(0.0..100.0), rng.random_range(-3.1..3.1)));
+        }
+        let qs: Vec<Target> = (0..1000)
+            .map(|k| Target {
+                x: rng.random_range(0.0..100.0),
+                y: rng.random_range(0.0..100.0),
+                yaw: (k % 2 == 0).then(|| rng.random_range(-3.1..3.1)),
+            })
+            .collect();
+        g.bench_function(BenchmarkId::new("1000 queries", n), |b| {
+            b.iter(|| qs.iter().map(|q| idx.nearest(q).map_or(0, |r| r.0)).sum::<u32>())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, build_times, nearest);
+criterion_main!(benches);
