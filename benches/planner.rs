@@ -20,13 +20,21 @@ fn build_times(c: &mut Criterion) {
     for name in ["atrv_test1", "atrv_test2", "atrv_test3"] {
         let l = scenario(&format!("scenarios/{name}.ron"));
         for (alg, label) in [(Algorithm::Prrt, "pRRT N=32"), (Algorithm::Rrt, "RRT")] {
-            let o = Overrides { algorithm: Some(alg), particles: Some(32), ..Default::default() };
-            g.bench_function(BenchmarkId::new(name, label), |b| b.iter(|| pool.install(|| plan(&l, &o))));
+            let o = Overrides {
+                algorithm: Some(alg),
+                particles: Some(32),
+                ..Default::default()
+            };
+            g.bench_function(BenchmarkId::new(name, label), |b| {
+                b.iter(|| pool.install(|| plan(&l, &o)))
+            });
         }
     }
     let l = scenario("scenarios/bench/six_discs.ron");
     let single = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    g.bench_function("six_discs first solution", |b| b.iter(|| single.install(|| plan(&l, &Overrides::default()))));
+    g.bench_function("six_discs first solution", |b| {
+        b.iter(|| single.install(|| plan(&l, &Overrides::default())))
+    });
     g.finish();
 }
 
@@ -36,7 +44,11 @@ fn nearest(c: &mut Criterion) {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
         let mut idx = NodeIndex::new(0.5);
         for _ in 0..n {
-            idx.add((rng.random_range(0.0..100.0), rng.random_range(0.0..100.0), rng.random_range(-3.1..3.1)));
+            idx.add((
+                rng.random_range(0.0..100.0),
+                rng.random_range(0.0..100.0),
+                rng.random_range(-3.1..3.1),
+            ));
         }
         let qs: Vec<Target> = (0..1000)
             .map(|k| Target {

@@ -164,3 +164,62 @@ fn simulate_rejects_a_bad_action() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("v,curvature,seconds"), "{err}");
 }
+
+#[test]
+fn plan_writes_a_plan_that_reads_back_and_is_thread_independent() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a.ron"), tmp.path().join("b.ron"));
+    for (threads, out) in [("1", &a), ("2", &b)] {
+        let (code, stdout, err) = prrt(&[
+            "plan",
+            "scenarios/atrv_test2.ron",
+            "--threads",
+            threads,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        for needle in [
+            "solved",
+            "P_succ",
+            "path length",
+            "build time",
+            "iterations",
+            "nodes",
+            "particles simulated",
+            "time per stage",
+        ] {
+            assert!(stdout.contains(needle), "summary lacks `{needle}`:\n{stdout}");
+        }
+    }
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let plan = prrt::planner::Plan::load(&a).unwrap();
+    assert!(!plan.actions.is_empty() && plan.mean_path.len() > plan.actions.len());
+    assert_eq!(plan.nodes.len(), plan.actions.len() + 1);
+    // RRT through the same command.
+    let (code, stdout, _) = prrt(&["plan", "scenarios/atrv_test2.ron", "--planner", "rrt", "--seed", "4"]);
+    assert_eq!(code, 0);
+    assert!(stdout.contains("Rrt, N = 1"), "{stdout}");
+}
+
+#[test]
+fn plan_without_solution_exits_1_and_says_why() {
+    let (code, _, err) = prrt(&["plan", "tests/data/unsolvable.ron"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("iteration budget") && err.contains("closest node came within"),
+        "{err}"
+    );
+}
+
+#[test]
+fn plan_runs_the_embedded_default_scenario() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_prrt"))
+        .arg("plan")
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("solved"));
+}
