@@ -151,6 +151,15 @@ pub fn implicit_stiffness(load: f64, k: f64) -> f64 {
     c / (1.0 + c * k)
 }
 
+/// [`implicit_stiffness`] along and across the wheel with one division.
+#[inline]
+pub fn implicit_stiffness_pair(load: f64, (k_long, k_lat): (f64, f64)) -> (f64, f64) {
+    let c = SLIP_STIFFNESS * load;
+    let (a, b) = (1.0 + c * k_long, 1.0 + c * k_lat);
+    let inv = c / (a * b);
+    (inv * b, inv * a)
+}
+
 /// Effective mass of a rigid body at offset `r` from its CoM along unit direction `d`.
 #[inline]
 pub fn effective_mass(mass: f64, inv_inertia_world: &DMat3, r: DVec3, d: DVec3) -> f64 {
@@ -239,10 +248,14 @@ pub fn conform(l: &Linkage, raw: [[f64; 3]; 2]) -> ([[f64; 3]; 2], f64, [f64; 2]
         let c_r = side[2] - lift_b - l.rear * phi;
         c_f * l.front + (c_m + c_r) * l.bogie
     };
-    // Left rocker at +t, right at -t; solve torque_L(t) = torque_R(-t) (linear in t).
-    let g = |t: f64| torque(&raw[0], t) - torque(&raw[1], -t);
-    let (g0, g1) = (g(0.0), g(1e-3));
-    let slope = (g1 - g0) / 1e-3;
+    // Left rocker at +t, right at -t; solve torque_L(t) = torque_R(-t). Both torques are
+    // linear in t with the same slope while the bogies are within their limits:
+    // d tau / dt = -front^2 + bogie * (-2 bogie - (m + n) d phi / dt), d phi / dt =
+    // -bogie (m + n) / (m^2 + n^2); the difference therefore has twice that slope.
+    let (m, n) = (l.middle, l.rear);
+    let dphi = -l.bogie * (m + n) / (m * m + n * n);
+    let slope = 2.0 * (-l.front * l.front + l.bogie * (-2.0 * l.bogie - (m + n) * dphi));
+    let g0 = torque(&raw[0], 0.0) - torque(&raw[1], 0.0);
     let t = if slope.abs() > 1e-12 {
         (-g0 / slope).clamp(-l.max_angle, l.max_angle)
     } else {
@@ -257,8 +270,9 @@ pub fn conform(l: &Linkage, raw: [[f64; 3]; 2]) -> ([[f64; 3]; 2], f64, [f64; 2]
         let lift_b = arc_lift(l.bogie, bar_drop(l.bogie, l.rear_bar), sin_th, cos_th);
         let phi = bogie_angle(&raw[side], lift_b).clamp(-l.max_angle, l.max_angle);
         phis[side] = phi;
-        let sin_phi = phi.sin();
-        lifts[side] = [lift_f, lift_b + l.middle * sin_phi, lift_b + l.rear * sin_phi];
+        // The bogie's bar length is not in Table II: its wheels move on the lever model the
+        // balance above was solved with (exactly balanced, no transcendental per step).
+        lifts[side] = [lift_f, lift_b + l.middle * phi, lift_b + l.rear * phi];
     }
     (lifts, t, phis)
 }
@@ -317,6 +331,10 @@ mod tests {
         let t = traction(1.0, 0.0, 0.0, 100.0, 10.0, 200.0, (500.0, 500.0));
         assert_eq!(t.longitudinal, 200.0);
         assert!((t.rim_speed - 0.4).abs() < 1e-12);
+        let (a, b) = implicit_stiffness_pair(100.0, (0.001, 0.01));
+        assert!(
+            (a - implicit_stiffness(100.0, 0.001)).abs() < 1e-9 && (b - implicit_stiffness(100.0, 0.01)).abs() < 1e-9
+        );
         // The implicit stiffness never exceeds the explicit one and falls for light bodies.
         assert!((slip_stiffness(100.0, 1e12, 4.0, 0.005) - 500.0).abs() < 1e-6);
         assert!(slip_stiffness(100.0, 1.0, 4.0, 0.005) < 500.0 / 10.0);

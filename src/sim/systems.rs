@@ -89,21 +89,26 @@ pub fn rocker_bogie(
             continue;
         }
         let ids = body_wheels.collection();
-        let mut raw = [[0.0; 3]; 2];
-        for side in 0..2 {
-            for k in 0..3 {
-                raw[side][k] = wheels.get(ids[slots[side][k]]).map_or(0.0, |c| c.raw);
-            }
-        }
+        let order = [
+            slots[0][0],
+            slots[0][1],
+            slots[0][2],
+            slots[1][0],
+            slots[1][1],
+            slots[1][2],
+        ];
+        let Ok(mut contacts) = wheels.get_many_mut(order.map(|k| ids[k])) else {
+            continue;
+        };
+        let raw = [
+            [contacts[0].raw, contacts[1].raw, contacts[2].raw],
+            [contacts[3].raw, contacts[4].raw, contacts[5].raw],
+        ];
         let (lifts, rocker, bogie) = physics::conform(linkage, raw);
         angles.rocker = rocker;
         angles.bogie = bogie;
-        for side in 0..2 {
-            for k in 0..3 {
-                if let Ok(mut c) = wheels.get_mut(ids[slots[side][k]]) {
-                    c.compression = c.raw - lifts[side][k];
-                }
-            }
+        for (i, c) in contacts.iter_mut().enumerate() {
+            c.compression = c.raw - lifts[i / 3][i % 3];
         }
     }
 }
@@ -147,10 +152,7 @@ pub fn wheel_traction(
         } else {
             friction.0
         };
-        let stiffness = (
-            physics::implicit_stiffness(load, drive.implicit.0),
-            physics::implicit_stiffness(load, drive.implicit.1),
-        );
+        let stiffness = physics::implicit_stiffness_pair(load, drive.implicit);
         let t = physics::traction(drive.rim_speed, v_long, v_lat, load, mu, max_force, stiffness);
         *out = WheelForce {
             force: n * load + fwd * t.longitudinal + lat * t.lateral,
