@@ -29,8 +29,23 @@ pub struct Target {
 pub fn distance(mean: (f64, f64, f64), t: &Target, w_yaw: f64) -> f64 {
     let dxy = ((mean.0 - t.x).powi(2) + (mean.1 - t.y).powi(2)).sqrt();
     match t.yaw {
-        Some(yaw) if w_yaw > 0.0 => dxy + w_yaw * wrap_angle(mean.2 - yaw).abs(),
+        Some(yaw) if w_yaw > 0.0 => dxy + w_yaw * heading_gap(mean.2, yaw),
         _ => dxy,
+    }
+}
+
+/// |wrap(a - b)|: branches for the usual case of two angles within [-pi, pi] (the lookup's
+/// hot path), the general wrap otherwise.
+#[inline]
+fn heading_gap(a: f64, b: f64) -> f64 {
+    let pi = std::f64::consts::PI;
+    let d = (a - b).abs();
+    if d <= pi {
+        d
+    } else if d <= 3.0 * pi {
+        (d - 2.0 * pi).abs()
+    } else {
+        wrap_angle(a - b).abs()
     }
 }
 
@@ -215,6 +230,14 @@ mod tests {
             yaw: Some(1.0),
         };
         assert_eq!(idx.nearest(&t).unwrap().0, 100);
+    }
+
+    #[test]
+    fn heading_gap_matches_the_wrap() {
+        for k in -200..200 {
+            let (a, b) = (k as f64 * 0.173, (k * 7 % 13) as f64 * 0.41 - 2.0);
+            assert!((heading_gap(a, b) - wrap_angle(a - b).abs()).abs() < 1e-9, "{a} {b}");
+        }
     }
 
     #[test]
