@@ -3,10 +3,9 @@
 //! reports the same figures as medians over seeds.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use prrt::planner::index::{NodeIndex, Target};
+use prrt::planner::index::NodeIndex;
 use prrt::planner::{Overrides, plan};
 use prrt::scenario::{Algorithm, load_scenario};
-use rand::{RngExt, SeedableRng};
 use std::path::Path;
 
 fn scenario(rel: &str) -> prrt::scenario::Loaded {
@@ -41,22 +40,7 @@ fn build_times(c: &mut Criterion) {
 fn nearest(c: &mut Criterion) {
     let mut g = c.benchmark_group("nearest");
     for n in [10_000usize, 100_000] {
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
-        let mut idx = NodeIndex::new(0.5);
-        for _ in 0..n {
-            idx.add((
-                rng.random_range(0.0..100.0),
-                rng.random_range(0.0..100.0),
-                rng.random_range(-3.1..3.1),
-            ));
-        }
-        let qs: Vec<Target> = (0..1000)
-            .map(|k| Target {
-                x: rng.random_range(0.0..100.0),
-                y: rng.random_range(0.0..100.0),
-                yaw: (k % 2 == 0).then(|| rng.random_range(-3.1..3.1)),
-            })
-            .collect();
+        let (idx, qs) = NodeIndex::random(n, 100.0, 1000, 1);
         g.bench_function(BenchmarkId::new("1000 queries", n), |b| {
             b.iter(|| qs.iter().map(|q| idx.nearest(q).map_or(0, |r| r.0)).sum::<u32>())
         });

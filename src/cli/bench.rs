@@ -1,10 +1,9 @@
 //! `prrt bench`: planner figures as medians over seeds (build time of the paper's ATRV-Jr
 //! scenarios, tree growth and first solution on `six_discs`, nearest-node lookups).
 
-use crate::planner::index::{NodeIndex, Target};
+use crate::planner::index::NodeIndex;
 use crate::planner::{Overrides, plan};
 use crate::scenario::{Algorithm, Loaded, load_scenario};
-use rand::{RngExt, SeedableRng};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -138,22 +137,7 @@ pub fn run(a: Args) -> i32 {
     );
     // Nearest-node lookups.
     for n in [10_000usize, 100_000] {
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(n as u64);
-        let mut idx = NodeIndex::new(0.5);
-        for _ in 0..n {
-            idx.add((
-                rng.random_range(0.0..100.0),
-                rng.random_range(0.0..100.0),
-                rng.random_range(-3.1..3.1),
-            ));
-        }
-        let queries: Vec<Target> = (0..20_000)
-            .map(|k| Target {
-                x: rng.random_range(0.0..100.0),
-                y: rng.random_range(0.0..100.0),
-                yaw: (k % 2 == 0).then(|| rng.random_range(-3.1..3.1)),
-            })
-            .collect();
+        let (idx, queries) = NodeIndex::random(n, 100.0, 20_000, n as u64);
         let mut per = Vec::new();
         for _ in 0..5 {
             let t0 = Instant::now();

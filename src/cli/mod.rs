@@ -29,51 +29,9 @@ pub enum Command {
         file: Option<PathBuf>,
     },
     /// Plan a path with pRRT (or RRT) and write it.
-    Plan {
-        /// Scenario RON file (default: the embedded default scenario).
-        scenario: Option<PathBuf>,
-        /// Planner: prrt or rrt (default: the scenario's).
-        #[arg(long = "planner", value_enum)]
-        algorithm: Option<AlgorithmArg>,
-        /// Seed (default: the scenario's).
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Monte Carlo batch size N (pRRT).
-        #[arg(long)]
-        particles: Option<usize>,
-        /// Write the plan (RON) here.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Worker threads (default: all cores); the plan does not depend on it.
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Add wall-clock timings to the plan file (which then differs run to run).
-        #[arg(long)]
-        timing: bool,
-        /// Add a time budget, s (the plan then depends on machine speed).
-        #[arg(long)]
-        seconds: Option<f64>,
-    },
+    Plan(plan::Args),
     /// Drive the scenario's vehicle with fixed actions on the internal simulator.
-    Simulate {
-        /// Scenario RON file (default: the embedded default scenario).
-        scenario: Option<PathBuf>,
-        /// Action `v,curvature,seconds` (m/s, 1/m, s); repeat for a sequence.
-        #[arg(long = "action", required = true, allow_hyphen_values = true, value_parser = simulate::parse_action)]
-        actions: Vec<simulate::Action>,
-        /// Simulate one body with this friction (default: the scenario's nominal value).
-        #[arg(long, conflicts_with = "particles")]
-        friction: Option<f64>,
-        /// Simulate a Monte Carlo batch with frictions drawn from the scenario's prior.
-        #[arg(long)]
-        particles: Option<usize>,
-        /// Write the trajectory of every body, every step, to this CSV.
-        #[arg(long)]
-        csv: Option<PathBuf>,
-        /// Worker threads (default: all cores); results do not depend on it.
-        #[arg(long)]
-        threads: Option<usize>,
-    },
+    Simulate(simulate::Args),
     /// Planner benchmarks as medians over seeds (run from the repository root).
     Bench {
         /// Seeds per figure.
@@ -127,43 +85,38 @@ pub fn main() -> i32 {
 pub fn run(cli: Cli) -> i32 {
     match cli.command {
         Command::Check { file } => check::run(file),
-        Command::Plan {
-            scenario,
-            algorithm,
-            seed,
-            particles,
-            out,
-            threads,
-            timing,
-            seconds,
-        } => plan::run(plan::Args {
-            scenario,
-            algorithm: algorithm.map(Into::into),
-            seed,
-            particles,
-            out,
-            threads,
-            timing,
-            seconds,
-        }),
+        Command::Plan(a) => plan::run(a),
         Command::Terrain { command } => terrain::run(command),
         Command::Bench { seeds, threads, root } => bench::run(bench::Args { seeds, threads, root }),
-        Command::Simulate {
-            scenario,
-            actions,
-            friction,
-            particles,
-            csv,
-            threads,
-        } => simulate::run(simulate::Args {
-            scenario,
-            actions,
-            friction,
-            particles,
-            csv,
-            threads,
-        }),
+        Command::Simulate(a) => simulate::run(a),
     }
+}
+
+/// Report a bad command-line argument (exit code 2).
+pub(crate) fn bad_arg(field: &str, message: String) -> i32 {
+    report(&crate::diag::Diagnostics::single(
+        std::path::Path::new("<command line>"),
+        None,
+        Some(field),
+        message,
+    ))
+}
+
+/// Load a scenario (`None` = the embedded default), or report why not.
+pub(crate) fn load_or_report(path: Option<PathBuf>) -> Result<(PathBuf, crate::scenario::Loaded), i32> {
+    let path = path.unwrap_or_else(crate::source::default_scenario);
+    match crate::scenario::load_scenario(&path) {
+        Ok(l) => Ok((path, l)),
+        Err(d) => Err(report(&d)),
+    }
+}
+
+/// A worker pool of `threads` threads (`None` = one per core), or report why not.
+pub(crate) fn worker_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, i32> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| bad_arg("--threads", e.to_string()))
 }
 
 /// Print diagnostics the way every command does, and return the bad-input exit code.

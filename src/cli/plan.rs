@@ -1,37 +1,43 @@
 //! `prrt plan`: grow a pRRT (or RRT) tree on a scenario and write the plan.
 
-use crate::diag::Diagnostics;
 use crate::planner::{self, Overrides, Stop};
-use crate::scenario::{Algorithm, load_scenario};
 use crate::terrain::io::write_atomic;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
+#[derive(clap::Args, Debug)]
 pub struct Args {
+    /// Scenario RON file (default: the embedded default scenario).
     pub scenario: Option<PathBuf>,
-    pub algorithm: Option<Algorithm>,
+    /// Planner: prrt or rrt (default: the scenario's).
+    #[arg(long = "planner", value_enum)]
+    pub algorithm: Option<super::AlgorithmArg>,
+    /// Seed (default: the scenario's).
+    #[arg(long)]
     pub seed: Option<u64>,
+    /// Monte Carlo batch size N (pRRT).
+    #[arg(long)]
     pub particles: Option<usize>,
+    /// Write the plan (RON) here.
+    #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Worker threads (default: all cores); the plan does not depend on it.
+    #[arg(long)]
     pub threads: Option<usize>,
+    /// Add wall-clock timings to the plan file (which then differs run to run).
+    #[arg(long)]
     pub timing: bool,
+    /// Add a time budget, s (the plan then depends on machine speed).
+    #[arg(long)]
     pub seconds: Option<f64>,
 }
 
 pub fn run(a: Args) -> i32 {
-    let path = a.scenario.unwrap_or_else(crate::source::default_scenario);
-    let loaded = match load_scenario(&path) {
-        Ok(l) => l,
-        Err(d) => return super::report(&d),
+    let (path, loaded) = match super::load_or_report(a.scenario) {
+        Ok(x) => x,
+        Err(code) => return code,
     };
-    let bad = |field: &str, msg: String| {
-        super::report(&Diagnostics::single(
-            Path::new("<command line>"),
-            None,
-            Some(field),
-            msg,
-        ))
-    };
+    let bad = super::bad_arg;
     if a.particles == Some(0) {
         return bad("--particles", "expected at least 1".into());
     }
@@ -40,15 +46,12 @@ pub fn run(a: Args) -> i32 {
     {
         return bad("--seconds", format!("expected a time budget > 0 s, got {s}"));
     }
-    let pool = match rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads.unwrap_or(0))
-        .build()
-    {
+    let pool = match super::worker_pool(a.threads) {
         Ok(p) => p,
-        Err(e) => return bad("--threads", e.to_string()),
+        Err(code) => return code,
     };
     let o = Overrides {
-        algorithm: a.algorithm,
+        algorithm: a.algorithm.map(Into::into),
         seed: a.seed,
         particles: a.particles,
         disable_goal: false,

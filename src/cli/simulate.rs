@@ -1,9 +1,7 @@
 //! `prrt simulate`: drive a scenario's vehicle with fixed actions on the internal simulator.
 
 use crate::control::DriveCommand;
-use crate::diag::Diagnostics;
 use crate::rng;
-use crate::scenario::load_scenario;
 use crate::sim::{BatchRunner, BodyState, SimModel};
 use crate::terrain::io::write_atomic;
 use std::fmt::Write;
@@ -30,29 +28,33 @@ pub fn parse_action(s: &str) -> Result<Action, String> {
     }
 }
 
+#[derive(clap::Args, Debug)]
 pub struct Args {
+    /// Scenario RON file (default: the embedded default scenario).
     pub scenario: Option<PathBuf>,
+    /// Action `v,curvature,seconds` (m/s, 1/m, s); repeat for a sequence.
+    #[arg(long = "action", required = true, allow_hyphen_values = true, value_parser = parse_action)]
     pub actions: Vec<Action>,
+    /// Simulate one body with this friction (default: the scenario's nominal value).
+    #[arg(long, conflicts_with = "particles")]
     pub friction: Option<f64>,
+    /// Simulate a Monte Carlo batch with frictions drawn from the scenario's prior.
+    #[arg(long)]
     pub particles: Option<usize>,
+    /// Write the trajectory of every body, every step, to this CSV.
+    #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Worker threads (default: all cores); results do not depend on it.
+    #[arg(long)]
     pub threads: Option<usize>,
 }
 
 pub fn run(a: Args) -> i32 {
-    let path = a.scenario.unwrap_or_else(crate::source::default_scenario);
-    let loaded = match load_scenario(&path) {
-        Ok(l) => l,
-        Err(d) => return super::report(&d),
+    let (path, loaded) = match super::load_or_report(a.scenario) {
+        Ok(x) => x,
+        Err(code) => return code,
     };
-    let bad = |field: &str, msg: String| {
-        super::report(&Diagnostics::single(
-            Path::new("<command line>"),
-            None,
-            Some(field),
-            msg,
-        ))
-    };
+    let bad = super::bad_arg;
     if a.actions.is_empty() {
         return bad("--action", "give at least one --action v,curvature,seconds".into());
     }
@@ -76,12 +78,9 @@ pub fn run(a: Args) -> i32 {
     let model = Arc::new(SimModel::from_loaded(&loaded));
     let start = BodyState::at_rest(&model, sc.start.x, sc.start.y, sc.start.yaw);
     let mut states = vec![start; frictions.len()];
-    let pool = match rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads.unwrap_or(0))
-        .build()
-    {
+    let pool = match super::worker_pool(a.threads) {
         Ok(p) => p,
-        Err(e) => return bad("--threads", e.to_string()),
+        Err(code) => return code,
     };
     let mut runner = BatchRunner::new(model.clone());
     let mut steps = 0;

@@ -163,6 +163,30 @@ impl NodeIndex {
         out
     }
 
+    /// A random index of `n` nodes over a square of side `extent`, and `queries` random targets
+    /// (every other one with a heading): for benchmarks and tests.
+    pub fn random(n: usize, extent: f64, queries: usize, seed: u64) -> (NodeIndex, Vec<Target>) {
+        use rand::{RngExt, SeedableRng};
+        let pi = std::f64::consts::PI;
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+        let mut idx = NodeIndex::new(0.5);
+        for _ in 0..n {
+            idx.add((
+                rng.random_range(0.0..extent),
+                rng.random_range(0.0..extent),
+                rng.random_range(-pi..pi),
+            ));
+        }
+        let targets = (0..queries)
+            .map(|k| Target {
+                x: rng.random_range(-0.05 * extent..1.05 * extent),
+                y: rng.random_range(-0.05 * extent..1.05 * extent),
+                yaw: (k % 2 == 0).then(|| rng.random_range(-pi..pi)),
+            })
+            .collect();
+        (idx, targets)
+    }
+
     /// Reference answer by linear scan (tests and small trees).
     pub fn linear_k_nearest(&self, t: &Target, k: usize) -> Vec<(u32, f64)> {
         let mut all: Vec<(u32, f64)> = (0..self.means.len() as u32).map(|i| (i, self.exact(i, t))).collect();

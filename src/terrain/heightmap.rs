@@ -76,15 +76,28 @@ impl Heightmap {
         (i, j, fx - i as f64, fy - j as f64)
     }
 
+    /// The four samples around (x, y) and the fractional offsets inside their cell.
+    #[inline(always)]
+    fn corners(&self, x: f64, y: f64) -> ([f64; 4], f64, f64) {
+        let (i, j, tx, ty) = self.cell(x, y);
+        let base = j * self.nx + i;
+        let h = &self.heights;
+        (
+            [
+                h[base] as f64,
+                h[base + 1] as f64,
+                h[base + self.nx] as f64,
+                h[base + self.nx + 1] as f64,
+            ],
+            tx,
+            ty,
+        )
+    }
+
     /// Bilinear height at (x, y).
     #[inline]
     pub fn height(&self, x: f64, y: f64) -> f64 {
-        let (i, j, tx, ty) = self.cell(x, y);
-        let base = j * self.nx + i;
-        let h00 = self.heights[base] as f64;
-        let h10 = self.heights[base + 1] as f64;
-        let h01 = self.heights[base + self.nx] as f64;
-        let h11 = self.heights[base + self.nx + 1] as f64;
+        let ([h00, h10, h01, h11], tx, ty) = self.corners(x, y);
         let h0 = h00 + (h10 - h00) * tx;
         let h1 = h01 + (h11 - h01) * tx;
         h0 + (h1 - h0) * ty
@@ -93,12 +106,7 @@ impl Heightmap {
     /// Bilinear height and its gradient (dh/dx, dh/dy) at (x, y), in one lookup.
     #[inline(always)]
     pub fn height_and_gradient(&self, x: f64, y: f64) -> (f64, f64, f64) {
-        let (i, j, tx, ty) = self.cell(x, y);
-        let base = j * self.nx + i;
-        let h00 = self.heights[base] as f64;
-        let h10 = self.heights[base + 1] as f64;
-        let h01 = self.heights[base + self.nx] as f64;
-        let h11 = self.heights[base + self.nx + 1] as f64;
+        let ([h00, h10, h01, h11], tx, ty) = self.corners(x, y);
         let h0 = h00 + (h10 - h00) * tx;
         let h1 = h01 + (h11 - h01) * tx;
         let h = h0 + (h1 - h0) * ty;
