@@ -7,6 +7,7 @@ pub mod diag;
 pub mod exec;
 pub mod geom;
 pub mod planner;
+pub mod plant;
 pub mod prior;
 pub mod rng;
 pub mod scenario;

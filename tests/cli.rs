@@ -223,3 +223,40 @@ fn plan_runs_the_embedded_default_scenario() {
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stdout).contains("solved"));
 }
+
+#[test]
+fn execute_replays_a_plan_and_writes_metrics() {
+    let tmp = tempfile::tempdir().unwrap();
+    let plan = tmp.path().join("p.ron");
+    let csv = tmp.path().join("runs.csv");
+    let (code, _, err) = prrt(&[
+        "plan",
+        "scenarios/atrv_test1.ron",
+        "--planner",
+        "rrt",
+        "--out",
+        plan.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (code, out, err) = prrt(&["execute", plan.to_str().unwrap(), "--mode", "open-loop"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("mean endpoint error 0.0000 m, 1 of 1"), "{out}");
+    let (code, out, err) = prrt(&[
+        "execute",
+        plan.to_str().unwrap(),
+        "--mode",
+        "pure-pursuit",
+        "--runs",
+        "3",
+        "--friction-prior",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("of 3 within the goal tolerance"), "{out}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("run,friction,end_x,end_y,end_yaw,endpoint_error,scaled_error,success,failure"));
+    assert_eq!(text.lines().count(), 4);
+    let (code, _, err) = prrt(&["execute", "no/such/plan.ron"]);
+    assert_eq!(code, 2, "{err}");
+}

@@ -3,6 +3,7 @@
 
 mod bench;
 mod check;
+mod execute;
 mod plan;
 mod simulate;
 mod terrain;
@@ -32,6 +33,8 @@ pub enum Command {
     Plan(plan::Args),
     /// Drive the scenario's vehicle with fixed actions on the internal simulator.
     Simulate(simulate::Args),
+    /// Execute a plan on a plant, open loop or with pure pursuit.
+    Execute(execute::Args),
     /// Planner benchmarks as medians over seeds (run from the repository root).
     Bench {
         /// Seeds per figure.
@@ -89,6 +92,7 @@ pub fn run(cli: Cli) -> i32 {
         Command::Terrain { command } => terrain::run(command),
         Command::Bench { seeds, threads, root } => bench::run(bench::Args { seeds, threads, root }),
         Command::Simulate(a) => simulate::run(a),
+        Command::Execute(a) => execute::run(a),
     }
 }
 

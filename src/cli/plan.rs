@@ -74,6 +74,7 @@ pub fn run(a: Args) -> i32 {
     if a.timing {
         plan.timing = Some(out.timing.clone());
     }
+    plan.source = path.display().to_string();
     if let Some(file) = &a.out {
         if let Err(e) = write_atomic(file, plan.to_ron().as_bytes()) {
             return bad("--out", format!("cannot write {}: {e}", file.display()));

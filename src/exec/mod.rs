@@ -1,9 +1,15 @@
-//! Executing a plan on a plant. For now: open-loop replay of the action sequence on the
-//! internal simulator (the execution issue adds the physics plant and pure pursuit).
+//! Executing a plan on a [`Plant`]: open-loop replay of the action sequence, or pure pursuit
+//! (Coulter 1992) on the plan's mean path, both at a control rate. Metrics follow
+//! ALGORITHM.md §6.
+
+mod pursuit;
+
+pub use pursuit::{Pursuit, pursuit_curvature};
 
 use crate::control::DriveCommand;
 use crate::planner::Plan;
-use crate::sim::{BodyState, Failure, SimModel, SimWorld};
+use crate::plant::{InternalPlant, Plant};
+use crate::sim::{Failure, SimModel};
 use std::sync::Arc;
 
 /// How an execution ended.
@@ -15,46 +21,80 @@ pub struct Execution {
     pub endpoint_error: f64,
     /// `endpoint_error` / start-goal distance.
     pub scaled_error: f64,
-    /// Ended within the goal tolerance.
+    /// Ended strictly within the goal tolerance.
     pub success: bool,
     pub failure: Option<Failure>,
-    /// (t, x, y, yaw) after every action step.
+    /// (t, x, y, yaw) after every control cycle (open loop: after every simulator step).
     pub trajectory: Vec<(f64, f64, f64, f64)>,
+    /// Plant time, s.
+    pub sim_seconds: f64,
 }
 
-/// Replay `plan`'s actions open loop from its start with the true friction `mu`.
-pub fn open_loop(model: &Arc<SimModel>, plan: &Plan, mu: f64) -> Execution {
-    let mut world = SimWorld::new(model.clone());
-    let start = BodyState::at_rest(model, plan.start.0, plan.start.1, plan.start.2);
-    world.load(&[start], &[mu], DriveCommand { v: 0.0, curvature: 0.0 });
+fn finish(plan: &Plan, plant: &dyn Plant, trajectory: Vec<(f64, f64, f64, f64)>) -> Execution {
+    let s = plant.state();
+    let planned = plan.end();
+    let endpoint_error = ((s.pose.0 - planned.0).powi(2) + (s.pose.1 - planned.1).powi(2)).sqrt();
+    let distance = ((plan.goal.0 - plan.start.0).powi(2) + (plan.goal.1 - plan.start.1).powi(2)).sqrt();
+    let success = ((s.pose.0 - plan.goal.0).powi(2) + (s.pose.1 - plan.goal.1).powi(2)).sqrt() < plan.goal.2;
+    Execution {
+        end: s.pose,
+        endpoint_error,
+        scaled_error: endpoint_error / distance.max(1e-9),
+        success: success && s.failure.is_none(),
+        failure: s.failure,
+        trajectory,
+        sim_seconds: s.t,
+    }
+}
+
+/// Replay `plan`'s actions on `plant` from the plan's start with true friction `mu`.
+pub fn run_open_loop(plant: &mut dyn Plant, plan: &Plan, mu: f64) -> Execution {
+    plant.start(plan.start, mu);
     let mut trajectory = Vec::new();
-    let dt = model.config.step;
-    let mut t = 0.0;
     for a in &plan.actions {
-        world.command(DriveCommand {
+        plant.command(DriveCommand {
             v: a.v,
             curvature: a.curvature,
         });
         for _ in 0..a.steps {
-            world.step();
-            t += dt;
-            let p = world.pose(0);
-            trajectory.push((t, p[0], p[1], p[3]));
+            let s = plant.advance(plan.step_seconds);
+            trajectory.push((s.t, s.pose.0, s.pose.1, s.pose.2));
         }
     }
-    let s = world.state(0);
-    let p = s.pose();
-    let end = (p[0], p[1], p[3]);
-    let planned = plan.end();
-    let endpoint_error = ((end.0 - planned.0).powi(2) + (end.1 - planned.1).powi(2)).sqrt();
-    let distance = ((plan.goal.0 - plan.start.0).powi(2) + (plan.goal.1 - plan.start.1).powi(2)).sqrt();
-    let success = ((end.0 - plan.goal.0).powi(2) + (end.1 - plan.goal.1).powi(2)).sqrt() < plan.goal.2;
-    Execution {
-        end,
-        endpoint_error,
-        scaled_error: endpoint_error / distance.max(1e-9),
-        success,
-        failure: s.health.failure,
-        trajectory,
+    plant.command(DriveCommand { v: 0.0, curvature: 0.0 });
+    finish(plan, plant, trajectory)
+}
+
+/// Track `plan`'s mean path with pure pursuit at `rate_hz`, lookahead `lookahead` (m), the
+/// planned speed; stops at the path end (or after twice the planned duration).
+pub fn run_pure_pursuit(
+    plant: &mut dyn Plant,
+    plan: &Plan,
+    mu: f64,
+    lookahead: f64,
+    rate_hz: f64,
+    max_curvature: f64,
+) -> Execution {
+    plant.start(plan.start, mu);
+    let speed = plan.actions.first().map_or(0.0, |a| a.v);
+    let mut pursuit = Pursuit::new(&plan.mean_path, lookahead);
+    let period = 1.0 / rate_hz;
+    let limit = 2.0 * plan.duration() + 5.0;
+    let mut trajectory = Vec::new();
+    let mut s = plant.state();
+    while s.t < limit && s.failure.is_none() {
+        let Some(k) = pursuit.curvature(s.pose, max_curvature) else {
+            break;
+        };
+        plant.command(DriveCommand { v: speed, curvature: k });
+        s = plant.advance(period);
+        trajectory.push((s.t, s.pose.0, s.pose.1, s.pose.2));
     }
+    plant.command(DriveCommand { v: 0.0, curvature: 0.0 });
+    finish(plan, plant, trajectory)
+}
+
+/// Open-loop replay on the internal simulator (the planner's own model).
+pub fn open_loop(model: &Arc<SimModel>, plan: &Plan, mu: f64) -> Execution {
+    run_open_loop(&mut InternalPlant::new(model.clone()), plan, mu)
 }

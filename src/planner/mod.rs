@@ -303,6 +303,7 @@ fn extract(
     let sc = &l.scenario;
     Plan {
         scenario: sc.name.clone(),
+        source: String::new(),
         algorithm: params.algorithm,
         seed,
         particles: params.particles,

@@ -31,6 +31,9 @@ pub struct Timing {
 #[serde(deny_unknown_fields, rename = "Plan")]
 pub struct Plan {
     pub scenario: String,
+    /// The scenario file the plan was made from, as given to `prrt plan` (empty when unknown).
+    #[serde(default)]
+    pub source: String,
     pub algorithm: Algorithm,
     pub seed: u64,
     pub particles: usize,

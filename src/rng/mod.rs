@@ -10,6 +10,7 @@ pub mod purpose {
     pub const TERRAIN: u64 = 0x7e44a1;
     pub const SIMULATE: u64 = 0x51a7;
     pub const PLANNER: u64 = 0x9a77;
+    pub const EXECUTE: u64 = 0xe8ec;
 }
 
 /// SplitMix64 finaliser: a bijective, well-mixing step used to combine seed parts.

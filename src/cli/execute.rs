@@ -1,0 +1,180 @@
+//! `prrt execute`: run a plan on a plant, open loop or with pure pursuit, and report the
+//! endpoint error.
+
+use crate::exec::{Execution, run_open_loop, run_pure_pursuit};
+use crate::planner::Plan;
+use crate::plant::InternalPlant;
+use crate::rng;
+use crate::sim::SimModel;
+use crate::terrain::io::write_atomic;
+use clap::ValueEnum;
+use std::fmt::Write;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum PlantArg {
+    /// The internal simulator (the physics plant is the next issue).
+    Internal,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, ValueEnum)]
+pub enum ModeArg {
+    OpenLoop,
+    PurePursuit,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Plan file written by `prrt plan --out`.
+    pub plan: PathBuf,
+    /// Scenario the plan was made for (default: the one recorded in the plan).
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    #[arg(long, value_enum, default_value = "internal")]
+    pub plant: PlantArg,
+    #[arg(long, value_enum, default_value = "open-loop")]
+    pub mode: ModeArg,
+    /// True friction (default: the scenario's nominal value).
+    #[arg(long)]
+    pub friction: Option<f64>,
+    /// Number of runs; with --friction-prior each draws its friction from the scenario's prior.
+    #[arg(long, default_value_t = 1)]
+    pub runs: usize,
+    #[arg(long)]
+    pub friction_prior: bool,
+    /// Pure-pursuit lookahead, m (default: the scenario's, else 1.5 x vehicle length).
+    #[arg(long)]
+    pub lookahead: Option<f64>,
+    /// Control rate, Hz (default: the scenario's).
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// Write every run's metrics as CSV.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+}
+
+pub fn run(a: Args) -> i32 {
+    let plan = match Plan::load(&a.plan) {
+        Ok(p) => p,
+        Err(d) => return super::report(&d),
+    };
+    let scenario = a
+        .scenario
+        .clone()
+        .or_else(|| (!plan.source.is_empty()).then(|| PathBuf::from(&plan.source)));
+    let Some(scenario) = scenario else {
+        return super::bad_arg(
+            "--scenario",
+            "the plan records no scenario file; give --scenario".into(),
+        );
+    };
+    let (_, loaded) = match super::load_or_report(Some(scenario)) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    if a.runs == 0 {
+        return super::bad_arg("--runs", "expected at least 1".into());
+    }
+    if let Some(mu) = a.friction
+        && !(mu.is_finite() && mu >= 0.0)
+    {
+        return super::bad_arg("--friction", format!("expected a friction >= 0, got {mu}"));
+    }
+    let sc = &loaded.scenario;
+    let ex = &sc.execution;
+    let lookahead = a.lookahead.or(ex.lookahead).unwrap_or(1.5 * loaded.vehicle.body.length);
+    let rate = a.rate.unwrap_or(ex.control_rate_hz);
+    if !(lookahead.is_finite() && lookahead > 0.0 && rate.is_finite() && rate > 0.0) {
+        return super::bad_arg(
+            "--lookahead",
+            format!("lookahead and rate must be > 0, got {lookahead} m, {rate} Hz"),
+        );
+    }
+    let model = Arc::new(SimModel::from_loaded(&loaded));
+    let mut r = rng::stream(sc.seed, &[rng::purpose::EXECUTE]);
+    let nominal = a.friction.or(ex.friction).unwrap_or(sc.friction.nominal);
+    let max_k = loaded.vehicle.limits.max_curvature;
+    let mut rows = Vec::new();
+    for i in 0..a.runs {
+        let mu = if a.friction_prior {
+            sc.friction.prior.sample(&mut r)
+        } else {
+            nominal
+        };
+        let mut plant = match a.plant {
+            PlantArg::Internal => InternalPlant::new(model.clone()),
+        };
+        let t0 = std::time::Instant::now();
+        let e = match a.mode {
+            ModeArg::OpenLoop => run_open_loop(&mut plant, &plan, mu),
+            ModeArg::PurePursuit => run_pure_pursuit(&mut plant, &plan, mu, lookahead, rate, max_k),
+        };
+        rows.push((i, mu, e, t0.elapsed().as_secs_f64()));
+    }
+    print!("{}", report(&a, &plan, &rows));
+    if let Some(csv) = &a.csv {
+        let mut text = String::from(
+            "run,friction,end_x,end_y,end_yaw,endpoint_error,scaled_error,success,failure,sim_seconds,wall_seconds\n",
+        );
+        for (i, mu, e, wall) in &rows {
+            let _ = writeln!(
+                text,
+                "{i},{mu:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{:.3},{wall:.6}",
+                e.end.0,
+                e.end.1,
+                e.end.2,
+                e.endpoint_error,
+                e.scaled_error,
+                e.success,
+                e.failure.map_or("none", |f| f.label()),
+                e.sim_seconds
+            );
+        }
+        if let Err(err) = write_atomic(csv, text.as_bytes()) {
+            return super::bad_arg("--csv", format!("cannot write {}: {err}", csv.display()));
+        }
+    }
+    0
+}
+
+fn report(a: &Args, plan: &Plan, rows: &[(usize, f64, Execution, f64)]) -> String {
+    let mut s = String::new();
+    let end = plan.end();
+    let _ = writeln!(
+        s,
+        "execute {} ({:?}, {:?} plant): planned end ({:.4}, {:.4})",
+        a.plan.display(),
+        a.mode,
+        a.plant,
+        end.0,
+        end.1
+    );
+    let _ = writeln!(
+        s,
+        "{:>4} {:>8} {:>9} {:>9} {:>9} {:>8} {:>7} {:>13} {:>7} {:>8}",
+        "run", "friction", "end x", "end y", "error (m)", "scaled", "success", "failure", "sim s", "wall s"
+    );
+    for (i, mu, e, wall) in rows {
+        let _ = writeln!(
+            s,
+            "{i:>4} {mu:>8.4} {:>9.4} {:>9.4} {:>9.4} {:>8.4} {:>7} {:>13} {:>7.2} {wall:>8.4}",
+            e.end.0,
+            e.end.1,
+            e.endpoint_error,
+            e.scaled_error,
+            e.success,
+            e.failure.map_or("none", |f| f.label()),
+            e.sim_seconds
+        );
+    }
+    let n = rows.len() as f64;
+    let mean = rows.iter().map(|r| r.2.endpoint_error).sum::<f64>() / n;
+    let ok = rows.iter().filter(|r| r.2.success).count();
+    let _ = writeln!(
+        s,
+        "mean endpoint error {mean:.4} m, {ok} of {} within the goal tolerance",
+        rows.len()
+    );
+    s
+}
