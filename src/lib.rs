@@ -5,6 +5,7 @@ pub mod cli;
 pub mod control;
 pub mod diag;
 pub mod exec;
+pub mod experiments;
 pub mod geom;
 pub mod planner;
 pub mod plant;

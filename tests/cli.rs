@@ -260,3 +260,54 @@ fn execute_replays_a_plan_and_writes_metrics() {
     let (code, _, err) = prrt(&["execute", "no/such/plan.ron"]);
     assert_eq!(code, 2, "{err}");
 }
+
+#[test]
+fn fig2_campaign_sharded_and_merged_equals_one_run_and_resumes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = |n: &str| tmp.path().join(n).to_str().unwrap().to_owned();
+    let cfg = "tests/data/fig2_small.ron";
+    let (code, out, err) = prrt(&["experiment", "fig2", "--config", cfg, "--out", &dir("whole")]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("| pRRT | open-loop |"), "{out}");
+    for (k, name) in [("0/2", "a"), ("1/2", "b")] {
+        let (code, out, err) = prrt(&[
+            "experiment",
+            "fig2",
+            "--config",
+            cfg,
+            "--out",
+            &dir(name),
+            "--shard",
+            k,
+            "--threads",
+            "1",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains("slice done"), "{out}");
+    }
+    let (code, _, err) = prrt(&["experiment", "merge", &dir("a"), &dir("b")]);
+    assert_eq!(code, 0, "{err}");
+    let whole = std::fs::read(tmp.path().join("whole/results.csv")).unwrap();
+    assert_eq!(whole, std::fs::read(tmp.path().join("a/results.csv")).unwrap());
+    assert!(String::from_utf8_lossy(&whole).starts_with("trial,planner,repetition,friction,mode,error_pct"));
+    let svg = std::fs::read_to_string(tmp.path().join("whole/fig2.svg")).unwrap();
+    assert_eq!(svg.matches("<polyline").count(), 4, "four curves");
+    // Resuming a finished campaign runs nothing and gives the same result.
+    let trial = tmp.path().join("whole/trials/trial-00000.csv");
+    let before = std::fs::metadata(&trial).unwrap().modified().unwrap();
+    let (code, _, _) = prrt(&["experiment", "fig2", "--config", cfg, "--out", &dir("whole")]);
+    assert_eq!(code, 0);
+    assert_eq!(std::fs::metadata(&trial).unwrap().modified().unwrap(), before);
+    assert_eq!(whole, std::fs::read(tmp.path().join("whole/results.csv")).unwrap());
+    let (code, _, err) = prrt(&[
+        "experiment",
+        "fig2",
+        "--config",
+        cfg,
+        "--out",
+        &dir("x"),
+        "--shard",
+        "2/2",
+    ]);
+    assert_eq!(code, 2, "{err}");
+}

@@ -4,6 +4,7 @@
 mod bench;
 mod check;
 mod execute;
+mod experiment;
 mod plan;
 mod simulate;
 mod terrain;
@@ -35,6 +36,11 @@ pub enum Command {
     Simulate(simulate::Args),
     /// Execute a plan on a plant, open loop or with pure pursuit.
     Execute(execute::Args),
+    /// The paper's experiments as campaigns.
+    Experiment {
+        #[command(subcommand)]
+        command: experiment::ExperimentCommand,
+    },
     /// Planner benchmarks as medians over seeds (run from the repository root).
     Bench {
         /// Seeds per figure.
@@ -93,6 +99,7 @@ pub fn run(cli: Cli) -> i32 {
         Command::Bench { seeds, threads, root } => bench::run(bench::Args { seeds, threads, root }),
         Command::Simulate(a) => simulate::run(a),
         Command::Execute(a) => execute::run(a),
+        Command::Experiment { command } => experiment::run(command),
     }
 }
 

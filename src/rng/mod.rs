@@ -11,6 +11,7 @@ pub mod purpose {
     pub const SIMULATE: u64 = 0x51a7;
     pub const PLANNER: u64 = 0x9a77;
     pub const EXECUTE: u64 = 0xe8ec;
+    pub const EXPERIMENT: u64 = 0xe4be;
 }
 
 /// SplitMix64 finaliser: a bijective, well-mixing step used to combine seed parts.

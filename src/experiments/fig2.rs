@@ -1,0 +1,163 @@
+//! The paper's Fig. 2: endpoint error (% of the start-goal distance) against the true friction
+//! for RRT and pRRT plans, executed open loop and with pure pursuit.
+
+use super::campaign::{self, Shard};
+use super::svg::{Series, line_chart};
+use crate::exec::{run_open_loop, run_pure_pursuit};
+use crate::planner::{Overrides, plan};
+use crate::plant::InternalPlant;
+use crate::rng;
+use crate::scenario::{Algorithm, Loaded};
+use crate::sim::SimModel;
+use crate::terrain::io::write_atomic;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write;
+use std::path::Path;
+use std::sync::Arc;
+
+/// `scenarios/experiments/fig2.ron`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Fig2")]
+pub struct Fig2Config {
+    /// Scenario file, relative to the config.
+    pub scenario: String,
+    /// True frictions: `points` values evenly spaced over [lo, hi].
+    pub frictions: (f64, f64, usize),
+    /// Plans per planner (each with its own seed).
+    pub repetitions: usize,
+    pub seed: u64,
+    /// pRRT batch size (default: the scenario's).
+    #[serde(default)]
+    pub particles: Option<usize>,
+    /// Pure-pursuit lookahead, m (default: 1.5 x vehicle length).
+    #[serde(default)]
+    pub lookahead: Option<f64>,
+}
+
+pub const HEADER: &str = "trial,planner,repetition,friction,mode,error_pct,success,failure\n";
+
+/// Trial `t`: planner `t % 2` (RRT, pRRT), repetition `t / 2`; one plan, executed at every
+/// friction in both modes.
+pub fn trial(cfg: &Fig2Config, l: &Loaded, model: &Arc<SimModel>, t: usize) -> String {
+    let (alg, name) = if t.is_multiple_of(2) {
+        (Algorithm::Rrt, "RRT")
+    } else {
+        (Algorithm::Prrt, "pRRT")
+    };
+    let rep = t / 2;
+    let seed = rng::derive(cfg.seed, &[rng::purpose::EXPERIMENT, rep as u64]);
+    let o = Overrides {
+        algorithm: Some(alg),
+        seed: Some(seed),
+        particles: cfg.particles,
+        ..Default::default()
+    };
+    let out = plan(l, &o);
+    let mut rows = String::new();
+    let Some(p) = out.plan else {
+        let _ = writeln!(rows, "{t},{name},{rep},,none,,false,unsolved");
+        return rows;
+    };
+    let (lo, hi, n) = cfg.frictions;
+    let dist = ((p.goal.0 - p.start.0).powi(2) + (p.goal.1 - p.start.1).powi(2)).sqrt();
+    let lookahead = cfg.lookahead.unwrap_or(1.5 * l.vehicle.body.length);
+    for j in 0..n {
+        let mu = if n > 1 {
+            lo + (hi - lo) * j as f64 / (n - 1) as f64
+        } else {
+            lo
+        };
+        for mode in ["open-loop", "pure-pursuit"] {
+            let mut plant = InternalPlant::new(model.clone());
+            let e = if mode == "open-loop" {
+                run_open_loop(&mut plant, &p, mu)
+            } else {
+                run_pure_pursuit(
+                    &mut plant,
+                    &p,
+                    mu,
+                    lookahead,
+                    l.scenario.execution.control_rate_hz,
+                    l.vehicle.limits.max_curvature,
+                )
+            };
+            let _ = writeln!(
+                rows,
+                "{t},{name},{rep},{mu:.4},{mode},{:.4},{},{}",
+                100.0 * e.endpoint_error / dist,
+                e.success,
+                e.failure.map_or("none", |f| f.label())
+            );
+        }
+    }
+    rows
+}
+
+/// Run (a shard of) the campaign into `dir`; when all trials exist, write the results.
+pub fn run(cfg: &Fig2Config, l: &Loaded, dir: &Path, shard: Shard) -> std::io::Result<Option<String>> {
+    let model = Arc::new(SimModel::from_loaded(l));
+    let trials = 2 * cfg.repetitions;
+    campaign::run_trials(dir, trials, shard, |t| trial(cfg, l, &model, t))?;
+    finish(dir, trials)
+}
+
+/// Write results.csv, summary.md and fig2.svg from the trial files, if all are there.
+pub fn finish(dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
+    let Some(rows) = campaign::collect(dir, trials)? else {
+        return Ok(None);
+    };
+    write_atomic(&dir.join("results.csv"), format!("{HEADER}{rows}").as_bytes())?;
+    // (planner, mode) -> friction -> errors
+    let mut curves: std::collections::BTreeMap<(String, String), std::collections::BTreeMap<String, Vec<f64>>> =
+        Default::default();
+    for line in rows.lines() {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() < 8 || f[4] == "none" {
+            continue;
+        }
+        if let Ok(err) = f[5].parse::<f64>() {
+            curves
+                .entry((f[1].to_owned(), f[4].to_owned()))
+                .or_default()
+                .entry(f[3].to_owned())
+                .or_default()
+                .push(err);
+        }
+    }
+    let stats = |v: &[f64]| {
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
+        (m, sd)
+    };
+    let mut md = String::from("# Fig. 2: endpoint error (% of start-goal distance) vs true friction\n\n");
+    md.push_str("| planner | execution | friction | mean error % | std % | runs |\n|---|---|---|---|---|---|\n");
+    let colours = ["#d62728", "#ff9896", "#1f77b4", "#aec7e8"];
+    let mut series = Vec::new();
+    for (i, ((planner, mode), by_mu)) in curves.iter().enumerate() {
+        let mut points = Vec::new();
+        for (mu, errs) in by_mu {
+            let (m, sd) = stats(errs);
+            let _ = writeln!(md, "| {planner} | {mode} | {mu} | {m:.2} | {sd:.2} | {} |", errs.len());
+            points.push((mu.parse::<f64>().unwrap_or(0.0), m, sd));
+        }
+        series.push(Series {
+            label: format!("{planner} {mode}"),
+            colour: colours[i % 4],
+            points,
+        });
+    }
+    md.push_str("\nMean over all frictions:\n\n");
+    for ((planner, mode), by_mu) in &curves {
+        let all: Vec<f64> = by_mu.values().flatten().copied().collect();
+        let _ = writeln!(md, "- {planner} {mode}: {:.2} %", stats(&all).0);
+    }
+    write_atomic(&dir.join("summary.md"), md.as_bytes())?;
+    let svg = line_chart(
+        "Execution error vs true friction (paper Fig. 2)",
+        "true friction",
+        "endpoint error, % of distance",
+        &series,
+    );
+    write_atomic(&dir.join("fig2.svg"), svg.as_bytes())?;
+    Ok(Some(md))
+}
