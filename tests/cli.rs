@@ -311,3 +311,31 @@ fn fig2_campaign_sharded_and_merged_equals_one_run_and_resumes() {
     ]);
     assert_eq!(code, 2, "{err}");
 }
+
+#[test]
+fn calibration_campaign_runs_end_to_end() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("cal");
+    let (code, stdout, err) = prrt(&[
+        "experiment",
+        "calibration",
+        "--config",
+        "tests/data/calibration_small.ron",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("| predicted bin |"), "{stdout}");
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 4);
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let (n, k): (usize, usize) = (f[2].parse().unwrap(), f[3].parse().unwrap());
+        assert!(k <= n && n == 6, "{line}");
+    }
+    assert!(
+        std::fs::read_to_string(out.join("calibration.svg"))
+            .unwrap()
+            .contains("<svg")
+    );
+}

@@ -1,6 +1,7 @@
 //! `prrt experiment NAME [--config FILE] --out DIR [--shard K/N]` and
 //! `prrt experiment merge DIR...`.
 
+use crate::experiments::calibration::{self, CalibrationConfig};
 use crate::experiments::campaign::{self, Shard};
 use crate::experiments::fig2::{self, Fig2Config};
 use crate::scenario::parse_ron;
@@ -26,6 +27,20 @@ pub enum ExperimentCommand {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Calibration: pRRT's predicted P_succ against the observed success rate.
+    Calibration {
+        /// Experiment config (default: scenarios/experiments/calibration.ron).
+        #[arg(long, default_value = "scenarios/experiments/calibration.ron")]
+        config: PathBuf,
+        /// Output folder (trials/, results.csv, summary.md, calibration.svg).
+        #[arg(long)]
+        out: PathBuf,
+        /// Run one slice, K/N.
+        #[arg(long)]
+        shard: Option<String>,
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Combine slices: copies the others' trials into the first folder and writes the results.
     Merge {
         #[arg(required = true, num_args = 2..)]
@@ -42,6 +57,44 @@ struct Manifest {
     trials: usize,
 }
 
+/// Parse the shard, the config and its scenario, and prepare the output folder.
+fn prepare<C: serde::de::DeserializeOwned>(
+    name: &str,
+    config: &Path,
+    out: &Path,
+    shard: Option<&str>,
+    scenario_of: impl Fn(&C) -> (&str, usize),
+) -> Result<(Shard, C, crate::scenario::Loaded), i32> {
+    let shard = shard
+        .map(Shard::parse)
+        .transpose()
+        .map_err(|e| super::bad_arg("--shard", e))?
+        .unwrap_or(Shard::ALL);
+    let (cfg, _, _) = parse_ron::<C>(config).map_err(|d| super::report(&d))?;
+    let (rel, trials) = scenario_of(&cfg);
+    if trials == 0 {
+        return Err(super::bad_arg(
+            "--config",
+            format!("{}: the campaign has no trials", config.display()),
+        ));
+    }
+    let (_, loaded) = super::load_or_report(Some(crate::source::resolve(config, rel)))?;
+    let manifest = Manifest {
+        experiment: name.into(),
+        config: config.display().to_string(),
+        trials,
+    };
+    std::fs::create_dir_all(out)
+        .and_then(|_| {
+            write_atomic(
+                &out.join("campaign.ron"),
+                ron::ser::to_string(&manifest).unwrap_or_default().as_bytes(),
+            )
+        })
+        .map_err(|e| super::bad_arg("--out", format!("cannot write {}: {e}", out.display())))?;
+    Ok((shard, cfg, loaded))
+}
+
 pub fn run(cmd: ExperimentCommand) -> i32 {
     match cmd {
         ExperimentCommand::Fig2 {
@@ -50,22 +103,9 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
             shard,
             threads,
         } => {
-            let shard = match shard.as_deref().map(Shard::parse).transpose() {
-                Ok(s) => s.unwrap_or(Shard::ALL),
-                Err(e) => return super::bad_arg("--shard", e),
-            };
-            let (cfg, _, _) = match parse_ron::<Fig2Config>(&config) {
-                Ok(c) => c,
-                Err(d) => return super::report(&d),
-            };
-            if cfg.repetitions == 0 || cfg.frictions.2 == 0 {
-                return super::bad_arg(
-                    "--config",
-                    format!("{}: repetitions and friction points must be >= 1", config.display()),
-                );
-            }
-            let scenario = crate::source::resolve(&config, &cfg.scenario);
-            let (_, loaded) = match super::load_or_report(Some(scenario)) {
+            let (shard, cfg, loaded) = match prepare::<Fig2Config>("fig2", &config, &out, shard.as_deref(), |c| {
+                (&c.scenario, if c.frictions.2 == 0 { 0 } else { 2 * c.repetitions })
+            }) {
                 Ok(x) => x,
                 Err(code) => return code,
             };
@@ -73,20 +113,26 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
                 Ok(p) => p,
                 Err(code) => return code,
             };
-            let manifest = Manifest {
-                experiment: "fig2".into(),
-                config: config.display().to_string(),
-                trials: 2 * cfg.repetitions,
-            };
-            if let Err(e) = std::fs::create_dir_all(&out).and_then(|_| {
-                write_atomic(
-                    &out.join("campaign.ron"),
-                    ron::ser::to_string(&manifest).unwrap_or_default().as_bytes(),
-                )
-            }) {
-                return super::bad_arg("--out", format!("cannot write {}: {e}", out.display()));
-            }
             finish(pool.install(|| fig2::run(&cfg, &loaded, &out, shard)), &out)
+        }
+        ExperimentCommand::Calibration {
+            config,
+            out,
+            shard,
+            threads,
+        } => {
+            let (shard, cfg, loaded) =
+                match prepare::<CalibrationConfig>("calibration", &config, &out, shard.as_deref(), |c| {
+                    (&c.scenario, if c.executions == 0 { 0 } else { c.plans })
+                }) {
+                    Ok(x) => x,
+                    Err(code) => return code,
+                };
+            let pool = match super::worker_pool(threads) {
+                Ok(p) => p,
+                Err(code) => return code,
+            };
+            finish(pool.install(|| calibration::run(&cfg, &loaded, &out, shard)), &out)
         }
         ExperimentCommand::Merge { dirs } => {
             let manifest: Manifest = match std::fs::read_to_string(dirs[0].join("campaign.ron"))
@@ -99,7 +145,14 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
             if let Err(e) = campaign::merge_into(&dirs[0], &dirs[1..]) {
                 return super::bad_arg("DIR", format!("cannot merge: {e}"));
             }
-            finish(fig2::finish(&dirs[0], manifest.trials), &dirs[0])
+            let r = match manifest.experiment.as_str() {
+                "calibration" => match parse_ron::<CalibrationConfig>(Path::new(&manifest.config)) {
+                    Ok((c, _, _)) => calibration::finish(&dirs[0], manifest.trials, c.bins),
+                    Err(d) => return super::report(&d),
+                },
+                _ => fig2::finish(&dirs[0], manifest.trials),
+            };
+            finish(r, &dirs[0])
         }
     }
 }
