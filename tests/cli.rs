@@ -339,3 +339,28 @@ fn calibration_campaign_runs_end_to_end() {
             .contains("<svg")
     );
 }
+
+#[test]
+fn atrv_campaign_reports_next_to_the_paper() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("atrv");
+    let (code, stdout, err) = prrt(&[
+        "experiment",
+        "atrv",
+        "--config",
+        "tests/data/atrv_small.ron",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for needle in [
+        "| 1 | paper | 0.407684 |",
+        "| 3 | paper | 9.10327 |",
+        "ours (median of 1)",
+    ] {
+        assert!(stdout.contains(needle), "{stdout}");
+    }
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 4);
+    assert!(!csv.contains("unsolved"), "{csv}");
+}

@@ -1,6 +1,7 @@
 //! `prrt experiment NAME [--config FILE] --out DIR [--shard K/N]` and
 //! `prrt experiment merge DIR...`.
 
+use crate::experiments::atrv::{self, AtrvConfig};
 use crate::experiments::calibration::{self, CalibrationConfig};
 use crate::experiments::campaign::{self, Shard};
 use crate::experiments::fig2::{self, Fig2Config};
@@ -36,6 +37,19 @@ pub enum ExperimentCommand {
         #[arg(long)]
         out: PathBuf,
         /// Run one slice, K/N.
+        #[arg(long)]
+        shard: Option<String>,
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Paper §V: the ATRV-Jr tests next to the paper's table.
+    Atrv {
+        /// Experiment config (default: scenarios/experiments/atrv.ron).
+        #[arg(long, default_value = "scenarios/experiments/atrv.ron")]
+        config: PathBuf,
+        /// Output folder (trials/, results.csv, summary.md).
+        #[arg(long)]
+        out: PathBuf,
         #[arg(long)]
         shard: Option<String>,
         #[arg(long)]
@@ -134,6 +148,31 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
             };
             finish(pool.install(|| calibration::run(&cfg, &loaded, &out, shard)), &out)
         }
+        ExperimentCommand::Atrv {
+            config,
+            out,
+            shard,
+            threads,
+        } => {
+            let (shard, cfg, _) = match prepare::<AtrvConfig>("atrv", &config, &out, shard.as_deref(), |c| {
+                (
+                    c.tests.first().map_or("", String::as_str),
+                    c.tests.len() * c.repetitions,
+                )
+            }) {
+                Ok(x) => x,
+                Err(code) => return code,
+            };
+            let tests = match atrv::load_tests(&cfg, &config) {
+                Ok(t) => t,
+                Err(d) => return super::report(&d),
+            };
+            let pool = match super::worker_pool(threads) {
+                Ok(p) => p,
+                Err(code) => return code,
+            };
+            finish(pool.install(|| atrv::run(&cfg, &tests, &out, shard)), &out)
+        }
         ExperimentCommand::Merge { dirs } => {
             let manifest: Manifest = match std::fs::read_to_string(dirs[0].join("campaign.ron"))
                 .map_err(|e| e.to_string())
@@ -150,6 +189,7 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
                     Ok((c, _, _)) => calibration::finish(&dirs[0], manifest.trials, c.bins),
                     Err(d) => return super::report(&d),
                 },
+                "atrv" => atrv::finish(&dirs[0], manifest.trials),
                 _ => fig2::finish(&dirs[0], manifest.trials),
             };
             finish(r, &dirs[0])

@@ -1,0 +1,151 @@
+//! Paper §V: the three ATRV-Jr tests. Plan with pRRT (4WB model, Table IV sizes), execute open
+//! loop with a friction drawn from the prior, and report build time, path length, planned and
+//! reached end and endpoint error next to the paper's table.
+
+use super::campaign::{self, Shard};
+use crate::exec::run_open_loop;
+use crate::planner::{Overrides, plan};
+use crate::plant::InternalPlant;
+use crate::rng;
+use crate::scenario::{Algorithm, Loaded, load_scenario};
+use crate::sim::SimModel;
+use crate::terrain::io::write_atomic;
+use serde::{Deserialize, Serialize};
+use std::fmt::Write;
+use std::path::Path;
+use std::sync::Arc;
+
+/// `scenarios/experiments/atrv.ron`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Atrv")]
+pub struct AtrvConfig {
+    /// The three test scenarios, relative to the config.
+    pub tests: Vec<String>,
+    /// Plans per test (each with its own seed).
+    pub repetitions: usize,
+    pub seed: u64,
+}
+
+/// The paper's §V table: (build s, path m, planned (x, y), reached (x, y), error m).
+pub const PAPER: [(f64, f64, (f64, f64), (f64, f64), f64); 3] = [
+    (0.407684, 4.59887, (4.59809, 0.0780552), (4.60993, -0.0397487), 0.118398),
+    (3.93594, 4.54368, (4.26976, -1.56048), (4.15812, -1.69545), 0.175158),
+    (9.10327, 8.74798, (7.0689, -5.15592), (7.07212, -5.26122), 0.105347),
+];
+
+pub const HEADER: &str =
+    "trial,test,repetition,friction,build_s,path_m,planned_x,planned_y,reached_x,reached_y,error_m,failure\n";
+
+pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize) -> String {
+    let (test, rep) = (t % tests.len(), t / tests.len());
+    let (l, model) = &tests[test];
+    let seed = rng::derive(cfg.seed, &[rng::purpose::EXPERIMENT, 0xa7, rep as u64]);
+    let out = plan(
+        l,
+        &Overrides {
+            algorithm: Some(Algorithm::Prrt),
+            seed: Some(seed),
+            ..Default::default()
+        },
+    );
+    let Some(p) = out.plan else {
+        return format!(
+            "{t},{},{rep},,{:.6},,,,,,,unsolved\n",
+            test + 1,
+            out.timing.build_seconds
+        );
+    };
+    let mu = l
+        .scenario
+        .friction
+        .prior
+        .sample(&mut rng::stream(seed, &[rng::purpose::EXECUTE]));
+    let e = run_open_loop(&mut InternalPlant::new(model.clone()), &p, mu);
+    let end = p.end();
+    format!(
+        "{t},{},{rep},{mu:.4},{:.6},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{}\n",
+        test + 1,
+        out.timing.build_seconds,
+        p.path_length,
+        end.0,
+        end.1,
+        e.end.0,
+        e.end.1,
+        e.endpoint_error,
+        e.failure.map_or("none", |f| f.label())
+    )
+}
+
+pub fn load_tests(cfg: &AtrvConfig, config: &Path) -> Result<Vec<(Loaded, Arc<SimModel>)>, crate::diag::Diagnostics> {
+    cfg.tests
+        .iter()
+        .map(|rel| {
+            let l = load_scenario(&crate::source::resolve(config, rel))?;
+            let m = Arc::new(SimModel::from_loaded(&l));
+            Ok((l, m))
+        })
+        .collect()
+}
+
+pub fn run(
+    cfg: &AtrvConfig,
+    tests: &[(Loaded, Arc<SimModel>)],
+    dir: &Path,
+    shard: Shard,
+) -> std::io::Result<Option<String>> {
+    let trials = tests.len() * cfg.repetitions;
+    campaign::run_trials(dir, trials, shard, |t| trial(cfg, tests, t))?;
+    finish(dir, trials)
+}
+
+/// results.csv and summary.md (medians per test next to the paper), once all trials exist.
+pub fn finish(dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
+    let Some(rows) = campaign::collect(dir, trials)? else {
+        return Ok(None);
+    };
+    write_atomic(&dir.join("results.csv"), format!("{HEADER}{rows}").as_bytes())?;
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        if v.is_empty() { f64::NAN } else { v[v.len() / 2] }
+    };
+    let mut md = String::from(
+        "# Paper §V: ATRV-Jr tests (pRRT, 4WB model with Table IV sizes; executed open loop on the internal plant)\n\n",
+    );
+    md.push_str("| test | | build time (s) | path length (m) | planned end | reached end | endpoint error (m) |\n|---|---|---|---|---|---|---|\n");
+    for (i, paper) in PAPER.iter().enumerate() {
+        let mine: Vec<Vec<f64>> = rows
+            .lines()
+            .map(|l| l.split(',').collect::<Vec<_>>())
+            .filter(|f| f.len() >= 12 && f[1] == (i + 1).to_string() && f[11] != "unsolved")
+            .map(|f| f[4..11].iter().map(|v| v.parse().unwrap_or(f64::NAN)).collect())
+            .collect();
+        let col = |k: usize| median(mine.iter().map(|r| r[k]).collect());
+        let _ = writeln!(
+            md,
+            "| {} | ours (median of {}) | {:.4} | {:.4} | ({:.3}, {:.3}) | ({:.3}, {:.3}) | {:.4} |",
+            i + 1,
+            mine.len(),
+            col(0),
+            col(1),
+            col(2),
+            col(3),
+            col(4),
+            col(5),
+            col(6)
+        );
+        let _ = writeln!(
+            md,
+            "| {} | paper | {} | {} | ({}, {}) | ({}, {}) | {} |",
+            i + 1,
+            paper.0,
+            paper.1,
+            paper.2.0,
+            paper.2.1,
+            paper.3.0,
+            paper.3.1,
+            paper.4
+        );
+    }
+    write_atomic(&dir.join("summary.md"), md.as_bytes())?;
+    Ok(Some(md))
+}
