@@ -26,11 +26,38 @@ pub struct AtrvConfig {
     pub seed: u64,
 }
 
-/// The paper's §V table: (build s, path m, planned (x, y), reached (x, y), error m).
-pub const PAPER: [(f64, f64, (f64, f64), (f64, f64), f64); 3] = [
-    (0.407684, 4.59887, (4.59809, 0.0780552), (4.60993, -0.0397487), 0.118398),
-    (3.93594, 4.54368, (4.26976, -1.56048), (4.15812, -1.69545), 0.175158),
-    (9.10327, 8.74798, (7.0689, -5.15592), (7.07212, -5.26122), 0.105347),
+/// One row of the paper's §V table.
+pub struct PaperRow {
+    pub build_s: f64,
+    pub path_m: f64,
+    pub planned: (f64, f64),
+    pub reached: (f64, f64),
+    pub error_m: f64,
+}
+
+/// The paper's §V table.
+pub const PAPER: [PaperRow; 3] = [
+    PaperRow {
+        build_s: 0.407684,
+        path_m: 4.59887,
+        planned: (4.59809, 0.0780552),
+        reached: (4.60993, -0.0397487),
+        error_m: 0.118398,
+    },
+    PaperRow {
+        build_s: 3.93594,
+        path_m: 4.54368,
+        planned: (4.26976, -1.56048),
+        reached: (4.15812, -1.69545),
+        error_m: 0.175158,
+    },
+    PaperRow {
+        build_s: 9.10327,
+        path_m: 8.74798,
+        planned: (7.0689, -5.15592),
+        reached: (7.07212, -5.26122),
+        error_m: 0.105347,
+    },
 ];
 
 pub const HEADER: &str =
@@ -137,13 +164,13 @@ pub fn finish(dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
             md,
             "| {} | paper | {} | {} | ({}, {}) | ({}, {}) | {} |",
             i + 1,
-            paper.0,
-            paper.1,
-            paper.2.0,
-            paper.2.1,
-            paper.3.0,
-            paper.3.1,
-            paper.4
+            paper.build_s,
+            paper.path_m,
+            paper.planned.0,
+            paper.planned.1,
+            paper.reached.0,
+            paper.reached.1,
+            paper.error_m
         );
     }
     write_atomic(&dir.join("summary.md"), md.as_bytes())?;
