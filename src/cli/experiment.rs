@@ -11,50 +11,31 @@ use clap::Subcommand;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+/// What every campaign command takes.
+#[derive(clap::Args, Debug)]
+pub struct CampaignArgs {
+    /// Experiment config (default: scenarios/experiments/NAME.ron).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output folder: trials/, results.csv, summary.md and the experiment's SVG.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Run one slice, K/N (merge the slices with `prrt experiment merge`).
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Worker threads (default: all cores); results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
 #[derive(Subcommand, Debug)]
 pub enum ExperimentCommand {
     /// Paper Fig. 2: RRT vs pRRT, open loop vs pure pursuit, error vs true friction.
-    Fig2 {
-        /// Experiment config (default: scenarios/experiments/fig2.ron).
-        #[arg(long, default_value = "scenarios/experiments/fig2.ron")]
-        config: PathBuf,
-        /// Output folder (trials/, results.csv, summary.md, fig2.svg).
-        #[arg(long)]
-        out: PathBuf,
-        /// Run one slice, K/N (merge the slices with `prrt experiment merge`).
-        #[arg(long)]
-        shard: Option<String>,
-        /// Worker threads (default: all cores); results do not depend on it.
-        #[arg(long)]
-        threads: Option<usize>,
-    },
+    Fig2(CampaignArgs),
     /// Calibration: pRRT's predicted P_succ against the observed success rate.
-    Calibration {
-        /// Experiment config (default: scenarios/experiments/calibration.ron).
-        #[arg(long, default_value = "scenarios/experiments/calibration.ron")]
-        config: PathBuf,
-        /// Output folder (trials/, results.csv, summary.md, calibration.svg).
-        #[arg(long)]
-        out: PathBuf,
-        /// Run one slice, K/N.
-        #[arg(long)]
-        shard: Option<String>,
-        #[arg(long)]
-        threads: Option<usize>,
-    },
+    Calibration(CampaignArgs),
     /// Paper §V: the ATRV-Jr tests next to the paper's table.
-    Atrv {
-        /// Experiment config (default: scenarios/experiments/atrv.ron).
-        #[arg(long, default_value = "scenarios/experiments/atrv.ron")]
-        config: PathBuf,
-        /// Output folder (trials/, results.csv, summary.md).
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long)]
-        shard: Option<String>,
-        #[arg(long)]
-        threads: Option<usize>,
-    },
+    Atrv(CampaignArgs),
     /// Combine slices: copies the others' trials into the first folder and writes the results.
     Merge {
         #[arg(required = true, num_args = 2..)]
@@ -71,108 +52,88 @@ struct Manifest {
     trials: usize,
 }
 
-/// Parse the shard, the config and its scenario, and prepare the output folder.
-fn prepare<C: serde::de::DeserializeOwned>(
+/// Outcome of a campaign run, or the exit code of a failure before it ran.
+type Ran = Result<std::io::Result<Option<String>>, i32>;
+
+/// Parse the shard, the config and its scenario, prepare the output folder, and run `go` in a
+/// worker pool.
+fn campaign<C: serde::de::DeserializeOwned + Sync>(
     name: &str,
-    config: &Path,
-    out: &Path,
-    shard: Option<&str>,
+    a: &CampaignArgs,
     scenario_of: impl Fn(&C) -> (&str, usize),
-) -> Result<(Shard, C, crate::scenario::Loaded), i32> {
-    let shard = shard
-        .map(Shard::parse)
-        .transpose()
-        .map_err(|e| super::bad_arg("--shard", e))?
-        .unwrap_or(Shard::ALL);
-    let (cfg, _, _) = parse_ron::<C>(config).map_err(|d| super::report(&d))?;
+    go: impl Fn(&C, &Path, &crate::scenario::Loaded, Shard) -> Ran + Send + Sync,
+) -> i32 {
+    let config = a
+        .config
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("scenarios/experiments/{name}.ron")));
+    let shard = match a.shard.as_deref().map(Shard::parse).transpose() {
+        Ok(s) => s.unwrap_or(Shard::ALL),
+        Err(e) => return super::bad_arg("--shard", e),
+    };
+    let cfg = match parse_ron::<C>(&config) {
+        Ok((c, _, _)) => c,
+        Err(d) => return super::report(&d),
+    };
     let (rel, trials) = scenario_of(&cfg);
     if trials == 0 {
-        return Err(super::bad_arg(
-            "--config",
-            format!("{}: the campaign has no trials", config.display()),
-        ));
+        return super::bad_arg("--config", format!("{}: the campaign has no trials", config.display()));
     }
-    let (_, loaded) = super::load_or_report(Some(crate::source::resolve(config, rel)))?;
+    let loaded = match super::load_or_report(Some(crate::source::resolve(&config, rel))) {
+        Ok((_, l)) => l,
+        Err(code) => return code,
+    };
     let manifest = Manifest {
         experiment: name.into(),
         config: config.display().to_string(),
         trials,
     };
-    std::fs::create_dir_all(out)
-        .and_then(|_| {
-            write_atomic(
-                &out.join("campaign.ron"),
-                ron::ser::to_string(&manifest).unwrap_or_default().as_bytes(),
-            )
-        })
-        .map_err(|e| super::bad_arg("--out", format!("cannot write {}: {e}", out.display())))?;
-    Ok((shard, cfg, loaded))
+    if let Err(e) = std::fs::create_dir_all(&a.out).and_then(|_| {
+        write_atomic(
+            &a.out.join("campaign.ron"),
+            ron::ser::to_string(&manifest).unwrap_or_default().as_bytes(),
+        )
+    }) {
+        return super::bad_arg("--out", format!("cannot write {}: {e}", a.out.display()));
+    }
+    let pool = match super::worker_pool(a.threads) {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
+    match pool.install(|| go(&cfg, &config, &loaded, shard)) {
+        Ok(r) => finish(r, &a.out),
+        Err(code) => code,
+    }
 }
 
 pub fn run(cmd: ExperimentCommand) -> i32 {
     match cmd {
-        ExperimentCommand::Fig2 {
-            config,
-            out,
-            shard,
-            threads,
-        } => {
-            let (shard, cfg, loaded) = match prepare::<Fig2Config>("fig2", &config, &out, shard.as_deref(), |c| {
-                (&c.scenario, if c.frictions.2 == 0 { 0 } else { 2 * c.repetitions })
-            }) {
-                Ok(x) => x,
-                Err(code) => return code,
-            };
-            let pool = match super::worker_pool(threads) {
-                Ok(p) => p,
-                Err(code) => return code,
-            };
-            finish(pool.install(|| fig2::run(&cfg, &loaded, &out, shard)), &out)
-        }
-        ExperimentCommand::Calibration {
-            config,
-            out,
-            shard,
-            threads,
-        } => {
-            let (shard, cfg, loaded) =
-                match prepare::<CalibrationConfig>("calibration", &config, &out, shard.as_deref(), |c| {
-                    (&c.scenario, if c.executions == 0 { 0 } else { c.plans })
-                }) {
-                    Ok(x) => x,
-                    Err(code) => return code,
-                };
-            let pool = match super::worker_pool(threads) {
-                Ok(p) => p,
-                Err(code) => return code,
-            };
-            finish(pool.install(|| calibration::run(&cfg, &loaded, &out, shard)), &out)
-        }
-        ExperimentCommand::Atrv {
-            config,
-            out,
-            shard,
-            threads,
-        } => {
-            let (shard, cfg, _) = match prepare::<AtrvConfig>("atrv", &config, &out, shard.as_deref(), |c| {
+        ExperimentCommand::Fig2(a) => campaign::<Fig2Config>(
+            "fig2",
+            &a,
+            |c| (&c.scenario, if c.frictions.2 == 0 { 0 } else { 2 * c.repetitions }),
+            |c, _, l, shard| Ok(fig2::run(c, l, &a.out, shard)),
+        ),
+        ExperimentCommand::Calibration(a) => campaign::<CalibrationConfig>(
+            "calibration",
+            &a,
+            |c| (&c.scenario, if c.executions == 0 { 0 } else { c.plans }),
+            |c, _, l, shard| Ok(calibration::run(c, l, &a.out, shard)),
+        ),
+        ExperimentCommand::Atrv(a) => campaign::<AtrvConfig>(
+            "atrv",
+            &a,
+            |c| {
                 (
                     c.tests.first().map_or("", String::as_str),
                     c.tests.len() * c.repetitions,
                 )
-            }) {
-                Ok(x) => x,
-                Err(code) => return code,
-            };
-            let tests = match atrv::load_tests(&cfg, &config) {
-                Ok(t) => t,
-                Err(d) => return super::report(&d),
-            };
-            let pool = match super::worker_pool(threads) {
-                Ok(p) => p,
-                Err(code) => return code,
-            };
-            finish(pool.install(|| atrv::run(&cfg, &tests, &out, shard)), &out)
-        }
+            },
+            |c, config, _, shard| {
+                let tests = atrv::load_tests(c, config).map_err(|d| super::report(&d))?;
+                Ok(atrv::run(c, &tests, &a.out, shard))
+            },
+        ),
         ExperimentCommand::Merge { dirs } => {
             let manifest: Manifest = match std::fs::read_to_string(dirs[0].join("campaign.ron"))
                 .map_err(|e| e.to_string())
