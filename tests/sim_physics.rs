@@ -154,21 +154,6 @@ fn incline_progress_falls_with_friction_and_slides_back_below_tan_slope() {
     for mu in [1.0, 0.6, 0.4, 0.3, 0.2, 0.1] {
         let traj = drive(&m, (0.0, 0.0, 0.0), mu, DriveCommand { v: 1.0, curvature: 0.0 }, 4.0);
         let progress = traj.last().unwrap().rigid.p.x;
-        if std::env::var("DBG").is_ok() {
-            for s in traj.iter().step_by(40) {
-                eprintln!(
-                    "mu {mu} t {:.2} x {:.4} vx {:.4} pitch {:.4} loads {:?}",
-                    s.t,
-                    s.rigid.p.x,
-                    s.rigid.v.x,
-                    s.pose()[4],
-                    s.wheels[..4]
-                        .iter()
-                        .map(|w| (w.load * 10.0).round() / 10.0)
-                        .collect::<Vec<_>>()
-                );
-            }
-        }
         assert!(
             progress < last + 1e-9,
             "mu {mu}: progress {progress} did not fall below {last}"
