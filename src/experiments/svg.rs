@@ -24,7 +24,16 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) 
         x0 = 0.0;
         x1 = 1.0;
     }
-    let y1 = if y1 > 0.0 { y1 * 1.1 } else { 1.0 };
+    // Round the axis up to a whole number of 1, 2 or 5 x 10^k steps so tick labels are exact.
+    let raw = if y1 > 0.0 { y1 / 5.0 } else { 0.2 };
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|&v| v >= raw)
+        .unwrap_or(10.0 * mag);
+    let ticks = (y1 / step - 1e-9).ceil().max(1.0) as usize;
+    let y1 = step * ticks as f64;
     let px = |x: f64| left + (x - x0) / (x1 - x0) * (w - left - right);
     let py = |y: f64| h - bottom - y / y1 * (h - top - bottom);
     let mut s = String::new();
@@ -47,16 +56,24 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) 
         h - bottom
     );
     for k in 0..=5 {
-        let (xv, yv) = (x0 + (x1 - x0) * k as f64 / 5.0, y1 * k as f64 / 5.0);
+        let xv = x0 + (x1 - x0) * k as f64 / 5.0;
         let _ = writeln!(
             s,
             r#"<text x="{:.1}" y="{}" text-anchor="middle">{xv:.2}</text>"#,
             px(xv),
             h - bottom + 18.0
         );
+    }
+    let digits = if step >= 1.0 {
+        0
+    } else {
+        (-step.log10().floor()) as usize
+    };
+    for k in 0..=ticks {
+        let yv = step * k as f64;
         let _ = writeln!(
             s,
-            r#"<text x="{}" y="{:.1}" text-anchor="end">{yv:.1}</text>"#,
+            r#"<text x="{}" y="{:.1}" text-anchor="end">{yv:.digits$}</text>"#,
             left - 6.0,
             py(yv) + 4.0
         );
