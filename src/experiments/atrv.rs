@@ -4,7 +4,6 @@
 
 use super::campaign::{self, Shard};
 use crate::exec::run_open_loop;
-use crate::planner::{Overrides, plan};
 use crate::plant::InternalPlant;
 use crate::rng;
 use crate::scenario::{Algorithm, Loaded, load_scenario};
@@ -67,14 +66,7 @@ pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize) -> S
     let (test, rep) = (t % tests.len(), t / tests.len());
     let (l, model) = &tests[test];
     let seed = rng::derive(cfg.seed, &[rng::purpose::EXPERIMENT, 0xa7, rep as u64]);
-    let out = plan(
-        l,
-        &Overrides {
-            algorithm: Some(Algorithm::Prrt),
-            seed: Some(seed),
-            ..Default::default()
-        },
-    );
+    let out = super::plan_for(l, Algorithm::Prrt, seed, None);
     let Some(p) = out.plan else {
         return format!(
             "{t},{},{rep},,{:.6},,,,,,,unsolved\n",

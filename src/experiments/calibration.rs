@@ -5,7 +5,6 @@
 use super::campaign::{self, Shard};
 use super::svg::{Series, line_chart};
 use crate::exec::run_open_loop;
-use crate::planner::{Overrides, plan};
 use crate::plant::InternalPlant;
 use crate::rng;
 use crate::scenario::{Algorithm, Loaded};
@@ -35,14 +34,7 @@ pub const HEADER: &str = "trial,p_succ,executions,successes\n";
 
 pub fn trial(cfg: &CalibrationConfig, l: &Loaded, model: &Arc<SimModel>, t: usize) -> String {
     let seed = rng::derive(cfg.seed, &[rng::purpose::EXPERIMENT, 0xca1, t as u64]);
-    let out = plan(
-        l,
-        &Overrides {
-            algorithm: Some(Algorithm::Prrt),
-            seed: Some(seed),
-            ..Default::default()
-        },
-    );
+    let out = super::plan_for(l, Algorithm::Prrt, seed, None);
     let Some(p) = out.plan else {
         return format!("{t},,0,0\n");
     };

@@ -4,7 +4,6 @@
 use super::campaign::{self, Shard};
 use super::svg::{Series, line_chart};
 use crate::exec::{run_open_loop, run_pure_pursuit};
-use crate::planner::{Overrides, plan};
 use crate::plant::InternalPlant;
 use crate::rng;
 use crate::scenario::{Algorithm, Loaded};
@@ -46,13 +45,7 @@ pub fn trial(cfg: &Fig2Config, l: &Loaded, model: &Arc<SimModel>, t: usize) -> S
     };
     let rep = t / 2;
     let seed = rng::derive(cfg.seed, &[rng::purpose::EXPERIMENT, rep as u64]);
-    let o = Overrides {
-        algorithm: Some(alg),
-        seed: Some(seed),
-        particles: cfg.particles,
-        ..Default::default()
-    };
-    let out = plan(l, &o);
+    let out = super::plan_for(l, alg, seed, cfg.particles);
     let mut rows = String::new();
     let Some(p) = out.plan else {
         let _ = writeln!(rows, "{t},{name},{rep},,none,,false,unsolved");

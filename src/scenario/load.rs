@@ -127,7 +127,6 @@ fn build_terrain(path: &Path, sc: &Scenario, fields: &FieldMap) -> Result<Terrai
     };
     let mut terrain = Terrain::new(map);
     generate::stamp_rocks(&mut terrain.map, &sc.obstacles.rocks);
-    terrain.rocks = sc.obstacles.rocks.clone();
     terrain.friction.patches = sc.friction.patches.clone();
     Ok(terrain)
 }

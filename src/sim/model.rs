@@ -34,6 +34,8 @@ pub struct VehicleModel {
     pub wheels: Vec<WheelSpec>,
     /// Rocker-bogie levers per side (left, right), for 6WRB vehicles.
     pub linkage: Option<Linkage>,
+    /// Index in `wheels` of [front, middle, rear] for (left, right), when there is a linkage.
+    pub linkage_slots: Option<[[usize; 3]; 2]>,
     /// tan of the roll limit and sin of the pitch limit (see `physics::tipped`).
     pub tan_max_roll: f64,
     pub sin_max_pitch: f64,
@@ -48,7 +50,7 @@ pub struct VehicleModel {
 impl VehicleModel {
     pub fn from_spec(v: &VehicleSpec) -> VehicleModel {
         let n = v.wheels.len() as f64;
-        let wheels = v
+        let wheels: Vec<WheelSpec> = v
             .wheels
             .iter()
             .map(|w| WheelSpec {
@@ -68,6 +70,7 @@ impl VehicleModel {
                 max_angle: rb.max_joint_angle_deg.to_radians(),
             }
         });
+        let slots = linkage.and(linkage_slots(&wheels));
         VehicleModel {
             name: v.name.clone(),
             law: v.control,
@@ -81,6 +84,7 @@ impl VehicleModel {
             upper: v.suspension.upper_limit,
             lower: v.suspension.lower_limit,
             wheels,
+            linkage_slots: slots,
             linkage,
             tan_max_roll: v.tip_over.max_roll_deg.to_radians().tan(),
             sin_max_pitch: v.tip_over.max_pitch_deg.to_radians().sin(),
@@ -100,23 +104,6 @@ impl VehicleModel {
         let n = self.wheels.len() as f64;
         let k = |d: DVec3| n * dt / super::physics::effective_mass(self.mass, &inv_i, r, d);
         (k(DVec3::new(c, s, 0.0)), k(DVec3::new(-s, c, 0.0)))
-    }
-
-    /// Index of each role in `wheels` as [front, middle, rear] for (left, right).
-    pub fn linkage_slots(&self) -> Option<[[usize; 3]; 2]> {
-        let f = |r| self.wheels.iter().position(|w| w.role == r);
-        Some([
-            [
-                f(WheelRole::LeftFront)?,
-                f(WheelRole::LeftMiddle)?,
-                f(WheelRole::LeftRear)?,
-            ],
-            [
-                f(WheelRole::RightFront)?,
-                f(WheelRole::RightMiddle)?,
-                f(WheelRole::RightRear)?,
-            ],
-        ])
     }
 }
 
@@ -157,4 +144,21 @@ impl SimModel {
     pub fn steps_for(&self, seconds: f64) -> u64 {
         (seconds / self.config.step).round().max(0.0) as u64
     }
+}
+
+/// Index of each role in `wheels` as [front, middle, rear] for (left, right).
+fn linkage_slots(wheels: &[WheelSpec]) -> Option<[[usize; 3]; 2]> {
+    let f = |r| wheels.iter().position(|w| w.role == r);
+    Some([
+        [
+            f(WheelRole::LeftFront)?,
+            f(WheelRole::LeftMiddle)?,
+            f(WheelRole::LeftRear)?,
+        ],
+        [
+            f(WheelRole::RightFront)?,
+            f(WheelRole::RightMiddle)?,
+            f(WheelRole::RightRear)?,
+        ],
+    ])
 }

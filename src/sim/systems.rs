@@ -81,7 +81,7 @@ pub fn rocker_bogie(
     mut wheels: Query<&mut WheelContact>,
 ) {
     let v = &model.0.vehicle;
-    let (Some(linkage), Some(slots)) = (v.linkage.as_ref(), v.linkage_slots()) else {
+    let (Some(linkage), Some(slots)) = (v.linkage.as_ref(), v.linkage_slots) else {
         return;
     };
     for (body_wheels, health, mut angles) in &mut bodies {

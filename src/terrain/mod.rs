@@ -14,9 +14,6 @@ pub use heightmap::Heightmap;
 pub struct Terrain {
     pub map: Heightmap,
     pub friction: FrictionField,
-    /// Rocks stamped into `map` that also count as obstacles (generated fields and the
-    /// scenario's listed rocks).
-    pub rocks: Vec<Rock>,
 }
 
 impl Terrain {
@@ -24,7 +21,6 @@ impl Terrain {
         Terrain {
             map,
             friction: FrictionField::uniform(),
-            rocks: Vec::new(),
         }
     }
 }
