@@ -7,6 +7,7 @@ pub mod diag;
 pub mod exec;
 pub mod experiments;
 pub mod geom;
+pub mod physics;
 pub mod planner;
 pub mod plant;
 pub mod prior;

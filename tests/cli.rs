@@ -37,7 +37,12 @@ fn check_prints_the_derived_geometry_and_command_table() {
 fn every_shipped_scenario_and_vehicle_checks() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut checked = 0;
-    for dir in ["scenarios", "scenarios/vehicles", "scenarios/terrains"] {
+    for dir in [
+        "scenarios",
+        "scenarios/vehicles",
+        "scenarios/vehicles/variants",
+        "scenarios/terrains",
+    ] {
         for e in std::fs::read_dir(root.join(dir)).unwrap() {
             let p = e.unwrap().path();
             if p.extension().is_some_and(|x| x == "ron") {
@@ -259,6 +264,71 @@ fn execute_replays_a_plan_and_writes_metrics() {
     assert_eq!(text.lines().count(), 4);
     let (code, _, err) = prrt(&["execute", "no/such/plan.ron"]);
     assert_eq!(code, 2, "{err}");
+    // The same plan on the physics plant, tracked by pure pursuit, still arrives.
+    let (code, out, err) = prrt(&[
+        "execute",
+        plan.to_str().unwrap(),
+        "--plant",
+        "physics",
+        "--mode",
+        "pure-pursuit",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("Physics plant, ATRV-Jr"), "{out}");
+    assert!(out.contains("1 of 1 within the goal tolerance"), "{out}");
+    let (code, _, err) = prrt(&[
+        "execute",
+        plan.to_str().unwrap(),
+        "--plant",
+        "physics",
+        "--vehicle",
+        "no/such/vehicle.ron",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("no/such/vehicle.ron"), "{err}");
+}
+
+#[test]
+fn table3_campaign_runs_on_the_physics_plant() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("t3");
+    let (code, stdout, err) = prrt(&[
+        "experiment",
+        "table3",
+        "--config",
+        "tests/data/table3_small.ron",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for needle in [
+        "| 1 | 2.2597 m |",
+        "(0.1793)",
+        "| Average |",
+        "| Error scope |",
+        "| 4WB | 6WB | 6WRB |",
+    ] {
+        assert!(stdout.contains(needle), "{needle}: {stdout}");
+    }
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 6, "{csv}");
+    assert!(!csv.contains("unsolved"), "{csv}");
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let scaled: f64 = f[13].parse().unwrap();
+        // The FIDO-like rover ends near every plan made with an exact-speed model; the paper's
+        // half-speed 6WB law overshoots (docs/REPRODUCING.md).
+        if f[2] != "6WB" {
+            assert!(scaled < 0.25, "{line}");
+        } else {
+            assert!(scaled > 0.25, "{line}");
+        }
+    }
+    for svg in ["fig6_raw_error.svg", "fig7_scaled_error.svg"] {
+        let text = std::fs::read_to_string(out.join(svg)).unwrap();
+        // Two cases x three models, plus three legend swatches (and the background).
+        assert_eq!(text.matches("<rect").count(), 1 + 6 + 3, "{svg}");
+    }
 }
 
 #[test]

@@ -2,9 +2,11 @@
 //! endpoint error.
 
 use crate::exec::{Execution, run_open_loop, run_pure_pursuit};
+use crate::physics::PhysicsPlant;
 use crate::planner::Plan;
-use crate::plant::InternalPlant;
+use crate::plant::{InternalPlant, Plant};
 use crate::rng;
+use crate::scenario::{Loaded, load_vehicle};
 use crate::sim::SimModel;
 use crate::terrain::io::write_atomic;
 use clap::ValueEnum;
@@ -14,8 +16,10 @@ use std::sync::Arc;
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum PlantArg {
-    /// The internal simulator (the physics plant is the next issue).
+    /// The internal simulator (the planner's own model).
     Internal,
+    /// The rapier3d multibody rover on a heightfield (a different, higher-fidelity engine).
+    Physics,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, ValueEnum)]
@@ -33,6 +37,10 @@ pub struct Args {
     pub scenario: Option<PathBuf>,
     #[arg(long, value_enum, default_value = "internal")]
     pub plant: PlantArg,
+    /// Vehicle file to execute with (default: the scenario's), e.g. a FIDO-like rover on the
+    /// physics plant for plans made with a simpler model.
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
     #[arg(long, value_enum, default_value = "open-loop")]
     pub mode: ModeArg,
     /// True friction (default: the scenario's nominal value).
@@ -83,7 +91,18 @@ pub fn run(a: Args) -> i32 {
     }
     let sc = &loaded.scenario;
     let ex = &sc.execution;
-    let lookahead = a.lookahead.or(ex.lookahead).unwrap_or(1.5 * loaded.vehicle.body.length);
+    let vehicle = match &a.vehicle {
+        Some(path) => match load_vehicle(path) {
+            Ok(v) => v,
+            Err(d) => return super::report(&d),
+        },
+        None => loaded.vehicle.clone(),
+    };
+    let on_vehicle = Loaded {
+        vehicle: vehicle.clone(),
+        ..loaded.clone()
+    };
+    let lookahead = a.lookahead.or(ex.lookahead).unwrap_or(1.5 * vehicle.body.length);
     let rate = a.rate.unwrap_or(ex.control_rate_hz);
     if !(lookahead.is_finite() && lookahead > 0.0 && rate.is_finite() && rate > 0.0) {
         return super::bad_arg(
@@ -91,10 +110,10 @@ pub fn run(a: Args) -> i32 {
             format!("lookahead and rate must be > 0, got {lookahead} m, {rate} Hz"),
         );
     }
-    let model = Arc::new(SimModel::from_loaded(&loaded));
+    let model = Arc::new(SimModel::from_loaded(&on_vehicle));
     let mut r = rng::stream(sc.seed, &[rng::purpose::EXECUTE]);
     let nominal = a.friction.or(ex.friction).unwrap_or(sc.friction.nominal);
-    let max_k = loaded.vehicle.limits.max_curvature;
+    let max_k = vehicle.limits.max_curvature;
     let mut rows = Vec::new();
     for i in 0..a.runs {
         let mu = if a.friction_prior {
@@ -102,17 +121,19 @@ pub fn run(a: Args) -> i32 {
         } else {
             nominal
         };
-        let mut plant = match a.plant {
-            PlantArg::Internal => InternalPlant::new(model.clone()),
+        let mut plant: Box<dyn Plant> = match a.plant {
+            PlantArg::Internal => Box::new(InternalPlant::new(model.clone())),
+            PlantArg::Physics => Box::new(PhysicsPlant::new(&vehicle, &loaded)),
         };
+        let plant = plant.as_mut();
         let t0 = std::time::Instant::now();
         let e = match a.mode {
-            ModeArg::OpenLoop => run_open_loop(&mut plant, &plan, mu),
-            ModeArg::PurePursuit => run_pure_pursuit(&mut plant, &plan, mu, lookahead, rate, max_k),
+            ModeArg::OpenLoop => run_open_loop(plant, &plan, mu),
+            ModeArg::PurePursuit => run_pure_pursuit(plant, &plan, mu, lookahead, rate, max_k),
         };
         rows.push((i, mu, e, t0.elapsed().as_secs_f64()));
     }
-    print!("{}", report(&a, &plan, &rows));
+    print!("{}", report(&a, &plan, &vehicle.name, &rows));
     if let Some(csv) = &a.csv {
         let mut text = String::from(
             "run,friction,end_x,end_y,end_yaw,endpoint_error,scaled_error,success,failure,sim_seconds,wall_seconds\n",
@@ -138,12 +159,12 @@ pub fn run(a: Args) -> i32 {
     0
 }
 
-fn report(a: &Args, plan: &Plan, rows: &[(usize, f64, Execution, f64)]) -> String {
+fn report(a: &Args, plan: &Plan, vehicle: &str, rows: &[(usize, f64, Execution, f64)]) -> String {
     let mut s = String::new();
     let end = plan.end();
     let _ = writeln!(
         s,
-        "execute {} ({:?}, {:?} plant): planned end ({:.4}, {:.4})",
+        "execute {} ({:?}, {:?} plant, {vehicle}): planned end ({:.4}, {:.4})",
         a.plan.display(),
         a.mode,
         a.plant,

@@ -5,6 +5,7 @@ use crate::experiments::atrv::{self, AtrvConfig};
 use crate::experiments::calibration::{self, CalibrationConfig};
 use crate::experiments::campaign::{self, Shard};
 use crate::experiments::fig2::{self, Fig2Config};
+use crate::experiments::table3::{self, Table3Config};
 use crate::scenario::parse_ron;
 use crate::terrain::io::write_atomic;
 use clap::Subcommand;
@@ -36,6 +37,8 @@ pub enum ExperimentCommand {
     Calibration(CampaignArgs),
     /// Paper §V: the ATRV-Jr tests next to the paper's table.
     Atrv(CampaignArgs),
+    /// Paper Table III and Figs. 6-7: 4WB, 6WB and 6WRB plans executed on the physics plant.
+    Table3(CampaignArgs),
     /// Combine slices: copies the others' trials into the first folder and writes the results.
     Merge {
         #[arg(required = true, num_args = 2..)]
@@ -134,6 +137,15 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
                 Ok(atrv::run(c, &tests, &a.out, shard))
             },
         ),
+        ExperimentCommand::Table3(a) => campaign::<Table3Config>(
+            "table3",
+            &a,
+            |c| (c.cases.first().map_or("", String::as_str), table3::trials(c)),
+            |c, config, _, shard| {
+                let setup = table3::load(c, config).map_err(|d| super::report(&d))?;
+                Ok(table3::run(c, &setup, &a.out, shard))
+            },
+        ),
         ExperimentCommand::Merge { dirs } => {
             let manifest: Manifest = match std::fs::read_to_string(dirs[0].join("campaign.ron"))
                 .map_err(|e| e.to_string())
@@ -151,6 +163,7 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
                     Err(d) => return super::report(&d),
                 },
                 "atrv" => atrv::finish(&dirs[0], manifest.trials),
+                "table3" => table3::finish(&dirs[0], manifest.trials),
                 _ => fig2::finish(&dirs[0], manifest.trials),
             };
             finish(r, &dirs[0])

@@ -50,6 +50,9 @@ pub fn wheel_command(law: &ControlLaw, g: &Geometry, role: WheelRole, cmd: Drive
     let (v, k) = (cmd.v, cmd.curvature);
     // Distance factors of the inner/outer side relative to the reference point on the rear axle.
     let a = if role.is_left() { 1.0 - g.s * k } else { 1.0 + g.s * k };
+    if let ControlLaw::SixWheelAllSteer = law {
+        return all_steer(role, v, a, g.h * k);
+    }
     let b = 2.0 * g.h * k;
     let front_steer = (b / a).atan();
     let rear_speed = v * a.abs();
@@ -73,6 +76,7 @@ pub fn wheel_command(law: &ControlLaw, g: &Geometry, role: WheelRole, cmd: Drive
                 speed: f * rear_speed,
                 steer: 0.0,
             },
+            ControlLaw::SixWheelAllSteer => unreachable!("handled above"),
         },
         WheelRole::LeftMiddle | WheelRole::RightMiddle => match law {
             // A 4WB has no middle wheels; command them as rear wheels if a user adds some.
@@ -93,6 +97,28 @@ pub fn wheel_command(law: &ControlLaw, g: &Geometry, role: WheelRole, cmd: Drive
                 speed: f * rear_speed,
                 steer: m * front_steer,
             },
+            ControlLaw::SixWheelAllSteer => unreachable!("handled above"),
+        },
+    }
+}
+
+/// Exact all-wheel steering about an instantaneous centre on the middle axle line: `a` is the
+/// side's lateral distance factor, `b = h*k` the corner wheels' lever; `v` is the speed of the
+/// body centre (the middle-axle midpoint).
+fn all_steer(role: WheelRole, v: f64, a: f64, b: f64) -> WheelCommand {
+    let corner = (b / a).atan();
+    match role {
+        WheelRole::LeftFront | WheelRole::RightFront => WheelCommand {
+            speed: v * (a * a + b * b).sqrt(),
+            steer: corner,
+        },
+        WheelRole::LeftRear | WheelRole::RightRear => WheelCommand {
+            speed: v * (a * a + b * b).sqrt(),
+            steer: -corner,
+        },
+        WheelRole::LeftMiddle | WheelRole::RightMiddle => WheelCommand {
+            speed: v * a.abs(),
+            steer: 0.0,
         },
     }
 }
@@ -186,6 +212,27 @@ mod tests {
         );
         assert_eq!(wheel_commands(&rb, &G, &LIM, cmd).len(), 6);
         assert_eq!(wheel_commands(&ControlLaw::FourWheelBasic, &G, &LIM, cmd).len(), 4);
+    }
+
+    /// All-wheel steer at k = +0.2 (R = 5 m) about the middle axle: each wheel tangent to its
+    /// circle, so corner angles are atan(h / (R -+ s)) and mirror front to rear.
+    #[test]
+    fn all_wheel_steer_hand_computed() {
+        let cmd = DriveCommand { v: 1.0, curvature: 0.2 };
+        let law = ControlLaw::SixWheelAllSteer;
+        let lf = wheel_command(&law, &G, WheelRole::LeftFront, cmd);
+        let lr = wheel_command(&law, &G, WheelRole::LeftRear, cmd);
+        let lm = wheel_command(&law, &G, WheelRole::LeftMiddle, cmd);
+        // atan(0.285 / 4.6918) = 0.060670 rad; speed sqrt(4.6918^2 + 0.285^2) / 5 = 0.940090
+        assert!((lf.steer - 0.060_670).abs() < 1e-6, "{lf:?}");
+        close(lr.steer, -lf.steer);
+        assert!((lf.speed - 0.940_090).abs() < 1e-6, "{lf:?}");
+        close(lr.speed, lf.speed);
+        close(lm.speed, 0.93836);
+        close(lm.steer, 0.0);
+        for (_, c) in wheel_commands(&law, &G, &LIM, DriveCommand { v: 2.0, curvature: 0.0 }) {
+            assert_eq!((c.speed, c.steer), (2.0, 0.0));
+        }
     }
 
     #[test]

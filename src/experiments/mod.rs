@@ -1,12 +1,13 @@
-//! The paper's experiments as campaigns (`prrt experiment NAME`). So far: `fig2` and
-//! `calibration`, executed on
-//! the internal plant (the physics plant and the other experiments are the execution issue's).
+//! The paper's experiments as campaigns (`prrt experiment NAME`): `fig2`, `calibration` and
+//! `atrv` execute on the internal plant; `table3` on the physics plant, as the paper's Table III
+//! executes on a different simulator than the one that planned.
 
 pub mod atrv;
 pub mod calibration;
 pub mod campaign;
 pub mod fig2;
 mod svg;
+pub mod table3;
 
 use crate::planner::{Outcome, Overrides, plan};
 use crate::scenario::{Algorithm, Loaded};

@@ -25,6 +25,11 @@ pub enum ControlLaw {
         middle_rear_speed_factor: f64,
         middle_steer_factor: f64,
     },
+    /// Six wheels, all steered (a FIDO-class rover, the executing vehicle of Table III): the
+    /// corner wheels steer symmetrically about the middle axle line, where the instantaneous
+    /// centre of rotation lies, and every wheel runs at its exact speed on its circle. Not one
+    /// of the paper's planning models; it is what the planning models approximate.
+    SixWheelAllSteer,
 }
 
 impl ControlLaw {
@@ -33,6 +38,7 @@ impl ControlLaw {
             ControlLaw::FourWheelBasic => "4WB",
             ControlLaw::SixWheelBasic { .. } => "6WB",
             ControlLaw::SixWheelRockerBogie { .. } => "6WRB",
+            ControlLaw::SixWheelAllSteer => "6WAS",
         }
     }
     pub fn wheel_count(&self) -> usize {

@@ -9,7 +9,7 @@ pub fn validate_vehicle(spec: &VehicleSpec, c: &mut Checker) {
         c.error("name", "expected a non-empty name");
     }
     match spec.control {
-        ControlLaw::FourWheelBasic => {}
+        ControlLaw::FourWheelBasic | ControlLaw::SixWheelAllSteer => {}
         ControlLaw::SixWheelBasic {
             middle_rear_speed_factor,
         } => {
