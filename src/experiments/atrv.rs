@@ -4,9 +4,8 @@
 
 use super::campaign::{self, Shard};
 use crate::exec::run_open_loop;
-use crate::plant::InternalPlant;
 use crate::rng;
-use crate::scenario::{Algorithm, Loaded, load_scenario};
+use crate::scenario::{Algorithm, Loaded, PlantKind, load_scenario};
 use crate::sim::SimModel;
 use crate::terrain::io::write_atomic;
 use serde::{Deserialize, Serialize};
@@ -23,6 +22,9 @@ pub struct AtrvConfig {
     /// Plans per test (each with its own seed).
     pub repetitions: usize,
     pub seed: u64,
+    /// Plant the plans execute on (default: the internal simulator).
+    #[serde(default = "super::internal")]
+    pub plant: PlantKind,
 }
 
 /// One row of the paper's §V table.
@@ -60,7 +62,7 @@ pub const PAPER: [PaperRow; 3] = [
 ];
 
 pub const HEADER: &str =
-    "trial,test,repetition,friction,build_s,path_m,planned_x,planned_y,reached_x,reached_y,error_m,failure\n";
+    "trial,test,repetition,friction,build_s,path_m,planned_x,planned_y,reached_x,reached_y,error_m,failure,plant\n";
 
 pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize) -> String {
     let (test, rep) = (t % tests.len(), t / tests.len());
@@ -69,9 +71,10 @@ pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize) -> S
     let out = super::plan_for(l, Algorithm::Prrt, seed, None);
     let Some(p) = out.plan else {
         return format!(
-            "{t},{},{rep},,{:.6},,,,,,,unsolved\n",
+            "{t},{},{rep},,{:.6},,,,,,,unsolved,{:?}\n",
             test + 1,
-            out.timing.build_seconds
+            out.timing.build_seconds,
+            cfg.plant
         );
     };
     let mu = l
@@ -79,10 +82,10 @@ pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize) -> S
         .friction
         .prior
         .sample(&mut rng::stream(seed, &[rng::purpose::EXECUTE]));
-    let e = run_open_loop(&mut InternalPlant::new(model.clone()), &p, mu);
+    let e = run_open_loop(super::plant_for(cfg.plant, l, model).as_mut(), &p, mu);
     let end = p.end();
     format!(
-        "{t},{},{rep},{mu:.4},{:.6},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{}\n",
+        "{t},{},{rep},{mu:.4},{:.6},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{},{:?}\n",
         test + 1,
         out.timing.build_seconds,
         p.path_length,
@@ -91,7 +94,8 @@ pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize) -> S
         e.end.0,
         e.end.1,
         e.endpoint_error,
-        e.failure.map_or("none", |f| f.label())
+        e.failure.map_or("none", |f| f.label()),
+        cfg.plant
     )
 }
 
@@ -127,8 +131,10 @@ pub fn finish(dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
         v.sort_by(f64::total_cmp);
         if v.is_empty() { f64::NAN } else { v[v.len() / 2] }
     };
-    let mut md = String::from(
-        "# Paper §V: ATRV-Jr tests (pRRT, 4WB model with Table IV sizes; executed open loop on the internal plant)\n\n",
+    let plant = rows.lines().next().and_then(|l| l.rsplit(',').next()).unwrap_or("?");
+    let mut md = format!(
+        "# Paper §V: ATRV-Jr tests (pRRT, 4WB model with Table IV sizes; executed open loop on the {} plant)\n\n",
+        plant.to_lowercase()
     );
     md.push_str("| test | | build time (s) | path length (m) | planned end | reached end | endpoint error (m) |\n|---|---|---|---|---|---|---|\n");
     for (i, paper) in PAPER.iter().enumerate() {

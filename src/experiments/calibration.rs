@@ -5,9 +5,8 @@
 use super::campaign::{self, Shard};
 use super::svg::{Series, line_chart};
 use crate::exec::run_open_loop;
-use crate::plant::InternalPlant;
 use crate::rng;
-use crate::scenario::{Algorithm, Loaded};
+use crate::scenario::{Algorithm, Loaded, PlantKind};
 use crate::sim::SimModel;
 use crate::terrain::io::write_atomic;
 use serde::{Deserialize, Serialize};
@@ -28,6 +27,9 @@ pub struct CalibrationConfig {
     /// Bins of predicted P_succ over [0, 1].
     pub bins: usize,
     pub seed: u64,
+    /// Plant the plans execute on (default: the internal simulator).
+    #[serde(default = "super::internal")]
+    pub plant: PlantKind,
 }
 
 pub const HEADER: &str = "trial,p_succ,executions,successes\n";
@@ -42,7 +44,7 @@ pub fn trial(cfg: &CalibrationConfig, l: &Loaded, model: &Arc<SimModel>, t: usiz
     let mut ok = 0;
     for _ in 0..cfg.executions {
         let mu = l.scenario.friction.prior.sample(&mut r);
-        ok += run_open_loop(&mut InternalPlant::new(model.clone()), &p, mu).success as usize;
+        ok += run_open_loop(super::plant_for(cfg.plant, l, model).as_mut(), &p, mu).success as usize;
     }
     format!("{t},{:.6},{},{ok}\n", p.p_succ, cfg.executions)
 }

@@ -4,9 +4,8 @@
 use super::campaign::{self, Shard};
 use super::svg::{Series, line_chart};
 use crate::exec::{run_open_loop, run_pure_pursuit};
-use crate::plant::InternalPlant;
 use crate::rng;
-use crate::scenario::{Algorithm, Loaded};
+use crate::scenario::{Algorithm, Loaded, PlantKind};
 use crate::sim::SimModel;
 use crate::terrain::io::write_atomic;
 use serde::{Deserialize, Serialize};
@@ -25,6 +24,9 @@ pub struct Fig2Config {
     /// Plans per planner (each with its own seed).
     pub repetitions: usize,
     pub seed: u64,
+    /// Plant the plans execute on (default: the internal simulator).
+    #[serde(default = "super::internal")]
+    pub plant: PlantKind,
     /// pRRT batch size (default: the scenario's).
     #[serde(default)]
     pub particles: Option<usize>,
@@ -61,12 +63,12 @@ pub fn trial(cfg: &Fig2Config, l: &Loaded, model: &Arc<SimModel>, t: usize) -> S
             lo
         };
         for mode in ["open-loop", "pure-pursuit"] {
-            let mut plant = InternalPlant::new(model.clone());
+            let mut plant = super::plant_for(cfg.plant, l, model);
             let e = if mode == "open-loop" {
-                run_open_loop(&mut plant, &p, mu)
+                run_open_loop(plant.as_mut(), &p, mu)
             } else {
                 run_pure_pursuit(
-                    &mut plant,
+                    plant.as_mut(),
                     &p,
                     mu,
                     lookahead,

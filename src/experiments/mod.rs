@@ -9,8 +9,25 @@ pub mod fig2;
 mod svg;
 pub mod table3;
 
+use crate::physics::PhysicsPlant;
 use crate::planner::{Outcome, Overrides, plan};
-use crate::scenario::{Algorithm, Loaded};
+use crate::plant::{InternalPlant, Plant};
+use crate::scenario::{Algorithm, Loaded, PlantKind};
+use crate::sim::SimModel;
+use std::sync::Arc;
+
+/// The plant an experiment executes on: the planner's own model (`model`), or the physics plant
+/// with the scenario's vehicle.
+pub fn plant_for(kind: PlantKind, l: &Loaded, model: &Arc<SimModel>) -> Box<dyn Plant> {
+    match kind {
+        PlantKind::Internal => Box::new(InternalPlant::new(model.clone())),
+        PlantKind::Physics => Box::new(PhysicsPlant::new(&l.vehicle, l)),
+    }
+}
+
+fn internal() -> PlantKind {
+    PlantKind::Internal
+}
 
 /// Plan on `l` with `algorithm` and `seed` (and `particles` for pRRT when given): the one way
 /// every experiment makes its plans.

@@ -1,6 +1,6 @@
 //! The seam to the world (ARCHITECTURE.md): anything a plan can be executed on. Executors and
-//! experiments drive a [`Plant`] and never know which one. The internal simulator is the first
-//! implementation; the rapier3d physics plant and the IPC robot are to follow.
+//! experiments drive a [`Plant`] and never know which one: the internal simulator here, the
+//! rapier3d physics plant in `crate::physics` (the IPC robot is to follow).
 
 use crate::control::DriveCommand;
 use crate::sim::{BodyState, Failure, SimModel, SimWorld};
