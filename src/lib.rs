@@ -11,6 +11,7 @@ pub mod physics;
 pub mod planner;
 pub mod plant;
 pub mod prior;
+pub mod record;
 pub mod rng;
 pub mod scenario;
 pub mod sim;

@@ -60,6 +60,8 @@ pub struct Args {
     /// Write every run's metrics as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    #[command(flatten)]
+    pub record: crate::record::RecordArgs,
 }
 
 pub fn run(a: Args) -> i32 {
@@ -114,6 +116,15 @@ pub fn run(a: Args) -> i32 {
     let mut r = rng::stream(sc.seed, &[rng::purpose::EXECUTE]);
     let nominal = a.friction.or(ex.friction).unwrap_or(sc.friction.nominal);
     let max_k = vehicle.limits.max_curvature;
+    let rec = match super::open_recording(&a.record, &sc.name, &loaded.terrain) {
+        Ok(r) => r,
+        Err(code) => return code,
+    };
+    if let Some(r) = &rec
+        && let Err(e) = crate::record::log_plan(r, &plan, &loaded.terrain)
+    {
+        return super::bad_arg("--rerun", e);
+    }
     let mut rows = Vec::new();
     for i in 0..a.runs {
         let mu = if a.friction_prior {
@@ -131,7 +142,16 @@ pub fn run(a: Args) -> i32 {
             ModeArg::OpenLoop => run_open_loop(plant, &plan, mu),
             ModeArg::PurePursuit => run_pure_pursuit(plant, &plan, mu, lookahead, rate, max_k),
         };
+        if let Some(r) = &rec {
+            let label = format!("run {i}, mu {mu:.3}, error {:.3} m", e.endpoint_error);
+            if let Err(err) = crate::record::log_execution(r, i, &e.poses, &vehicle, &label) {
+                return super::bad_arg("--rerun", err);
+            }
+        }
         rows.push((i, mu, e, t0.elapsed().as_secs_f64()));
+    }
+    if let Err(code) = super::close_recording(rec) {
+        return code;
     }
     print!("{}", report(&a, &plan, &vehicle.name, &rows));
     if let Some(csv) = &a.csv {

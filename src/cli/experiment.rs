@@ -27,6 +27,24 @@ pub struct CampaignArgs {
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Also save one Rerun recording per trial here (trial-NNNNN.rrd: its tree, plan and
+    /// executions).
+    #[arg(long, value_name = "DIR", conflicts_with = "rerun_connect")]
+    pub rerun_trials: Option<PathBuf>,
+    /// Stream every trial, as its own recording, to a running Rerun viewer.
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "")]
+    pub rerun_connect: Option<String>,
+}
+
+impl CampaignArgs {
+    fn recordings(&self) -> Option<campaign::TrialRecordings> {
+        if let Some(d) = &self.rerun_trials {
+            return Some(campaign::TrialRecordings::Files(d.clone()));
+        }
+        self.rerun_connect
+            .as_ref()
+            .map(|u| campaign::TrialRecordings::Viewer((!u.is_empty()).then(|| u.clone())))
+    }
 }
 
 #[derive(Subcommand, Debug)]
@@ -115,13 +133,13 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
             "fig2",
             &a,
             |c| (&c.scenario, if c.frictions.2 == 0 { 0 } else { 2 * c.repetitions }),
-            |c, _, l, shard| Ok(fig2::run(c, l, &a.out, shard)),
+            |c, _, l, shard| Ok(fig2::run(c, l, &a.out, shard, a.recordings().as_ref())),
         ),
         ExperimentCommand::Calibration(a) => campaign::<CalibrationConfig>(
             "calibration",
             &a,
             |c| (&c.scenario, if c.executions == 0 { 0 } else { c.plans }),
-            |c, _, l, shard| Ok(calibration::run(c, l, &a.out, shard)),
+            |c, _, l, shard| Ok(calibration::run(c, l, &a.out, shard, a.recordings().as_ref())),
         ),
         ExperimentCommand::Atrv(a) => campaign::<AtrvConfig>(
             "atrv",
@@ -134,7 +152,7 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
             },
             |c, config, _, shard| {
                 let tests = atrv::load_tests(c, config).map_err(|d| super::report(&d))?;
-                Ok(atrv::run(c, &tests, &a.out, shard))
+                Ok(atrv::run(c, &tests, &a.out, shard, a.recordings().as_ref()))
             },
         ),
         ExperimentCommand::Table3(a) => campaign::<Table3Config>(
@@ -143,7 +161,7 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
             |c| (c.cases.first().map_or("", String::as_str), table3::trials(c)),
             |c, config, _, shard| {
                 let setup = table3::load(c, config).map_err(|d| super::report(&d))?;
-                Ok(table3::run(c, &setup, &a.out, shard))
+                Ok(table3::run(c, &setup, &a.out, shard, a.recordings().as_ref()))
             },
         ),
         ExperimentCommand::Merge { dirs } => {

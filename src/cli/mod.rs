@@ -136,3 +136,26 @@ pub(crate) fn report(d: &crate::diag::Diagnostics) -> i32 {
     eprintln!("{} problem{} found", d.len(), if d.len() == 1 { "" } else { "s" });
     EXIT_BAD_INPUT
 }
+
+/// Open the recording a command asked for and log the terrain into it; a recording that cannot
+/// be written is bad input (exit 2).
+fn open_recording(
+    args: &crate::record::RecordArgs,
+    name: &str,
+    terrain: &crate::terrain::Terrain,
+) -> Result<Option<crate::record::Recorder>, i32> {
+    let Some(sink) = args.sink() else { return Ok(None) };
+    let r = crate::record::Recorder::open(name, &sink).map_err(|e| bad_arg("--rerun", e))?;
+    if let Some(r) = &r {
+        crate::record::log_terrain(r, terrain).map_err(|e| bad_arg("--rerun", e))?;
+    }
+    Ok(r)
+}
+
+/// Finish a recording (writes the file's footer and gives it its final name).
+fn close_recording(r: Option<crate::record::Recorder>) -> Result<(), i32> {
+    match r {
+        Some(r) => r.finish().map_err(|e| bad_arg("--rerun", e)),
+        None => Ok(()),
+    }
+}

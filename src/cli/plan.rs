@@ -30,6 +30,8 @@ pub struct Args {
     /// Add a time budget, s (the plan then depends on machine speed).
     #[arg(long)]
     pub seconds: Option<f64>,
+    #[command(flatten)]
+    pub record: crate::record::RecordArgs,
 }
 
 pub fn run(a: Args) -> i32 {
@@ -57,7 +59,19 @@ pub fn run(a: Args) -> i32 {
         disable_goal: false,
         budget_seconds: a.seconds,
     };
-    let out = pool.install(|| planner::plan(&loaded, &o));
+    let rec = match super::open_recording(&a.record, &loaded.scenario.name, &loaded.terrain) {
+        Ok(r) => r,
+        Err(code) => return code,
+    };
+    let out = pool.install(|| planner::plan_recorded(&loaded, &o, rec.as_ref()));
+    if let (Some(r), Some(p)) = (&rec, &out.plan)
+        && let Err(e) = crate::record::log_plan(r, p, &loaded.terrain)
+    {
+        return bad("--rerun", e);
+    }
+    if let Err(code) = super::close_recording(rec) {
+        return code;
+    }
     print!("{}", summary(&path, &out));
     let Some(mut plan) = out.plan else {
         let s = &out.stats;

@@ -47,6 +47,8 @@ pub struct Args {
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
+    #[command(flatten)]
+    pub record: crate::record::RecordArgs,
 }
 
 pub fn run(a: Args) -> i32 {
@@ -84,7 +86,11 @@ pub fn run(a: Args) -> i32 {
     };
     let mut runner = BatchRunner::new(model.clone());
     let mut steps = 0;
-    let record = a.csv.as_ref().map(|_| 1);
+    let rec = match super::open_recording(&a.record, &sc.name, &loaded.terrain) {
+        Ok(r) => r,
+        Err(code) => return code,
+    };
+    let record = (a.csv.is_some() || rec.is_some()).then_some(1);
     // Per body: the pose after every step.
     let mut tracks: Vec<Vec<[f64; 6]>> = vec![Vec::new(); frictions.len()];
     for act in &a.actions {
@@ -111,6 +117,27 @@ pub fn run(a: Args) -> i32 {
             model.config.step
         )
     );
+    if let Some(r) = &rec {
+        let dt = model.config.step;
+        let bodies: Vec<(Vec<crate::record::Pose3>, f64)> = tracks
+            .iter()
+            .zip(&frictions)
+            .map(|(track, &mu)| {
+                let mut poses = vec![(0.0, start.rigid.p.to_array(), start.rigid.q.to_array())];
+                poses.extend(track.iter().enumerate().map(|(k, p)| {
+                    let q = glam::DQuat::from_euler(glam::EulerRot::ZYX, p[3], p[4], p[5]);
+                    ((k + 1) as f64 * dt, [p[0], p[1], p[2]], q.to_array())
+                }));
+                (poses, mu)
+            })
+            .collect();
+        if let Err(e) = crate::record::log_trajectories(r, &bodies, &loaded.vehicle) {
+            return bad("--rerun", e);
+        }
+    }
+    if let Err(code) = super::close_recording(rec) {
+        return code;
+    }
     if let Some(csv) = &a.csv {
         let mut text = String::from("t,body,x,y,z,yaw,pitch,roll\n");
         for k in 0..steps as usize {

@@ -24,13 +24,29 @@ pub struct Execution {
     /// Ended strictly within the goal tolerance.
     pub success: bool,
     pub failure: Option<Failure>,
-    /// (t, x, y, yaw) after every control cycle (open loop: after every simulator step).
+    /// (t, x, y, yaw) at the start and after every control cycle (open loop: every simulator step).
     pub trajectory: Vec<(f64, f64, f64, f64)>,
+    /// The chassis in 3D at the same instants: (t, CoM position, orientation x, y, z, w).
+    pub poses: Vec<(f64, [f64; 3], [f64; 4])>,
     /// Plant time, s.
     pub sim_seconds: f64,
 }
 
-fn finish(plan: &Plan, plant: &dyn Plant, trajectory: Vec<(f64, f64, f64, f64)>) -> Execution {
+/// What a run records after each step or control cycle.
+#[derive(Default)]
+struct Trace {
+    trajectory: Vec<(f64, f64, f64, f64)>,
+    poses: Vec<(f64, [f64; 3], [f64; 4])>,
+}
+
+impl Trace {
+    fn push(&mut self, s: &crate::plant::PlantState) {
+        self.trajectory.push((s.t, s.pose.0, s.pose.1, s.pose.2));
+        self.poses.push((s.t, s.body.0, s.body.1));
+    }
+}
+
+fn finish(plan: &Plan, plant: &dyn Plant, trace: Trace) -> Execution {
     let s = plant.state();
     let planned = plan.end();
     let endpoint_error = ((s.pose.0 - planned.0).powi(2) + (s.pose.1 - planned.1).powi(2)).sqrt();
@@ -42,7 +58,8 @@ fn finish(plan: &Plan, plant: &dyn Plant, trajectory: Vec<(f64, f64, f64, f64)>)
         scaled_error: endpoint_error / distance.max(1e-9),
         success: success && s.failure.is_none(),
         failure: s.failure,
-        trajectory,
+        trajectory: trace.trajectory,
+        poses: trace.poses,
         sim_seconds: s.t,
     }
 }
@@ -50,7 +67,8 @@ fn finish(plan: &Plan, plant: &dyn Plant, trajectory: Vec<(f64, f64, f64, f64)>)
 /// Replay `plan`'s actions on `plant` from the plan's start with true friction `mu`.
 pub fn run_open_loop(plant: &mut dyn Plant, plan: &Plan, mu: f64) -> Execution {
     plant.start(plan.start, mu);
-    let mut trajectory = Vec::new();
+    let mut trace = Trace::default();
+    trace.push(&plant.state());
     for a in &plan.actions {
         plant.command(DriveCommand {
             v: a.v,
@@ -58,11 +76,11 @@ pub fn run_open_loop(plant: &mut dyn Plant, plan: &Plan, mu: f64) -> Execution {
         });
         for _ in 0..a.steps {
             let s = plant.advance(plan.step_seconds);
-            trajectory.push((s.t, s.pose.0, s.pose.1, s.pose.2));
+            trace.push(&s);
         }
     }
     plant.command(DriveCommand { v: 0.0, curvature: 0.0 });
-    finish(plan, plant, trajectory)
+    finish(plan, plant, trace)
 }
 
 /// Track `plan`'s mean path with pure pursuit at `rate_hz`, lookahead `lookahead` (m), the
@@ -80,18 +98,19 @@ pub fn run_pure_pursuit(
     let mut pursuit = Pursuit::new(&plan.mean_path, lookahead);
     let period = 1.0 / rate_hz;
     let limit = 2.0 * plan.duration() + 5.0;
-    let mut trajectory = Vec::new();
+    let mut trace = Trace::default();
     let mut s = plant.state();
+    trace.push(&s);
     while s.t < limit && s.failure.is_none() {
         let Some(k) = pursuit.curvature(s.pose, max_curvature) else {
             break;
         };
         plant.command(DriveCommand { v: speed, curvature: k });
         s = plant.advance(period);
-        trajectory.push((s.t, s.pose.0, s.pose.1, s.pose.2));
+        trace.push(&s);
     }
     plant.command(DriveCommand { v: 0.0, curvature: 0.0 });
-    finish(plan, plant, trajectory)
+    finish(plan, plant, trace)
 }
 
 /// Open-loop replay on the internal simulator (the planner's own model).

@@ -4,6 +4,7 @@
 
 use super::campaign::{self, Shard};
 use crate::exec::run_open_loop;
+use crate::record::Recorder;
 use crate::rng;
 use crate::scenario::{Algorithm, Loaded, PlantKind, load_scenario};
 use crate::sim::SimModel;
@@ -64,11 +65,11 @@ pub const PAPER: [PaperRow; 3] = [
 pub const HEADER: &str =
     "trial,test,repetition,friction,build_s,path_m,planned_x,planned_y,reached_x,reached_y,error_m,failure,plant\n";
 
-pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize) -> String {
+pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize, rec: Option<&Recorder>) -> String {
     let (test, rep) = (t % tests.len(), t / tests.len());
     let (l, model) = &tests[test];
     let seed = rng::derive(cfg.seed, &[rng::purpose::EXPERIMENT, 0xa7, rep as u64]);
-    let out = super::plan_for(l, Algorithm::Prrt, seed, None);
+    let out = super::plan_for(l, Algorithm::Prrt, seed, None, rec);
     let Some(p) = out.plan else {
         return format!(
             "{t},{},{rep},,{:.6},,,,,,,unsolved,{:?}\n",
@@ -83,6 +84,13 @@ pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize) -> S
         .prior
         .sample(&mut rng::stream(seed, &[rng::purpose::EXECUTE]));
     let e = run_open_loop(super::plant_for(cfg.plant, l, model).as_mut(), &p, mu);
+    super::record_run(
+        rec,
+        0,
+        &e,
+        &l.vehicle,
+        &format!("mu {mu:.3}, error {:.3} m", e.endpoint_error),
+    );
     let end = p.end();
     format!(
         "{t},{},{rep},{mu:.4},{:.6},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{},{:?}\n",
@@ -115,9 +123,10 @@ pub fn run(
     tests: &[(Loaded, Arc<SimModel>)],
     dir: &Path,
     shard: Shard,
+    recordings: Option<&campaign::TrialRecordings>,
 ) -> std::io::Result<Option<String>> {
     let trials = tests.len() * cfg.repetitions;
-    campaign::run_trials(dir, trials, shard, |t| trial(cfg, tests, t))?;
+    campaign::run_trials(dir, trials, shard, recordings, |t, rec| trial(cfg, tests, t, rec))?;
     finish(dir, trials)
 }
 

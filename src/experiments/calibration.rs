@@ -5,6 +5,7 @@
 use super::campaign::{self, Shard};
 use super::svg::{Series, line_chart};
 use crate::exec::run_open_loop;
+use crate::record::Recorder;
 use crate::rng;
 use crate::scenario::{Algorithm, Loaded, PlantKind};
 use crate::sim::SimModel;
@@ -34,24 +35,34 @@ pub struct CalibrationConfig {
 
 pub const HEADER: &str = "trial,p_succ,executions,successes\n";
 
-pub fn trial(cfg: &CalibrationConfig, l: &Loaded, model: &Arc<SimModel>, t: usize) -> String {
+pub fn trial(cfg: &CalibrationConfig, l: &Loaded, model: &Arc<SimModel>, t: usize, rec: Option<&Recorder>) -> String {
     let seed = rng::derive(cfg.seed, &[rng::purpose::EXPERIMENT, 0xca1, t as u64]);
-    let out = super::plan_for(l, Algorithm::Prrt, seed, None);
+    let out = super::plan_for(l, Algorithm::Prrt, seed, None, rec);
     let Some(p) = out.plan else {
         return format!("{t},,0,0\n");
     };
     let mut r = rng::stream(seed, &[rng::purpose::EXECUTE]);
     let mut ok = 0;
-    for _ in 0..cfg.executions {
+    for k in 0..cfg.executions {
         let mu = l.scenario.friction.prior.sample(&mut r);
-        ok += run_open_loop(super::plant_for(cfg.plant, l, model).as_mut(), &p, mu).success as usize;
+        let e = run_open_loop(super::plant_for(cfg.plant, l, model).as_mut(), &p, mu);
+        super::record_run(rec, k, &e, &l.vehicle, &format!("mu {mu:.3}, success {}", e.success));
+        ok += e.success as usize;
     }
     format!("{t},{:.6},{},{ok}\n", p.p_succ, cfg.executions)
 }
 
-pub fn run(cfg: &CalibrationConfig, l: &Loaded, dir: &Path, shard: Shard) -> std::io::Result<Option<String>> {
+pub fn run(
+    cfg: &CalibrationConfig,
+    l: &Loaded,
+    dir: &Path,
+    shard: Shard,
+    recordings: Option<&campaign::TrialRecordings>,
+) -> std::io::Result<Option<String>> {
     let model = Arc::new(SimModel::from_loaded(l));
-    campaign::run_trials(dir, cfg.plans, shard, |t| trial(cfg, l, &model, t))?;
+    campaign::run_trials(dir, cfg.plans, shard, recordings, |t, rec| {
+        trial(cfg, l, &model, t, rec)
+    })?;
     finish(dir, cfg.plans, cfg.bins)
 }
 

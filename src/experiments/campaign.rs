@@ -3,6 +3,7 @@
 //! (`--shard K/N` takes the trials with index % N == K), and slices merge into the same result
 //! as one run. Per-trial seeds derive from (campaign seed, trial index).
 
+use crate::record::{Recorder, Sink};
 use crate::terrain::io::write_atomic;
 use indicatif::{ProgressBar, ProgressDrawTarget};
 use rayon::prelude::*;
@@ -41,14 +42,37 @@ pub fn trial_path(dir: &Path, trial: usize) -> PathBuf {
     dir.join("trials").join(format!("trial-{trial:05}.csv"))
 }
 
+/// Where per-trial recordings go, when asked for.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TrialRecordings {
+    /// One file per trial in this folder: `trial-00007.rrd`.
+    Files(PathBuf),
+    /// Each trial as its own recording, streamed to the viewer at this URL.
+    Viewer(Option<String>),
+}
+
+impl TrialRecordings {
+    fn sink(&self, t: usize) -> Sink {
+        match self {
+            TrialRecordings::Files(d) => Sink::Save(d.join(format!("trial-{t:05}.rrd"))),
+            TrialRecordings::Viewer(url) => Sink::Connect(url.clone()),
+        }
+    }
+}
+
 /// Run the trials of `shard` that have no file yet; `run` returns a trial's CSV rows (no
-/// header). Returns how many trials ran now.
+/// header). With `recordings`, each trial also gets a Rerun recording, passed to `run`.
+/// Returns how many trials ran now.
 pub fn run_trials(
     dir: &Path,
     trials: usize,
     shard: Shard,
-    run: impl Fn(usize) -> String + Sync,
+    recordings: Option<&TrialRecordings>,
+    run: impl Fn(usize, Option<&Recorder>) -> String + Sync,
 ) -> std::io::Result<usize> {
+    if let Some(TrialRecordings::Files(d)) = recordings {
+        std::fs::create_dir_all(d)?;
+    }
     std::fs::create_dir_all(dir.join("trials"))?;
     let todo: Vec<usize> = (0..trials)
         .filter(|&t| shard.takes(t) && !trial_path(dir, t).exists())
@@ -60,7 +84,18 @@ pub fn run_trials(
     let results: Vec<std::io::Result<()>> = todo
         .par_iter()
         .map(|&t| {
-            let rows = run(t);
+            let rec = recordings.and_then(|r| {
+                Recorder::open(&format!("trial {t}"), &r.sink(t))
+                    .map_err(|e| eprintln!("warning: trial {t}: {e}"))
+                    .ok()
+                    .flatten()
+            });
+            let rows = run(t, rec.as_ref());
+            if let Some(r) = rec
+                && let Err(e) = r.finish()
+            {
+                eprintln!("warning: trial {t}: {e}");
+            }
             let r = write_atomic(&trial_path(dir, t), rows.as_bytes());
             bar.inc(1);
             r
@@ -126,15 +161,18 @@ mod tests {
     fn resume_shard_and_merge() {
         let a = tempfile::tempdir().unwrap();
         let b = tempfile::tempdir().unwrap();
-        let run = |t: usize| format!("{t},x\n");
-        assert_eq!(run_trials(a.path(), 5, Shard { index: 0, count: 2 }, run).unwrap(), 3);
+        let run = |t: usize, _: Option<&Recorder>| format!("{t},x\n");
         assert_eq!(
-            run_trials(a.path(), 5, Shard { index: 0, count: 2 }, run).unwrap(),
+            run_trials(a.path(), 5, Shard { index: 0, count: 2 }, None, run).unwrap(),
+            3
+        );
+        assert_eq!(
+            run_trials(a.path(), 5, Shard { index: 0, count: 2 }, None, run).unwrap(),
             0,
             "resumes"
         );
         assert!(collect(a.path(), 5).unwrap().is_none());
-        run_trials(b.path(), 5, Shard { index: 1, count: 2 }, run).unwrap();
+        run_trials(b.path(), 5, Shard { index: 1, count: 2 }, None, run).unwrap();
         assert_eq!(merge_into(a.path(), &[b.path().to_path_buf()]).unwrap(), 2);
         assert_eq!(collect(a.path(), 5).unwrap().unwrap(), "0,x\n1,x\n2,x\n3,x\n4,x\n");
     }

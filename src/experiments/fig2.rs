@@ -4,6 +4,7 @@
 use super::campaign::{self, Shard};
 use super::svg::{Series, line_chart};
 use crate::exec::{run_open_loop, run_pure_pursuit};
+use crate::record::Recorder;
 use crate::rng;
 use crate::scenario::{Algorithm, Loaded, PlantKind};
 use crate::sim::SimModel;
@@ -39,7 +40,7 @@ pub const HEADER: &str = "trial,planner,repetition,friction,mode,error_pct,succe
 
 /// Trial `t`: planner `t % 2` (RRT, pRRT), repetition `t / 2`; one plan, executed at every
 /// friction in both modes.
-pub fn trial(cfg: &Fig2Config, l: &Loaded, model: &Arc<SimModel>, t: usize) -> String {
+pub fn trial(cfg: &Fig2Config, l: &Loaded, model: &Arc<SimModel>, t: usize, rec: Option<&Recorder>) -> String {
     let (alg, name) = if t.is_multiple_of(2) {
         (Algorithm::Rrt, "RRT")
     } else {
@@ -47,7 +48,7 @@ pub fn trial(cfg: &Fig2Config, l: &Loaded, model: &Arc<SimModel>, t: usize) -> S
     };
     let rep = t / 2;
     let seed = rng::derive(cfg.seed, &[rng::purpose::EXPERIMENT, rep as u64]);
-    let out = super::plan_for(l, alg, seed, cfg.particles);
+    let out = super::plan_for(l, alg, seed, cfg.particles, rec);
     let mut rows = String::new();
     let Some(p) = out.plan else {
         let _ = writeln!(rows, "{t},{name},{rep},,none,,false,unsolved");
@@ -76,6 +77,13 @@ pub fn trial(cfg: &Fig2Config, l: &Loaded, model: &Arc<SimModel>, t: usize) -> S
                     l.vehicle.limits.max_curvature,
                 )
             };
+            super::record_run(
+                rec,
+                2 * j + (mode == "pure-pursuit") as usize,
+                &e,
+                &l.vehicle,
+                &format!("{name} {mode}, mu {mu:.3}, error {:.3} m", e.endpoint_error),
+            );
             let _ = writeln!(
                 rows,
                 "{t},{name},{rep},{mu:.4},{mode},{:.4},{},{}",
@@ -89,10 +97,16 @@ pub fn trial(cfg: &Fig2Config, l: &Loaded, model: &Arc<SimModel>, t: usize) -> S
 }
 
 /// Run (a shard of) the campaign into `dir`; when all trials exist, write the results.
-pub fn run(cfg: &Fig2Config, l: &Loaded, dir: &Path, shard: Shard) -> std::io::Result<Option<String>> {
+pub fn run(
+    cfg: &Fig2Config,
+    l: &Loaded,
+    dir: &Path,
+    shard: Shard,
+    recordings: Option<&campaign::TrialRecordings>,
+) -> std::io::Result<Option<String>> {
     let model = Arc::new(SimModel::from_loaded(l));
     let trials = 2 * cfg.repetitions;
-    campaign::run_trials(dir, trials, shard, |t| trial(cfg, l, &model, t))?;
+    campaign::run_trials(dir, trials, shard, recordings, |t, rec| trial(cfg, l, &model, t, rec))?;
     finish(dir, trials)
 }
 

@@ -9,11 +9,14 @@ pub mod fig2;
 mod svg;
 pub mod table3;
 
+use crate::exec::Execution;
 use crate::physics::PhysicsPlant;
-use crate::planner::{Outcome, Overrides, plan};
+use crate::planner::{Outcome, Overrides, plan, plan_recorded};
 use crate::plant::{InternalPlant, Plant};
+use crate::record::{self, Recorder};
 use crate::scenario::{Algorithm, Loaded, PlantKind};
 use crate::sim::SimModel;
+use crate::vehicle::VehicleSpec;
 use std::sync::Arc;
 
 /// The plant an experiment executes on: the planner's own model (`model`), or the physics plant
@@ -30,15 +33,33 @@ fn internal() -> PlantKind {
 }
 
 /// Plan on `l` with `algorithm` and `seed` (and `particles` for pRRT when given): the one way
-/// every experiment makes its plans.
-pub fn plan_for(l: &Loaded, algorithm: Algorithm, seed: u64, particles: Option<usize>) -> Outcome {
-    plan(
-        l,
-        &Overrides {
-            algorithm: Some(algorithm),
-            seed: Some(seed),
-            particles,
-            ..Default::default()
-        },
-    )
+/// every experiment makes its plans. With a trial recording, the terrain, the tree and the
+/// plan go into it.
+pub fn plan_for(
+    l: &Loaded,
+    algorithm: Algorithm,
+    seed: u64,
+    particles: Option<usize>,
+    rec: Option<&Recorder>,
+) -> Outcome {
+    let o = Overrides {
+        algorithm: Some(algorithm),
+        seed: Some(seed),
+        particles,
+        ..Default::default()
+    };
+    let Some(r) = rec else { return plan(l, &o) };
+    let _ = record::log_terrain(r, &l.terrain);
+    let out = plan_recorded(l, &o, Some(r));
+    if let Some(p) = &out.plan {
+        let _ = record::log_plan(r, p, &l.terrain);
+    }
+    out
+}
+
+/// Add execution `k` of a trial to its recording.
+pub fn record_run(rec: Option<&Recorder>, k: usize, e: &Execution, v: &VehicleSpec, label: &str) {
+    if let Some(r) = rec {
+        let _ = record::log_execution(r, k, &e.poses, v, label);
+    }
 }

@@ -6,6 +6,7 @@ use super::campaign::{self, Shard};
 use super::svg::{Series, bar_chart};
 use crate::exec::{run_open_loop, run_pure_pursuit};
 use crate::physics::PhysicsPlant;
+use crate::record::Recorder;
 use crate::rng;
 use crate::scenario::{Algorithm, ExecMode, Loaded, load_scenario, load_vehicle};
 use crate::terrain::io::write_atomic;
@@ -94,7 +95,7 @@ pub fn trials(cfg: &Table3Config) -> usize {
 
 /// Trial `t`: model `t % M`, case `(t / M) % C`, iteration `t / (M C)`. The three models of one
 /// (case, iteration) meet the same true friction, so their errors compare pairwise.
-pub fn trial(cfg: &Table3Config, s: &Setup, t: usize) -> String {
+pub fn trial(cfg: &Table3Config, s: &Setup, t: usize, rec: Option<&Recorder>) -> String {
     let (nm, nc) = (cfg.models.len(), cfg.cases.len());
     let (m, c, it) = (t % nm, (t / nm) % nc, t / (nm * nc));
     let l = &s.cases[c][m];
@@ -105,7 +106,7 @@ pub fn trial(cfg: &Table3Config, s: &Setup, t: usize) -> String {
         .prior
         .sample(&mut rng::stream(pair, &[rng::purpose::EXECUTE]));
     let seed = rng::derive(pair, &[rng::purpose::PLANNER, m as u64]);
-    let out = super::plan_for(l, Algorithm::Prrt, seed, cfg.particles);
+    let out = super::plan_for(l, Algorithm::Prrt, seed, cfg.particles, rec);
     let sc = &l.scenario;
     let dist = ((sc.goal.x - sc.start.x).powi(2) + (sc.goal.y - sc.start.y).powi(2)).sqrt();
     let label = &s.labels[m];
@@ -129,6 +130,16 @@ pub fn trial(cfg: &Table3Config, s: &Setup, t: usize) -> String {
             s.executor.limits.max_curvature,
         ),
     };
+    super::record_run(
+        rec,
+        0,
+        &e,
+        &s.executor,
+        &format!(
+            "{} on {label}'s plan, mu {mu:.3}, error {:.3} m",
+            s.executor.name, e.endpoint_error
+        ),
+    );
     let end = p.end();
     format!(
         "{t},{},{label},{it},{mu:.4},{dist:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.5},{},{},{:.2},{:.3}\n",
@@ -148,8 +159,14 @@ pub fn trial(cfg: &Table3Config, s: &Setup, t: usize) -> String {
     )
 }
 
-pub fn run(cfg: &Table3Config, s: &Setup, dir: &Path, shard: Shard) -> std::io::Result<Option<String>> {
-    campaign::run_trials(dir, trials(cfg), shard, |t| trial(cfg, s, t))?;
+pub fn run(
+    cfg: &Table3Config,
+    s: &Setup,
+    dir: &Path,
+    shard: Shard,
+    recordings: Option<&campaign::TrialRecordings>,
+) -> std::io::Result<Option<String>> {
+    campaign::run_trials(dir, trials(cfg), shard, recordings, |t, rec| trial(cfg, s, t, rec))?;
     finish(dir, trials(cfg))
 }
 

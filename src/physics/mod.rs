@@ -309,15 +309,21 @@ impl Plant for PhysicsPlant {
                 pose: (0.0, 0.0, 0.0),
                 speed: 0.0,
                 failure: None,
+                body: ([0.0; 3], [0.0, 0.0, 0.0, 1.0]),
             };
         };
         let (xy, yaw, _) = Self::pose_of(run);
-        let v = run.world.bodies[run.rover.chassis].linvel();
+        let b = &run.world.bodies[run.rover.chassis];
+        let (v, p, q) = (b.linvel(), b.translation(), b.rotation());
         PlantState {
             t: run.t,
             pose: (xy.x, xy.y, yaw),
             speed: ((v.x * v.x + v.y * v.y) as f64).sqrt(),
             failure: run.failure,
+            body: (
+                [p.x as f64, p.y as f64, p.z as f64],
+                [q.x as f64, q.y as f64, q.z as f64, q.w as f64],
+            ),
         }
     }
 }

@@ -99,13 +99,18 @@ pub fn params(l: &Loaded, o: &Overrides) -> Params {
 
 /// Plan on a loaded scenario in the current rayon pool (results do not depend on its size).
 pub fn plan(l: &Loaded, o: &Overrides) -> Outcome {
+    plan_recorded(l, o, None)
+}
+
+/// [`plan`], logging the tree's growth to `recorder` when given (the plan is the same).
+pub fn plan_recorded(l: &Loaded, o: &Overrides, recorder: Option<&crate::record::Recorder>) -> Outcome {
     let params = params(l, o);
     let seed = o.seed.unwrap_or(l.scenario.seed);
     match l.scenario.planner.propagator {
         PropagatorKind::Simulator => {
             let model = Arc::new(SimModel::from_loaded(l));
             let prop = Dynamic::new(model, l.scenario.planner.speed, l.scenario.planner.extend_length);
-            run(l, params, seed, prop)
+            run(l, params, seed, prop, recorder)
         }
         PropagatorKind::KinematicCar(car) => {
             let discs = l
@@ -123,12 +128,18 @@ pub fn plan(l: &Loaded, o: &Overrides) -> Outcome {
                 bounds: l.terrain.map.bounds(),
                 discs,
             };
-            run(l, params, seed, prop)
+            run(l, params, seed, prop, recorder)
         }
     }
 }
 
-fn run<P: Propagator>(l: &Loaded, params: Params, seed: u64, prop: P) -> Outcome {
+fn run<P: Propagator>(
+    l: &Loaded,
+    params: Params,
+    seed: u64,
+    prop: P,
+    recorder: Option<&crate::record::Recorder>,
+) -> Outcome {
     let started = Instant::now();
     let mut world = World::new();
     let start = l.scenario.start;
@@ -210,6 +221,7 @@ fn run<P: Propagator>(l: &Loaded, params: Params, seed: u64, prop: P) -> Outcome
             PlanSet::Cluster,
             PlanSet::Insert,
             PlanSet::GoalCheck,
+            PlanSet::Record,
         )
             .chain(),
     );
@@ -222,6 +234,18 @@ fn run<P: Propagator>(l: &Loaded, params: Params, seed: u64, prop: P) -> Outcome
         systems::insert::<P>.in_set(PlanSet::Insert),
         systems::goal_check::<P>.in_set(PlanSet::GoalCheck),
     ));
+    // Recording observes the iteration after its last stage; without a recorder the system is
+    // not even added.
+    #[cfg(feature = "rerun")]
+    if let Some(r) = recorder {
+        world.insert_resource(crate::record::tree::TreeRecording {
+            rec: r.rec.clone(),
+            terrain: Arc::new(l.terrain.clone()),
+        });
+        schedule.add_systems(crate::record::tree::record_iteration::<P>.in_set(PlanSet::Record));
+    }
+    #[cfg(not(feature = "rerun"))]
+    let _ = recorder;
     // A plan that starts inside the goal needs no iteration.
     if goal_fraction >= params.goal_fraction && !params.goal_disabled {
         world.resource_mut::<components::Outcome>().best = Some((0, 1.0, 0.0));

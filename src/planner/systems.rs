@@ -23,6 +23,8 @@ pub enum PlanSet {
     Cluster,
     Insert,
     GoalCheck,
+    /// Observers (recording): after the iteration, never inside it.
+    Record,
 }
 
 /// Stream tags inside the planner's purpose.

@@ -16,6 +16,8 @@ pub struct PlantState {
     /// Ground speed, m/s.
     pub speed: f64,
     pub failure: Option<Failure>,
+    /// The chassis in 3D: CoM position and orientation quaternion (x, y, z, w), for drawing.
+    pub body: ([f64; 3], [f64; 4]),
 }
 
 /// A vehicle that takes drive commands.
@@ -80,6 +82,7 @@ impl Plant for InternalPlant {
             pose: (p[0], p[1], p[3]),
             speed: s.rigid.v.truncate().length(),
             failure: s.health.failure,
+            body: (s.rigid.p.to_array(), s.rigid.q.to_array()),
         }
     }
 }

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Open a recording in the Rerun viewer that matches the rerun crate prrt is built with.
+#   tools/view.sh FILE.rrd [viewer args...]
+# Installs rerun-sdk into tools/.venv on first use (needs python3 with venv and pip).
+# Headless screenshot, without a GPU (needs Debian's mesa-vulkan-drivers libvulkan1):
+#   tools/view.sh FILE.rrd --headless --screenshot-to shot.png --window-size 1280x720
+set -euo pipefail
+VERSION=0.36.3
+if [ $# -lt 1 ]; then
+  echo "usage: $0 FILE.rrd [rerun viewer args...]" >&2
+  exit 2
+fi
+file=$1
+shift
+if [ ! -f "$file" ]; then
+  echo "error: $file: no such recording" >&2
+  exit 2
+fi
+venv="$(cd "$(dirname "$0")" && pwd)/.venv"
+viewer="$venv/bin/rerun"
+if [ ! -x "$viewer" ] || ! "$viewer" --version 2>/dev/null | grep -q "$VERSION"; then
+  echo "installing rerun-sdk==$VERSION into $venv ..." >&2
+  python3 -m venv "$venv"
+  "$venv/bin/pip" install --quiet "rerun-sdk==$VERSION"
+fi
+exec "$viewer" "$file" "$@"
