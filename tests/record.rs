@@ -191,7 +191,12 @@ fn campaigns_record_each_trial_on_request() {
     assert_eq!(code, 0, "{err}");
     for t in 0..3 {
         let names = entities(&load(&rrd.join(format!("trial-{t:05}.rrd"))));
-        for e in ["/terrain/height", "/tree/nodes/0", "/plan/path", "/execution/run0/vehicle"] {
+        for e in [
+            "/terrain/height",
+            "/tree/nodes/0",
+            "/plan/path",
+            "/execution/run0/vehicle",
+        ] {
             assert!(names.contains(e), "trial {t}: {e} missing");
         }
     }
