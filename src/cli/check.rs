@@ -11,6 +11,25 @@ use std::path::{Path, PathBuf};
 
 pub fn run(file: Option<PathBuf>) -> i32 {
     let path = file.unwrap_or_else(source::default_scenario);
+    if source::read_text(&path).is_ok_and(|t| top_level_name(&t).as_deref() == Some("Robot")) {
+        return match super::robot::load_config(&Some(path.clone())) {
+            Ok((_, c)) => {
+                println!(
+                    "robot {}: ok
+  drive {} `{}`, odometry {} `{}` at {} Hz; watchdog {} ms",
+                    path.display(),
+                    c.drive.name,
+                    c.drive.format,
+                    c.odometry.name,
+                    c.odometry.format,
+                    c.odometry_rate_hz,
+                    c.watchdog_ms
+                );
+                0
+            }
+            Err(code) => code,
+        };
+    }
     if is_vehicle_file(&path) {
         match load_vehicle(&path) {
             Ok(v) => {

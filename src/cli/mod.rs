@@ -6,6 +6,7 @@ mod check;
 mod execute;
 mod experiment;
 mod plan;
+mod robot;
 mod simulate;
 mod terrain;
 
@@ -58,6 +59,15 @@ pub enum Command {
         #[command(subcommand)]
         command: terrain::TerrainCommand,
     },
+    /// CMU IPC tools.
+    Ipc {
+        #[command(subcommand)]
+        command: robot::IpcCommand,
+    },
+    /// A simulated ATRV-Jr module: drives on IPC drive commands, publishes odometry.
+    RobotSim(robot::SimArgs),
+    /// Execute a plan on a robot over IPC and print the §V report.
+    Drive(robot::DriveArgs),
 }
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -100,6 +110,9 @@ pub fn run(cli: Cli) -> i32 {
         Command::Simulate(a) => simulate::run(a),
         Command::Execute(a) => execute::run(a),
         Command::Experiment { command } => experiment::run(command),
+        Command::Ipc { command } => robot::run_ipc(command),
+        Command::RobotSim(a) => robot::run_sim(a),
+        Command::Drive(a) => robot::run_drive(a),
     }
 }
 

@@ -112,6 +112,22 @@ impl PhysicsPlant {
             .collect()
     }
 
+    /// Mean rim speed of the wheels, m/s: what wheel encoders (a robot's odometry) report.
+    pub fn wheel_speed(&self) -> f64 {
+        let Some(run) = &self.run else { return 0.0 };
+        let speeds: Vec<f64> = run
+            .rover
+            .wheels
+            .iter()
+            .filter_map(|w| {
+                let (mb, link) = run.world.multibody_joints.get(w.wheel)?;
+                let v = mb.joint_velocity(mb.link(link)?);
+                Some(v[0] as f64 * run.rover.wheel_radius as f64)
+            })
+            .collect();
+        speeds.iter().sum::<f64>() / speeds.len().max(1) as f64
+    }
+
     /// Left and right rocker angles (rad) of a rocker-bogie vehicle.
     pub fn rocker_angles(&self) -> Option<[f64; 2]> {
         let run = self.run.as_ref()?;

@@ -1,0 +1,284 @@
+//! `prrt ipc central`, `prrt robot-sim` and `prrt drive`: the ATRV-Jr bridge over CMU IPC.
+
+use crate::exec::{run_open_loop, run_pure_pursuit};
+use crate::ipc::central::{Central, CentralConfig};
+use crate::planner::Plan;
+use crate::plant::Plant;
+use crate::robot::{RobotConfig, RobotPlant, SimOptions, catch_interrupts, run_robot_sim};
+use crate::scenario::{load_vehicle, parse_ron};
+use crate::terrain::io::write_atomic;
+use crate::terrain::{Terrain, generate::GeneratedTerrain};
+use clap::Subcommand;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+#[derive(Subcommand, Debug)]
+pub enum IpcCommand {
+    /// Run a central (the IPC server every module connects to).
+    Central {
+        #[arg(long, default_value_t = 1381)]
+        port: u16,
+        /// Address to listen on.
+        #[arg(long, default_value = "0.0.0.0")]
+        bind: String,
+        /// Largest frame (class plus message data) accepted, bytes.
+        #[arg(long, default_value_t = crate::ipc::DEFAULT_MAX_FRAME)]
+        max_frame: usize,
+        /// Log module connects and disconnects too.
+        #[arg(long)]
+        verbose: bool,
+    },
+}
+
+/// Where central is: `--central`, else `CENTRALHOST`, else localhost (port 1381 by default).
+fn central_of(arg: &Option<String>) -> String {
+    arg.clone()
+        .or_else(|| std::env::var("CENTRALHOST").ok())
+        .unwrap_or_else(|| "localhost".into())
+}
+
+const DEFAULT_CONFIG: &str = "scenarios/robots/atrv_jr_ipc.ron";
+
+pub(super) fn load_config(path: &Option<PathBuf>) -> Result<(PathBuf, RobotConfig), i32> {
+    let path = path.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_CONFIG));
+    let (cfg, _, fields) = parse_ron::<RobotConfig>(&path).map_err(|d| super::report(&d))?;
+    let mut c = crate::diag::Checker::new(&path, &fields);
+    for (field, why) in cfg.check() {
+        c.error(&field, why);
+    }
+    c.finish()
+        .into_result(cfg)
+        .map(|cfg| (path.clone(), cfg))
+        .map_err(|d| super::report(&d))
+}
+
+pub fn run_ipc(cmd: IpcCommand) -> i32 {
+    match cmd {
+        IpcCommand::Central {
+            port,
+            bind,
+            max_frame,
+            verbose,
+        } => {
+            let listener = match std::net::TcpListener::bind((bind.as_str(), port)) {
+                Ok(l) => l,
+                Err(e) => return super::bad_arg("--port", format!("cannot listen on {bind}:{port}: {e}")),
+            };
+            let addr = listener
+                .local_addr()
+                .map_or(format!("{bind}:{port}"), |a| a.to_string());
+            println!("central listening on {addr}");
+            let _ = std::io::Write::flush(&mut std::io::stdout());
+            match Central::new(CentralConfig { max_frame, verbose }).serve(listener) {
+                Ok(()) => 0,
+                Err(e) => {
+                    eprintln!("error: central: {e}");
+                    1
+                }
+            }
+        }
+    }
+}
+
+#[derive(clap::Args, Debug)]
+pub struct SimArgs {
+    /// Central as HOST[:PORT] (default: $CENTRALHOST, else localhost:1381).
+    #[arg(long)]
+    pub central: Option<String>,
+    /// Robot config (default: scenarios/robots/atrv_jr_ipc.ron).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Vehicle file (default: the config's, the ATRV-Jr).
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Scenario whose terrain, obstacles and start the robot uses (default: flat ground, at the
+    /// origin).
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// True friction of the ground.
+    #[arg(long, default_value_t = 0.8)]
+    pub friction: f64,
+    /// Run this many times faster than real time.
+    #[arg(long, default_value_t = 1.0)]
+    pub speedup: f64,
+    /// Stop after this much robot time, s (default: until Ctrl-C).
+    #[arg(long)]
+    pub duration: Option<f64>,
+}
+
+pub fn run_sim(a: SimArgs) -> i32 {
+    catch_interrupts();
+    let (cfg_path, cfg) = match load_config(&a.config) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    if !(a.speedup.is_finite() && a.speedup > 0.0) {
+        return super::bad_arg("--speedup", format!("expected a factor > 0, got {}", a.speedup));
+    }
+    if !(a.friction.is_finite() && a.friction >= 0.0) {
+        return super::bad_arg("--friction", format!("expected a friction >= 0, got {}", a.friction));
+    }
+    let vpath = a
+        .vehicle
+        .clone()
+        .unwrap_or_else(|| crate::source::resolve(&cfg_path, &cfg.vehicle));
+    let vehicle = match load_vehicle(&vpath) {
+        Ok(v) => v,
+        Err(d) => return super::report(&d),
+    };
+    let (terrain, keep_out, start) = match &a.scenario {
+        Some(p) => match crate::scenario::load_scenario(p) {
+            Ok(l) => {
+                let s = l.scenario.start;
+                (l.terrain, l.scenario.obstacles.keep_out, (s.x, s.y, s.yaw))
+            }
+            Err(d) => return super::report(&d),
+        },
+        None => (flat_ground(), vec![], (0.0, 0.0, 0.0)),
+    };
+    let opts = SimOptions {
+        central: central_of(&a.central),
+        config: cfg,
+        vehicle,
+        terrain: Arc::new(terrain),
+        keep_out: Arc::new(keep_out),
+        start,
+        friction: a.friction,
+        speedup: a.speedup,
+        duration: a.duration,
+    };
+    match run_robot_sim(opts) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: robot-sim: {e}");
+            1
+        }
+    }
+}
+
+/// 60 m x 60 m of flat ground centred on the origin.
+fn flat_ground() -> Terrain {
+    let g = GeneratedTerrain {
+        size: (60.0, 60.0),
+        resolution: 0.1,
+        origin: (-30.0, -30.0),
+        seed: None,
+        layers: vec![],
+    };
+    Terrain::new(crate::terrain::generate::generate(&g, 1))
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, clap::ValueEnum)]
+pub enum DriveMode {
+    OpenLoop,
+    PurePursuit,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct DriveArgs {
+    /// Plan file written by `prrt plan --out`.
+    pub plan: PathBuf,
+    /// Central as HOST[:PORT] (default: $CENTRALHOST, else localhost:1381).
+    #[arg(long)]
+    pub central: Option<String>,
+    #[arg(long, value_enum, default_value = "open-loop")]
+    pub mode: DriveMode,
+    /// Robot config (default: scenarios/robots/atrv_jr_ipc.ron).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Scenario the plan was made for (default: the one recorded in the plan): the vehicle
+    /// limits commands are clamped to, and the pure-pursuit settings.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Write the §V report (Markdown) here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+pub fn run_drive(a: DriveArgs) -> i32 {
+    catch_interrupts();
+    let plan = match Plan::load(&a.plan) {
+        Ok(p) => p,
+        Err(d) => return super::report(&d),
+    };
+    let scenario = a
+        .scenario
+        .clone()
+        .or_else(|| (!plan.source.is_empty()).then(|| PathBuf::from(&plan.source)));
+    let Some(scenario) = scenario else {
+        return super::bad_arg(
+            "--scenario",
+            "the plan records no scenario file; give --scenario".into(),
+        );
+    };
+    let (_, loaded) = match super::load_or_report(Some(scenario)) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let (_, cfg) = match load_config(&a.config) {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    let central = central_of(&a.central);
+    let mut plant = match RobotPlant::connect(&central, &cfg, loaded.vehicle.limits) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: drive: {e}");
+            return 1;
+        }
+    };
+    let ex = &loaded.scenario.execution;
+    let lookahead = ex.lookahead.unwrap_or(1.5 * loaded.vehicle.body.length);
+    let e = match a.mode {
+        DriveMode::OpenLoop => run_open_loop(&mut plant, &plan, 0.0),
+        DriveMode::PurePursuit => run_pure_pursuit(
+            &mut plant,
+            &plan,
+            0.0,
+            lookahead,
+            ex.control_rate_hz,
+            loaded.vehicle.limits.max_curvature,
+        ),
+    };
+    let failed = plant.error.clone();
+    let stopped = plant.state().pose;
+    if let Err(err) = plant.stop() {
+        eprintln!("error: drive: could not send the stop command: {err}");
+    }
+    let text = report(&a.plan, &plan, stopped, e.endpoint_error, failed.as_deref());
+    print!("{text}");
+    if let Some(out) = &a.out
+        && let Err(err) = write_atomic(out, text.as_bytes())
+    {
+        return super::bad_arg("--out", format!("cannot write {}: {err}", out.display()));
+    }
+    if failed.is_some() { 1 } else { 0 }
+}
+
+/// The paper's §V table row for one drive.
+fn report(path: &Path, plan: &Plan, reached: (f64, f64, f64), error: f64, failed: Option<&str>) -> String {
+    let end = plan.end();
+    let build = plan
+        .timing
+        .as_ref()
+        .map_or("n/a (plan made without --timing)".into(), |t| {
+            format!("{:.6} s", t.build_seconds)
+        });
+    let mut s = String::new();
+    let _ = writeln!(s, "# Drive over IPC: {}\n", path.display());
+    let _ = writeln!(
+        s,
+        "| path build time | path length | planned end (x, y) | reached (x, y) | endpoint error |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "| {build} | {:.5} m | ({:.5}, {:.5}) | ({:.5}, {:.5}) | {error:.6} m |",
+        plan.path_length, end.0, end.1, reached.0, reached.1
+    );
+    if let Some(why) = failed {
+        let _ = writeln!(s, "\nThe run did not finish: {why}. The stop command was sent.");
+    }
+    s
+}

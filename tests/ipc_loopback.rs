@@ -1,0 +1,391 @@
+//! The ATRV-Jr bridge end to end, as separate processes on loopback: our central, the
+//! simulated robot and the driver; plus a central that outlives bad clients.
+
+use prrt::ipc::client::{Client, Event};
+use prrt::ipc::{ByteOrder, Class, Frame, Header, Value};
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// A child process killed when dropped.
+struct Proc(Child);
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn prrt(args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_prrt"));
+    c.args(args).current_dir(ROOT);
+    c
+}
+
+/// Start a central on a free port; returns it and "127.0.0.1:PORT".
+fn central() -> (Proc, String) {
+    let mut child = prrt(&["ipc", "central", "--port", "0", "--bind", "127.0.0.1"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let port = line.trim().rsplit(':').next().unwrap().to_owned();
+    (Proc(child), format!("127.0.0.1:{port}"))
+}
+
+fn robot_sim(addr: &str, scenario: &str, speedup: &str) -> Proc {
+    Proc(
+        prrt(&[
+            "robot-sim",
+            "--central",
+            addr,
+            "--scenario",
+            scenario,
+            "--speedup",
+            speedup,
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap(),
+    )
+}
+
+/// Wait for a child to exit (at most `secs`); its code and stderr.
+fn exit_of(p: &mut Proc, secs: u64) -> (Option<i32>, String) {
+    let deadline = Instant::now() + Duration::from_secs(secs);
+    while Instant::now() < deadline {
+        if let Some(status) = p.0.try_wait().unwrap() {
+            let mut err = String::new();
+            if let Some(mut e) = p.0.stderr.take() {
+                let _ = e.read_to_string(&mut err);
+            }
+            return (status.code(), err);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    panic!("process still running after {secs} s");
+}
+
+#[test]
+fn killing_central_stops_both_sides_and_they_report() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path().join("slow.ron");
+    plan("tests/data/ipc_slow.ron", &p);
+    let (mut central, addr) = central();
+    let mut robot = robot_sim(&addr, "tests/data/ipc_slow.ron", "1");
+    let mut w = watcher(&addr, "test_watch_d");
+    let mut drive = Proc(
+        prrt(&["drive", p.to_str().unwrap(), "--central", &addr])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let mut moving = false;
+    while !moving && Instant::now() < deadline {
+        if let Some(Event::Message { value, .. }) = w.next_event(Duration::from_millis(500)).unwrap()
+            && let Value::Struct(f) = &value
+            && let Some(Value::Double(tv)) = f.get(3)
+        {
+            moving = *tv > 0.3;
+        }
+    }
+    assert!(moving, "the robot never drove");
+    central.0.kill().unwrap();
+    let (code, err) = exit_of(&mut drive, 10);
+    assert_eq!(code, Some(1), "drive: {err}");
+    assert!(err.contains("drive:"), "{err}");
+    let (code, err) = exit_of(&mut robot, 10);
+    assert_eq!(code, Some(1), "robot-sim: {err}");
+    assert!(err.contains("lost central") && err.contains("stopped"), "{err}");
+}
+
+fn plan(scenario: &str, out: &std::path::Path) {
+    let s = prrt(&["plan", scenario, "--planner", "rrt", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
+}
+
+/// Wait until the robot publishes odometry (it is connected and defined its messages).
+fn watcher(addr: &str, name: &str) -> Client {
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        if let Ok(mut c) = Client::connect(addr, name, Duration::from_secs(2)) {
+            if c.lookup("carmen_base_odometry").ok().flatten().is_some() {
+                c.subscribe("carmen_base_odometry").unwrap();
+                return c;
+            }
+            let _ = c.close();
+        }
+        assert!(Instant::now() < deadline, "the robot never came up");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+#[test]
+fn three_processes_drive_a_plan_and_report_the_endpoint_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path().join("p.ron");
+    plan("scenarios/atrv_test1.ron", &p);
+    let (_central, addr) = central();
+    let _robot = robot_sim(&addr, "scenarios/atrv_test1.ron", "4");
+    let w = watcher(&addr, "test_watch_a");
+    drop(w);
+    let report = tmp.path().join("report.md");
+    let out = prrt(&[
+        "drive",
+        p.to_str().unwrap(),
+        "--central",
+        &addr,
+        "--out",
+        report.to_str().unwrap(),
+    ])
+    .output()
+    .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("| path build time | path length | planned end (x, y) | reached (x, y) | endpoint error |"));
+    let row = text.lines().last().unwrap();
+    let error: f64 = row
+        .rsplit('|')
+        .nth(1)
+        .unwrap()
+        .trim()
+        .trim_end_matches(" m")
+        .parse()
+        .unwrap();
+    // A 4.6 m straight drive of the physics plant ATRV-Jr: within a few centimetres.
+    assert!(error < 0.2, "{text}");
+    assert_eq!(std::fs::read_to_string(report).unwrap(), text);
+}
+
+#[test]
+fn killing_the_driver_stops_the_robot_within_200_ms_of_its_last_command() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path().join("slow.ron");
+    plan("tests/data/ipc_slow.ron", &p);
+    let (_central, addr) = central();
+    let _robot = robot_sim(&addr, "tests/data/ipc_slow.ron", "1");
+    let mut w = watcher(&addr, "test_watch_b");
+    w.subscribe("carmen_base_velocity").ok();
+    let mut drive = Proc(
+        prrt(&["drive", p.to_str().unwrap(), "--central", &addr])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    // Let it drive, then kill it right after a command.
+    let (mut last_cmd, mut moving) = (None, false);
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while Instant::now() < deadline {
+        match w.next_event(Duration::from_millis(500)).unwrap() {
+            Some(Event::Message { name, value }) if name == "carmen_base_odometry" => {
+                if let Value::Struct(f) = &value
+                    && let Some(Value::Double(tv)) = f.get(3)
+                {
+                    moving |= *tv > 0.4;
+                }
+            }
+            Some(Event::Message { name, value }) if name == "carmen_base_velocity" && moving => {
+                if let Value::Struct(f) = &value
+                    && let Some(Value::Double(t)) = f.get(2)
+                {
+                    last_cmd = Some(*t);
+                    drive.0.kill().unwrap();
+                    break;
+                }
+            }
+            _ => {}
+        }
+    }
+    let t_cmd = last_cmd.expect("the robot never drove");
+    // The first odometry at rest after the kill.
+    let mut stopped = None;
+    while stopped.is_none() && Instant::now() < deadline {
+        if let Some(Event::Message { name, value }) = w.next_event(Duration::from_millis(500)).unwrap()
+            && name == "carmen_base_odometry"
+            && let Value::Struct(f) = &value
+            && let (Some(Value::Double(tv)), Some(Value::Double(t))) = (f.get(3), f.get(6))
+            && tv.abs() < 0.02
+        {
+            stopped = Some(*t);
+        }
+    }
+    let t_stop = stopped.expect("the robot never stopped");
+    eprintln!("stopped {:.3} s after the last command", t_stop - t_cmd);
+    assert!(
+        t_stop - t_cmd <= 0.2,
+        "stopped {:.3} s after the last command",
+        t_stop - t_cmd
+    );
+}
+
+#[test]
+fn a_silent_driver_trips_the_watchdog() {
+    let (_central, addr) = central();
+    let _robot = robot_sim(&addr, "tests/data/ipc_slow.ron", "1");
+    let mut w = watcher(&addr, "test_watch_c");
+    // One command, then silence (but connected): the robot must stop on its own after 500 ms.
+    w.publish(
+        "carmen_base_velocity",
+        &Value::Struct(vec![
+            Value::Double(0.5),
+            Value::Double(0.0),
+            Value::Double(0.0),
+            Value::Str("test".into()),
+        ]),
+    )
+    .unwrap();
+    let (mut start, mut stop) = (None, None);
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while stop.is_none() && Instant::now() < deadline {
+        if let Some(Event::Message { value, .. }) = w.next_event(Duration::from_millis(500)).unwrap()
+            && let Value::Struct(f) = &value
+            && let (Some(Value::Double(tv)), Some(Value::Double(t))) = (f.get(3), f.get(6))
+        {
+            if start.is_none() && *tv > 0.1 {
+                start = Some(*t);
+            }
+            if start.is_some() && tv.abs() < 0.02 {
+                stop = Some(*t);
+            }
+        }
+    }
+    let (t0, t1) = (start.expect("never moved"), stop.expect("never stopped"));
+    assert!(t1 - t0 > 0.35 && t1 - t0 < 0.8, "moved for {:.3} s", t1 - t0);
+}
+
+#[test]
+fn central_drops_bad_clients_and_keeps_serving_the_others() {
+    let (_central, addr) = central();
+    let mut a = Client::connect(&addr, "test_a", Duration::from_secs(3)).unwrap();
+    a.define("test_msg", "{int, string}").unwrap();
+    a.subscribe("test_msg").unwrap();
+    let mut b = Client::connect(&addr, "test_b", Duration::from_secs(3)).unwrap();
+    // Bad clients: an unknown class, a non-zero alignment byte, an oversized length, a broadcast
+    // of a message id nobody defined. Each is dropped (EOF), nobody else notices.
+    let bad_frames: Vec<Vec<u8>> = {
+        let good = Header::new(Class::Inform, 4, 0, 0).encode();
+        let edit = |i: usize, b: &[u8]| {
+            let mut h = good;
+            h[i..i + b.len()].copy_from_slice(b);
+            h.to_vec()
+        };
+        let frame = |class, intent, data: Vec<u8>| {
+            let mut u = Vec::new();
+            Frame::new(Header::new(class, intent, 0, 0), vec![], data)
+                .write_to(&mut u)
+                .unwrap();
+            u
+        };
+        // A deterministic stream of junk.
+        let mut x = 0x9e37_79b9u32;
+        let junk: Vec<u8> = (0..300)
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 17;
+                x ^= x << 5;
+                x as u8
+            })
+            .collect();
+        vec![
+            edit(16, &[0x22, 0, 0, 7]),               // unknown class 7
+            edit(16, &[0x22, 1, 0, 6]),               // non-zero alignment byte
+            edit(16, &[0x33, 0, 0, 6]),               // bad byte-order nibbles
+            edit(0, &(-5i32).to_be_bytes()),          // negative class length
+            edit(4, &(1i32 << 30).to_be_bytes()),     // 1 GiB message: over the limit
+            good[..10].to_vec(),                      // header cut short
+            frame(Class::Broadcast, 999, vec![0; 8]), // unknown message id
+            frame(Class::Query, -7, vec![]),          // query for a bad id
+            frame(Class::Inform, 4, vec![1, 2, 3]),   // define with malformed data
+            frame(Class::Reply, -1, vec![]),          // reply to no query
+            junk,
+        ]
+    };
+    for frame in bad_frames {
+        let mut s = TcpStream::connect(&addr).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(3))).unwrap();
+        let mut greeting = vec![0u8; 4];
+        s.read_exact(&mut greeting).unwrap();
+        s.write_all(&frame).unwrap();
+        let mut rest = Vec::new();
+        // Central closes the connection: read reaches EOF (after the greeting's two frames).
+        let _ = s.read_to_end(&mut rest);
+        assert!(rest.len() < 200, "central kept talking to a bad client");
+    }
+    // Three messages all arrive: acks keep central's capacity-1 queue moving.
+    for i in 0..3 {
+        b.publish(
+            "test_msg",
+            &Value::Struct(vec![Value::Int(i), Value::Str(format!("m{i}"))]),
+        )
+        .unwrap();
+    }
+    let mut got = Vec::new();
+    while got.len() < 3 {
+        match a.next_event(Duration::from_secs(3)).unwrap() {
+            Some(Event::Message { value, .. }) => got.push(value),
+            Some(_) => {}
+            None => panic!("only {} of 3 messages arrived", got.len()),
+        }
+    }
+    assert_eq!(got[2], Value::Struct(vec![Value::Int(2), Value::Str("m2".into())]));
+    // Query and respond through central.
+    a.define("test_query", "{int}").unwrap();
+    a.define("test_answer", "{int}").unwrap();
+    a.subscribe("test_query").unwrap();
+    let responder = std::thread::spawn(move || {
+        loop {
+            if let Some(Event::Query { value, token, .. }) = a.next_event(Duration::from_secs(5)).unwrap() {
+                let Value::Struct(f) = value else { panic!() };
+                let Some(Value::Int(x)) = f.first() else { panic!() };
+                a.respond(token, "test_answer", &Value::Struct(vec![Value::Int(x * 2)]))
+                    .unwrap();
+                return;
+            }
+        }
+    });
+    let r = b
+        .query("test_query", &Value::Struct(vec![Value::Int(21)]), "test_answer")
+        .unwrap();
+    assert_eq!(r, Value::Struct(vec![Value::Int(42)]));
+    responder.join().unwrap();
+    let _ = ByteOrder::native();
+}
+
+#[test]
+fn drive_refuses_a_peer_with_other_formats() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path().join("p.ron");
+    plan("scenarios/atrv_test1.ron", &p);
+    let (_central, addr) = central();
+    let mut peer = Client::connect(&addr, "old_base", Duration::from_secs(3)).unwrap();
+    peer.define("carmen_base_odometry", "{double,double,double}").unwrap();
+    let out = prrt(&["drive", p.to_str().unwrap(), "--central", &addr])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("carmen_base_odometry") && err.contains("{double, double, double}"),
+        "{err}"
+    );
+    // No central at all: a clear error, not a hang.
+    let out = prrt(&["drive", p.to_str().unwrap(), "--central", "127.0.0.1:1"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("connect to central"));
+}
