@@ -6,20 +6,9 @@
 use prrt::planner::Plan;
 use std::collections::BTreeSet;
 use std::path::Path;
-use std::process::Command;
 
-fn prrt(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_prrt"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run prrt");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into(),
-        String::from_utf8_lossy(&out.stderr).into(),
-    )
-}
+mod common;
+use common::prrt;
 
 /// The recording store of an `.rrd` file.
 fn load(path: &Path) -> rerun::ChunkStore {

@@ -172,3 +172,22 @@ fn close_recording(r: Option<crate::record::Recorder>) -> Result<(), i32> {
         None => Ok(()),
     }
 }
+
+/// A plan file and the scenario it was made for (`scenario`, else the one the plan records).
+fn load_plan(
+    plan: &std::path::Path,
+    scenario: &Option<PathBuf>,
+) -> Result<(crate::planner::Plan, crate::scenario::Loaded), i32> {
+    let p = crate::planner::Plan::load(plan).map_err(|d| report(&d))?;
+    let scenario = scenario
+        .clone()
+        .or_else(|| (!p.source.is_empty()).then(|| PathBuf::from(&p.source)))
+        .ok_or_else(|| {
+            bad_arg(
+                "--scenario",
+                "the plan records no scenario file; give --scenario".into(),
+            )
+        })?;
+    let (_, loaded) = load_or_report(Some(scenario))?;
+    Ok((p, loaded))
+}

@@ -198,21 +198,7 @@ pub struct DriveArgs {
 
 pub fn run_drive(a: DriveArgs) -> i32 {
     catch_interrupts();
-    let plan = match Plan::load(&a.plan) {
-        Ok(p) => p,
-        Err(d) => return super::report(&d),
-    };
-    let scenario = a
-        .scenario
-        .clone()
-        .or_else(|| (!plan.source.is_empty()).then(|| PathBuf::from(&plan.source)));
-    let Some(scenario) = scenario else {
-        return super::bad_arg(
-            "--scenario",
-            "the plan records no scenario file; give --scenario".into(),
-        );
-    };
-    let (_, loaded) = match super::load_or_report(Some(scenario)) {
+    let (plan, loaded) = match super::load_plan(&a.plan, &a.scenario) {
         Ok(x) => x,
         Err(code) => return code,
     };
