@@ -233,6 +233,54 @@ fn killing_the_driver_stops_the_robot_within_200_ms_of_its_last_command() {
 }
 
 #[test]
+fn an_interrupted_driver_sends_the_stop_command_and_says_so() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path().join("slow.ron");
+    plan("tests/data/ipc_slow.ron", &p);
+    let (_central, addr) = central();
+    let _robot = robot_sim(&addr, "tests/data/ipc_slow.ron", "1");
+    let mut w = watcher(&addr, "test_watch_e");
+    w.subscribe("carmen_base_velocity").unwrap();
+    let mut drive = Proc(
+        prrt(&["drive", p.to_str().unwrap(), "--central", &addr])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let mut sent_signal = false;
+    let mut stop_seen = false;
+    while !stop_seen && Instant::now() < deadline {
+        match w.next_event(Duration::from_millis(500)).unwrap() {
+            Some(Event::Message { name, value }) if name == "carmen_base_odometry" && !sent_signal => {
+                if let Value::Struct(f) = &value
+                    && let Some(Value::Double(tv)) = f.get(3)
+                    && *tv > 0.3
+                {
+                    // SAFETY: signalling our own child process.
+                    unsafe { libc::kill(drive.0.id() as i32, libc::SIGTERM) };
+                    sent_signal = true;
+                }
+            }
+            Some(Event::Message { name, value }) if name == "carmen_base_velocity" && sent_signal => {
+                if let Value::Struct(f) = &value
+                    && let (Some(Value::Double(tv)), Some(Value::Double(rv))) = (f.first(), f.get(1))
+                {
+                    stop_seen = *tv == 0.0 && *rv == 0.0;
+                }
+            }
+            _ => {}
+        }
+    }
+    assert!(sent_signal, "the robot never drove");
+    assert!(stop_seen, "no stop command after SIGTERM");
+    let (code, err) = exit_of(&mut drive, 10);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+}
+
+#[test]
 fn a_silent_driver_trips_the_watchdog() {
     let (_central, addr) = central();
     let _robot = robot_sim(&addr, "tests/data/ipc_slow.ron", "1");
