@@ -31,8 +31,18 @@ pub enum PlanSet {
 const SAMPLE: u64 = 1;
 pub(crate) const ROOT: u64 = 2;
 
-fn timed(times: &mut StageTimes, stage: usize, t0: Instant) {
-    times.seconds[stage] += t0.elapsed().as_secs_f64();
+/// Stage times are measured on one iteration in this many and scaled up: reading the clock
+/// twice per stage on every iteration cost 5 % of a kinematic-car iteration.
+const TIMING_STRIDE: u64 = 8;
+
+fn clock(stats: &Stats) -> Option<Instant> {
+    stats.iterations.is_multiple_of(TIMING_STRIDE).then(Instant::now)
+}
+
+fn timed(times: &mut StageTimes, stage: usize, t0: Option<Instant>) {
+    if let Some(t0) = t0 {
+        times.seconds[stage] += TIMING_STRIDE as f64 * t0.elapsed().as_secs_f64();
+    }
 }
 
 /// Sample a target: the goal with probability `goal_bias`, else uniform over the bounds.
@@ -43,7 +53,7 @@ pub fn sample<P: Propagator>(
     mut work: ResMut<Work<P::State>>,
     mut times: ResMut<StageTimes>,
 ) {
-    let t0 = Instant::now();
+    let t0 = clock(&stats);
     let w = &mut *work;
     w.rng = rng::stream(seeds.seed, &[rng::purpose::PLANNER, SAMPLE, stats.iterations]);
     w.selected = None;
@@ -93,7 +103,7 @@ pub fn select<P: Propagator>(
     mut work: ResMut<Work<P::State>>,
     mut times: ResMut<StageTimes>,
 ) {
-    let t0 = Instant::now();
+    let t0 = clock(&stats);
     let w = &mut *work;
     let Some(target) = w.target else { return };
     w.candidates.clear();
@@ -131,7 +141,7 @@ pub fn steer<P: Propagator>(
     mut work: ResMut<Work<P::State>>,
     mut times: ResMut<StageTimes>,
 ) {
-    let t0 = Instant::now();
+    let t0 = clock(&stats);
     let w = &mut *work;
     let (Some(first), Some(target)) = (w.selected.take(), w.target) else {
         return;
@@ -171,7 +181,7 @@ pub fn propagate<P: Propagator>(
     mut work: ResMut<Work<P::State>>,
     mut times: ResMut<StageTimes>,
 ) {
-    let t0 = Instant::now();
+    let t0 = clock(&stats);
     let w = &mut *work;
     let (Some(id), Some(action)) = (w.selected, w.action) else {
         return;
@@ -215,10 +225,11 @@ pub fn propagate<P: Propagator>(
 pub fn cluster<P: Propagator>(
     params: Res<Params>,
     prop: Res<Prop<P>>,
+    stats: Res<Stats>,
     mut work: ResMut<Work<P::State>>,
     mut times: ResMut<StageTimes>,
 ) {
-    let t0 = Instant::now();
+    let t0 = clock(&stats);
     let w = &mut *work;
     let Some(out) = &w.outcome else { return };
     let alive: Vec<usize> = (0..out.ends.len()).filter(|&i| !out.failed[i]).collect();
@@ -247,7 +258,7 @@ pub fn insert<P: Propagator>(
     mut work: ResMut<Work<P::State>>,
     mut times: ResMut<StageTimes>,
 ) {
-    let t0 = Instant::now();
+    let t0 = clock(&stats);
     let w = &mut *work;
     let (Some(id), Some(out)) = (w.selected, &w.outcome) else {
         return;
@@ -339,7 +350,7 @@ pub fn goal_check<P: Propagator>(
     work: Res<Work<P::State>>,
     mut times: ResMut<StageTimes>,
 ) {
-    let t0 = Instant::now();
+    let t0 = clock(&stats);
     let g = &params.goal;
     for node in &work.new_nodes {
         let d = ((node.mean.0 - g.x).powi(2) + (node.mean.1 - g.y).powi(2)).sqrt();
