@@ -43,9 +43,11 @@ pub fn trial(cfg: &CalibrationConfig, l: &Loaded, model: &Arc<SimModel>, t: usiz
     };
     let mut r = rng::stream(seed, &[rng::purpose::EXECUTE]);
     let mut ok = 0;
+    // One plant for all executions (`start` resets it).
+    let mut plant = super::plant_for(cfg.plant, l, model);
     for k in 0..cfg.executions {
         let mu = l.scenario.friction.prior.sample(&mut r);
-        let e = run_open_loop(super::plant_for(cfg.plant, l, model).as_mut(), &p, mu);
+        let e = run_open_loop(plant.as_mut(), &p, mu);
         super::record_run(rec, k, &e, &l.vehicle, &format!("mu {mu:.3}, success {}", e.success));
         ok += e.success as usize;
     }

@@ -57,6 +57,9 @@ pub fn trial(cfg: &Fig2Config, l: &Loaded, model: &Arc<SimModel>, t: usize, rec:
     let (lo, hi, n) = cfg.frictions;
     let dist = ((p.goal.0 - p.start.0).powi(2) + (p.goal.1 - p.start.1).powi(2)).sqrt();
     let lookahead = cfg.lookahead.unwrap_or(1.5 * l.vehicle.body.length);
+    // One plant for all executions: `start` resets it, and a physics plant's heightfield is
+    // built once.
+    let mut plant = super::plant_for(cfg.plant, l, model);
     for j in 0..n {
         let mu = if n > 1 {
             lo + (hi - lo) * j as f64 / (n - 1) as f64
@@ -64,7 +67,6 @@ pub fn trial(cfg: &Fig2Config, l: &Loaded, model: &Arc<SimModel>, t: usize, rec:
             lo
         };
         for mode in ["open-loop", "pure-pursuit"] {
-            let mut plant = super::plant_for(cfg.plant, l, model);
             let e = if mode == "open-loop" {
                 run_open_loop(plant.as_mut(), &p, mu)
             } else {

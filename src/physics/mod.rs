@@ -40,6 +40,8 @@ pub struct PhysicsPlant {
     keep_out: Arc<Vec<Shape>>,
     stuck: SimulatorConfig,
     ground: (SharedShape, Pose),
+    /// tan of the roll limit and sin of the pitch limit (checked every step).
+    tip: (f64, f64),
     run: Option<Run>,
 }
 
@@ -80,6 +82,10 @@ impl PhysicsPlant {
             keep_out,
             stuck,
             ground,
+            tip: (
+                vehicle.tip_over.max_roll_deg.to_radians().tan(),
+                vehicle.tip_over.max_pitch_deg.to_radians().sin(),
+            ),
             run: None,
         }
     }
@@ -201,12 +207,7 @@ impl PhysicsPlant {
         if !self.terrain.map.contains(xy.x, xy.y) {
             return Some(Failure::OutOfMap);
         }
-        let t = &self.spec.tip_over;
-        if crate::sim::physics::tipped(
-            &m,
-            t.max_roll_deg.to_radians().tan(),
-            t.max_pitch_deg.to_radians().sin(),
-        ) {
+        if crate::sim::physics::tipped(&m, self.tip.0, self.tip.1) {
             return Some(Failure::TipOver);
         }
         if let Some(pair) = run

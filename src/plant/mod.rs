@@ -1,6 +1,6 @@
 //! The seam to the world (ARCHITECTURE.md): anything a plan can be executed on. Executors and
 //! experiments drive a [`Plant`] and never know which one: the internal simulator here, the
-//! rapier3d physics plant in `crate::physics` (the IPC robot is to follow).
+//! rapier3d physics plant in `crate::physics`, and a robot over IPC in `crate::robot`.
 
 use crate::control::DriveCommand;
 use crate::sim::{BodyState, Failure, SimModel, SimWorld};
