@@ -47,6 +47,33 @@ pub fn apply_control(
     }
 }
 
+/// The last body a wheel system fetched: a body's wheels are spawned together and so sit next
+/// to each other in the wheel table, and one entity lookup serves all of them.
+struct BodyCache<T> {
+    entity: Option<Entity>,
+    value: Option<T>,
+}
+
+impl<T> Default for BodyCache<T> {
+    fn default() -> Self {
+        BodyCache {
+            entity: None,
+            value: None,
+        }
+    }
+}
+
+impl<T: Copy> BodyCache<T> {
+    #[inline]
+    fn get(&mut self, e: Entity, fetch: impl FnOnce(Entity) -> Option<T>) -> Option<T> {
+        if self.entity != Some(e) {
+            self.entity = Some(e);
+            self.value = fetch(e);
+        }
+        self.value
+    }
+}
+
 /// Raw suspension compression of every wheel of a live body.
 pub fn wheel_contact(
     model: Res<Model>,
@@ -55,8 +82,9 @@ pub fn wheel_contact(
 ) {
     let m = &model.0;
     let (map, v) = (&m.terrain.map, &m.vehicle);
+    let mut body = BodyCache::default();
     for (of, slot, mut contact) in &mut wheels {
-        let Ok(frame) = bodies.get(of.0) else {
+        let Some(frame) = body.get(of.0, |e| bodies.get(e).ok()) else {
             continue;
         };
         if !frame.alive {
@@ -125,8 +153,9 @@ pub fn wheel_traction(
     let max_force = v.limits.max_torque / v.wheel_radius;
     let inv_dt = 1.0 / dt;
     let patches = !m.terrain.friction.is_uniform();
+    let mut body = BodyCache::default();
     for (of, drive, mut contact, mut out) in &mut wheels {
-        let Ok((frame, friction)) = bodies.get(of.0) else {
+        let Some((frame, friction)) = body.get(of.0, |e| bodies.get(e).ok()) else {
             continue;
         };
         if !frame.alive {
