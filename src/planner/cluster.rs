@@ -47,6 +47,12 @@ pub fn single_linkage(points: &[(f64, f64, f64)], eps: f64, w_yaw: f64, min_size
 
 /// Weighted mean of poses with a circular mean of the heading.
 pub fn mean_pose(points: &[(f64, f64, f64)], weights: &[f64]) -> (f64, f64, f64) {
+    if let ([p], [wt]) = (points, weights)
+        && *wt > 0.0
+    {
+        // One pose is its own mean (RRT's single particle, a lone survivor): no trigonometry.
+        return (p.0, p.1, principal_angle(p.2));
+    }
     let (mut x, mut y, mut s, mut c, mut w) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for (p, &wt) in points.iter().zip(weights) {
         x += wt * p.0;
@@ -59,6 +65,16 @@ pub fn mean_pose(points: &[(f64, f64, f64)], weights: &[f64]) -> (f64, f64, f64)
         return (f64::NAN, f64::NAN, f64::NAN);
     }
     (x / w, y / w, s.atan2(c))
+}
+
+/// The angle in [-pi, pi], as the circular mean's atan2 would give it.
+#[inline]
+fn principal_angle(a: f64) -> f64 {
+    if a.abs() <= std::f64::consts::PI {
+        a
+    } else {
+        crate::geom::wrap_angle(a)
+    }
 }
 
 /// Weighted covariance of (x, y, yaw) about `mean` (heading deviations wrapped).

@@ -2,16 +2,20 @@
 //! `d = |mean_xy - t_xy| + w_yaw * |wrap(mean_yaw - t_yaw)|`.
 //!
 //! Two k-d trees (kiddo): one over (x, y) for targets without heading, one over
-//! (x, y, w cos yaw, w sin yaw) for targets with one. In the second, the Euclidean distance `e`
-//! never exceeds `d` (the chord `2 w sin(|dyaw| / 2)` is at most the arc `w |dyaw|`, and
-//! `sqrt(a^2 + b^2) <= a + b`), so every node with `d <= B` lies within `B` of the target there:
-//! a radius query with `B` = the k-th best `d` among the k nearest in `e`, re-ranked by the
-//! exact `d`, is exact. Without heading, `d` is the planar distance itself.
+//! (x, y, w yaw) with the heading in [-pi, pi) for targets with one. There the Euclidean
+//! distance `e` never exceeds `d` (`sqrt(a^2 + b^2) <= a + b`) once the heading gap is measured
+//! the short way round; that is the plain coordinate difference either to the target or to its
+//! image a full turn away on the other side of the seam. So the nearest node in `e` gives a
+//! bound `B` (the k-th best exact `d` among the k nearest in `e`), and radius-`B` queries about
+//! the target, and about its image when the seam is within `B`, collect every node that could
+//! beat it. Without heading, `d` is the planar distance itself.
 
 use crate::geom::wrap_angle;
 use kiddo::{Eytzinger, KdTree, SquaredEuclidean, VecOfArrays};
+use std::f64::consts::TAU;
 
-/// Bucket size measured on `six_discs` tree growth (64 beat 8, 16, 32, 128 and 256 there).
+/// Bucket size measured on `six_discs` (64 beat 8, 16, 32, 128 and 256 on tree growth, and 16,
+/// 32 and 128 on time to first solution).
 type Tree<const K: usize> = KdTree<f64, u32, Eytzinger, VecOfArrays<f64, u32, K, BUCKET>, K, BUCKET>;
 const BUCKET: usize = 64;
 use std::num::NonZero;
@@ -49,14 +53,59 @@ fn heading_gap(a: f64, b: f64) -> f64 {
     }
 }
 
+/// A target with a heading in the heading tree's coordinates.
+struct HeadingQuery {
+    point: [f64; 3],
+    /// The same target a full turn away, across the seam at +-pi.
+    image: [f64; 3],
+    /// Embedded distance from the target to the seam.
+    seam: f64,
+}
+
+impl HeadingQuery {
+    /// The points to search about for nodes within exact distance `bound`: the target, and its
+    /// image when the seam lies within `bound` (a node across the seam is nearer the image).
+    fn points_within(&self, bound: f64) -> impl Iterator<Item = [f64; 3]> {
+        let image = (self.seam <= bound * (1.0 + 1e-9) + 1e-12).then_some(self.image);
+        std::iter::once(self.point).chain(image)
+    }
+}
+
+/// The squared embedded radius that holds every node within exact distance `bound`, with a
+/// margin for rounding (the embedded distance is computed, not exact).
+#[inline]
+fn radius_squared(bound: f64) -> f64 {
+    let r = bound * (1.0 + 1e-9) + 1e-12;
+    r * r
+}
+
+/// The best (id, distance) offered so far: smaller distance, then lower id.
+struct Best(Option<(u32, f64)>);
+
+impl Best {
+    #[inline]
+    fn offer(&mut self, id: u32, d: f64) {
+        if self.0.is_none_or(|(bi, bd)| d < bd || (d == bd && id < bi)) {
+            self.0 = Some((id, d));
+        }
+    }
+}
+
+/// Sort candidates by distance (ties: lower id) and keep the first of each node.
+fn dedup_sorted(c: &mut Vec<(u32, f64)>) {
+    c.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+    c.dedup_by_key(|x| x.0);
+}
+
 /// Node means indexed for nearest queries; items are node ids (insertion order).
 pub struct NodeIndex {
     tree: Tree<2>,
-    tree4: Tree<4>,
+    /// (x, y, w yaw) and the shifted copies.
+    tree3: Tree<3>,
     /// Nodes the k-d tree cannot take (more than a bucket of equal coordinates), scanned
     /// linearly; stays tiny in practice.
     overflow: Vec<u32>,
-    overflow4: Vec<u32>,
+    overflow3: Vec<u32>,
     means: Vec<(f64, f64, f64)>,
     w_yaw: f64,
 }
@@ -65,8 +114,8 @@ impl NodeIndex {
     pub fn new(w_yaw: f64) -> NodeIndex {
         NodeIndex {
             tree: Tree::default(),
-            tree4: Tree::default(),
-            overflow4: Vec::new(),
+            tree3: Tree::default(),
+            overflow3: Vec::new(),
             overflow: Vec::new(),
             means: Vec::new(),
             w_yaw,
@@ -87,8 +136,12 @@ impl NodeIndex {
         if self.tree.add(&[mean.0, mean.1], id).is_err() {
             self.overflow.push(id);
         }
-        if self.tree4.add(&self.embed(mean.0, mean.1, mean.2), id).is_err() {
-            self.overflow4.push(id);
+        if self
+            .tree3
+            .add(&[mean.0, mean.1, self.w_yaw * wrap_angle(mean.2)], id)
+            .is_err()
+        {
+            self.overflow3.push(id);
         }
         self.means.push(mean);
         id
@@ -102,13 +155,48 @@ impl NodeIndex {
         distance(self.means[id as usize], t, self.w_yaw)
     }
 
-    /// The node nearest to `t` under the weighted distance (ties: lower id).
+    /// The node nearest to `t` under the weighted distance (ties: lower id). The planner's
+    /// hot path: no sorting and no result vectors.
     pub fn nearest(&self, t: &Target) -> Option<(u32, f64)> {
-        self.k_nearest(t, 1).into_iter().next()
+        let mut best = Best(None);
+        match t.yaw {
+            Some(yaw) if self.w_yaw > 0.0 => {
+                let q = self.heading_query(t, yaw);
+                self.overflow3.iter().for_each(|&i| best.offer(i, self.exact(i, t)));
+                if self.tree3.size() > 0 {
+                    let r = self
+                        .tree3
+                        .query(&q.point)
+                        .nearest_one::<SquaredEuclidean<f64>>()
+                        .execute();
+                    best.offer(r.item, self.exact(r.item, t));
+                }
+                let (_, bound) = best.0?;
+                self.visit_within(t, &q, bound, |i| best.offer(i, self.exact(i, t)));
+            }
+            _ => {
+                self.overflow.iter().for_each(|&i| best.offer(i, self.exact(i, t)));
+                if self.tree.size() > 0 {
+                    let r = self
+                        .tree
+                        .query(&[t.x, t.y])
+                        .nearest_one::<SquaredEuclidean<f64>>()
+                        .execute();
+                    best.offer(r.item, self.exact(r.item, t));
+                }
+            }
+        }
+        best.0
     }
 
-    fn embed(&self, x: f64, y: f64, yaw: f64) -> [f64; 4] {
-        [x, y, self.w_yaw * yaw.cos(), self.w_yaw * yaw.sin()]
+    fn heading_query(&self, t: &Target, yaw: f64) -> HeadingQuery {
+        let q = wrap_angle(yaw);
+        let image = if q >= 0.0 { q - TAU } else { q + TAU };
+        HeadingQuery {
+            point: [t.x, t.y, self.w_yaw * q],
+            image: [t.x, t.y, self.w_yaw * image],
+            seam: self.w_yaw * (std::f64::consts::PI - q.abs()),
+        }
     }
 
     /// The `k` nearest nodes to `t` under the weighted distance, nearest first (ties: lower id).
@@ -116,29 +204,69 @@ impl NodeIndex {
         if self.means.is_empty() || k == 0 {
             return Vec::new();
         }
+        if k == 1 {
+            return self.nearest(t).into_iter().collect();
+        }
         let k = k.min(self.means.len());
         let mut cands: Vec<(u32, f64)> = match t.yaw {
-            Some(yaw) if self.w_yaw > 0.0 => {
-                let p = self.embed(t.x, t.y, yaw);
-                let mut seeds = self.nearest_in(&self.tree4, &p, k, &self.overflow4, t);
-                seeds.sort_by(|a, b| a.1.total_cmp(&b.1));
-                let bound = seeds[k - 1].1;
-                self.tree4
-                    .query(&p)
-                    .within::<SquaredEuclidean<f64>>(bound * bound * (1.0 + 1e-12) + 1e-18)
-                    .unsorted()
-                    .execute()
-                    .into_iter()
-                    .map(|r| r.item)
-                    .chain(self.overflow4.iter().copied())
-                    .map(|i| (i, self.exact(i, t)))
-                    .collect()
-            }
+            Some(yaw) if self.w_yaw > 0.0 => self.heading_candidates(t, yaw, k),
             _ => self.nearest_in(&self.tree, &[t.x, t.y], k, &self.overflow, t),
         };
         cands.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
         cands.truncate(k);
         cands
+    }
+
+    /// Candidates holding the `k` nearest under the weighted distance for a target with a
+    /// heading: the nearest copies in the embedding give a bound `B` (the k-th best exact
+    /// distance among them), and a radius query with `B` collects every node that could beat
+    /// it (the embedded distance never exceeds the exact one).
+    fn heading_candidates(&self, t: &Target, yaw: f64, k: usize) -> Vec<(u32, f64)> {
+        let q = self.heading_query(t, yaw);
+        let mut seeds: Vec<(u32, f64)> = self.overflow3.iter().map(|&i| (i, self.exact(i, t))).collect();
+        let size = self.tree3.size();
+        if size > 0 {
+            let n = NonZero::new(k.min(size)).expect("k > 0");
+            let res = self
+                .tree3
+                .query(&q.point)
+                .nearest_n::<SquaredEuclidean<f64>>(n)
+                .execute();
+            seeds.extend(res.iter().map(|r| (r.item, self.exact(r.item, t))));
+        }
+        dedup_sorted(&mut seeds);
+        let Some(&(_, bound)) = seeds.get(k - 1) else {
+            // Fewer nodes than k: all of them.
+            return seeds;
+        };
+        let mut all: Vec<(u32, f64)> = self.overflow3.iter().map(|&i| (i, self.exact(i, t))).collect();
+        self.visit_within(t, &q, bound, |i| all.push((i, self.exact(i, t))));
+        dedup_sorted(&mut all);
+        all
+    }
+
+    /// Visit every node (in the trees) whose exact distance to `t` may be `bound` or less.
+    /// When `bound` spans the whole heading range (the target far from the tree), the heading
+    /// prunes nothing and one planar query does it; otherwise the heading tree is searched
+    /// about the target and, when the seam is within reach, about its image.
+    fn visit_within(&self, t: &Target, q: &HeadingQuery, bound: f64, mut visit: impl FnMut(u32)) {
+        let r2 = radius_squared(bound);
+        if bound >= self.w_yaw * std::f64::consts::PI {
+            self.tree
+                .query(&[t.x, t.y])
+                .within::<SquaredEuclidean<f64>>(r2)
+                .unsorted()
+                .visit(|r| visit(r.item));
+            self.overflow.iter().for_each(|&i| visit(i));
+            return;
+        }
+        for p in q.points_within(bound) {
+            self.tree3
+                .query(&p)
+                .within::<SquaredEuclidean<f64>>(r2)
+                .unsorted()
+                .visit(|r| visit(r.item));
+        }
     }
 
     /// The k nearest in one tree's own metric, plus the overflow, with exact distances.
@@ -231,6 +359,53 @@ mod tests {
                 assert!((a.1 - b.1).abs() < 1e-12, "query {q}: {fast:?} vs {slow:?}");
             }
             assert_eq!(fast[0].0, slow[0].0, "query {q}");
+        }
+    }
+
+    #[test]
+    fn seam_and_far_targets_match_a_linear_scan() {
+        let pi = std::f64::consts::PI;
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+        // Headings crowd the seam at +-pi, and some lie outside [-pi, pi) altogether.
+        let mut idx = NodeIndex::new(0.5);
+        for i in 0..3000 {
+            let yaw = if i % 3 == 0 {
+                rng.random_range(-4.0 * pi..4.0 * pi)
+            } else {
+                (pi - rng.random_range(0.0..0.3)) * if i % 2 == 0 { 1.0 } else { -1.0 }
+            };
+            idx.add((rng.random_range(0.0..10.0), rng.random_range(0.0..10.0), yaw));
+        }
+        // A sparse tree, so that most targets are far from every node.
+        let mut sparse = NodeIndex::new(0.5);
+        for _ in 0..20 {
+            sparse.add((
+                rng.random_range(0.0..10.0),
+                rng.random_range(0.0..10.0),
+                rng.random_range(-pi..pi),
+            ));
+        }
+        for q in 0..2000 {
+            let near_seam = (pi - rng.random_range(0.0..0.5)) * if q % 2 == 0 { 1.0 } else { -1.0 };
+            let t = Target {
+                x: rng.random_range(-3.0..13.0),
+                y: rng.random_range(-3.0..13.0),
+                yaw: Some(if q % 5 == 0 {
+                    rng.random_range(-7.0..7.0)
+                } else {
+                    near_seam
+                }),
+            };
+            for index in [&idx, &sparse] {
+                let k = 1 + q % 5;
+                let fast = index.k_nearest(&t, k);
+                let slow = index.linear_k_nearest(&t, k);
+                assert_eq!(fast.len(), slow.len(), "query {q}");
+                for (a, b) in fast.iter().zip(&slow) {
+                    assert!((a.1 - b.1).abs() < 1e-12, "query {q}: {fast:?} vs {slow:?}");
+                }
+                assert_eq!(index.nearest(&t).map(|r| r.0), slow.first().map(|r| r.0), "query {q}");
+            }
         }
     }
 

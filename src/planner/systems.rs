@@ -10,6 +10,7 @@ use crate::rng;
 use crate::scenario::{FrictionMode, Mode, Selection};
 use bevy_ecs::prelude::*;
 use bevy_ecs::relationship::RelationshipTarget;
+use bevy_ecs::spawn::{SpawnIter, SpawnRelated};
 use rand::RngExt;
 use std::time::Instant;
 
@@ -308,17 +309,24 @@ pub fn insert<P: Propagator>(
             path_length: node.path_length,
             mean,
         };
-        let entity = commands.spawn((node, NodeParent(parent_entity), Segment(segment))).id();
-        for &i in members {
-            commands.spawn((
-                Particle {
-                    state: out.ends[i],
-                    friction: w.frictions[i],
-                    weight: 1.0,
-                },
-                ParticleOf(entity),
-            ));
-        }
+        let particles: Vec<Particle<P::State>> = members
+            .iter()
+            .map(|&i| Particle {
+                state: out.ends[i],
+                friction: w.frictions[i],
+                weight: 1.0,
+            })
+            .collect();
+        // The node is spawned with its particles in one bundle, so it never changes archetype
+        // when they are linked to it.
+        let entity = commands
+            .spawn((
+                node,
+                NodeParent(parent_entity),
+                Segment(segment),
+                NodeParticles::spawn(SpawnIter(particles.into_iter())),
+            ))
+            .id();
         tree.index.add(mean);
         tree.entities.push(entity);
         tree.costs.push(c);
@@ -332,11 +340,17 @@ pub fn insert<P: Propagator>(
 /// Point-wise mean of particle tracks (circular mean of the heading).
 fn mean_segment<'a>(paths: impl Iterator<Item = &'a Vec<(f64, f64, f64)>>) -> Vec<(f64, f64, f64)> {
     let paths: Vec<&Vec<(f64, f64, f64)>> = paths.collect();
+    if let [one] = paths.as_slice() {
+        return one.iter().map(|&p| mean_pose(&[p], &[1.0])).collect();
+    }
     let len = paths.iter().map(|p| p.len()).min().unwrap_or(0);
+    let weights = vec![1.0; paths.len()];
+    let mut pts = Vec::with_capacity(paths.len());
     (0..len)
         .map(|k| {
-            let pts: Vec<(f64, f64, f64)> = paths.iter().map(|p| p[k]).collect();
-            mean_pose(&pts, &vec![1.0; pts.len()])
+            pts.clear();
+            pts.extend(paths.iter().map(|p| p[k]));
+            mean_pose(&pts, &weights)
         })
         .collect()
 }
