@@ -130,7 +130,8 @@ pub struct Tree {
     pub c_max: f64,
     /// (node, action) pairs already extended: simulation is deterministic, so repeating one
     /// would only add a copy of an existing node.
-    pub tried: std::collections::HashSet<(u32, [u64; 3])>,
+    /// FxHash: one insert per iteration, and nothing here needs a DoS-resistant hash.
+    pub tried: rustc_hash::FxHashSet<(u32, [u64; 3])>,
 }
 
 /// Master seed of every planner stream.
@@ -185,7 +186,7 @@ pub struct Stats {
 }
 
 /// Wall time per stage (not deterministic, so kept apart from [`Stats`]).
-#[derive(Resource, Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct StageTimes {
     pub seconds: [f64; 7],
     pub started: Option<std::time::Instant>,
@@ -219,6 +220,11 @@ pub struct Work<S: Send + Sync + 'static> {
     pub outcome: Option<Propagation<S>>,
     pub clusters: Vec<Vec<usize>>,
     pub new_nodes: Vec<NewNode>,
+    /// Stage times, kept here rather than in a resource of their own: every system already
+    /// holds `Work`, and each further system parameter costs a lookup per iteration.
+    pub times: StageTimes,
+    /// Whether this iteration's stages are timed (one in a few: reading the clock costs).
+    pub timed: bool,
 }
 
 impl<S: Send + Sync + 'static> Default for Work<S> {
@@ -234,6 +240,8 @@ impl<S: Send + Sync + 'static> Default for Work<S> {
             outcome: None,
             clusters: Vec::new(),
             new_nodes: Vec::new(),
+            times: StageTimes::default(),
+            timed: false,
         }
     }
 }

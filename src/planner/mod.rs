@@ -203,11 +203,13 @@ fn run<P: Propagator>(
         closest_p_reach: 1.0,
         ..Default::default()
     });
-    world.insert_resource(StageTimes {
-        started: Some(started),
+    world.insert_resource(Work::<P::State> {
+        times: StageTimes {
+            started: Some(started),
+            ..Default::default()
+        },
         ..Default::default()
     });
-    world.insert_resource(Work::<P::State>::default());
     world.insert_resource(components::Outcome::default());
 
     let mut schedule = Schedule::new(Iteration);
@@ -255,7 +257,7 @@ fn run<P: Propagator>(
         schedule.run(&mut world);
     }
     let build = started.elapsed().as_secs_f64();
-    let times = world.resource::<StageTimes>().clone();
+    let times = world.resource::<Work<P::State>>().times.clone();
     let timing = Timing {
         build_seconds: build,
         stages: STAGES

@@ -34,10 +34,10 @@ pub(crate) const ROOT: u64 = 2;
 
 /// Stage times are measured on one iteration in this many and scaled up: reading the clock
 /// twice per stage on every iteration cost 5 % of a kinematic-car iteration.
-const TIMING_STRIDE: u64 = 8;
+const TIMING_STRIDE: u64 = 16;
 
-fn clock(stats: &Stats) -> Option<Instant> {
-    stats.iterations.is_multiple_of(TIMING_STRIDE).then(Instant::now)
+fn clock<S: Send + Sync + 'static>(work: &Work<S>) -> Option<Instant> {
+    work.timed.then(Instant::now)
 }
 
 fn timed(times: &mut StageTimes, stage: usize, t0: Option<Instant>) {
@@ -52,9 +52,9 @@ pub fn sample<P: Propagator>(
     seeds: Res<Seeds>,
     stats: Res<Stats>,
     mut work: ResMut<Work<P::State>>,
-    mut times: ResMut<StageTimes>,
 ) {
-    let t0 = clock(&stats);
+    work.timed = stats.iterations.is_multiple_of(TIMING_STRIDE);
+    let t0 = clock(&work);
     let w = &mut *work;
     w.rng = rng::stream(seeds.seed, &[rng::purpose::PLANNER, SAMPLE, stats.iterations]);
     w.selected = None;
@@ -78,7 +78,7 @@ pub fn sample<P: Propagator>(
         let yaw = heading.then(|| std::f64::consts::PI * (2.0 * w.rng.random::<f64>() - 1.0));
         Target { x, y, yaw }
     });
-    timed(&mut times, 0, t0);
+    timed(&mut w.times, 0, t0);
 }
 
 /// Nodes tried, nearest first, when the selected node's action would repeat.
@@ -102,22 +102,30 @@ pub fn select<P: Propagator>(
     tree: Res<Tree>,
     mut stats: ResMut<Stats>,
     mut work: ResMut<Work<P::State>>,
-    mut times: ResMut<StageTimes>,
 ) {
-    let t0 = clock(&stats);
+    let t0 = clock(&work);
     let w = &mut *work;
     let Some(target) = w.target else { return };
     w.candidates.clear();
-    let mut cands = match params.selection {
-        Selection::Nearest => tree.index.k_nearest(&target, 1),
-        Selection::KNearest { k } => tree.index.k_nearest(&target, k),
+    // The nearest alone needs no vector (the planner's usual case).
+    let nearest;
+    let mut k_nearest;
+    let cands: &[(u32, f64)] = match params.selection {
+        Selection::Nearest => {
+            nearest = tree.index.nearest(&target);
+            nearest.as_slice()
+        }
+        Selection::KNearest { k } => {
+            k_nearest = tree.index.k_nearest(&target, k);
+            if !params.is_rrt() {
+                // Best quality first (ties: nearer, then older).
+                let q = |id: u32| quality(tree.costs[id as usize], tree.c_max);
+                k_nearest.sort_by(|a, b| q(b.0).total_cmp(&q(a.0)).then(a.1.total_cmp(&b.1)).then(a.0.cmp(&b.0)));
+            }
+            &k_nearest
+        }
     };
-    if let (false, Selection::KNearest { .. }) = (params.is_rrt(), params.selection) {
-        // Best quality first (ties: nearer, then older).
-        let q = |id: u32| quality(tree.costs[id as usize], tree.c_max);
-        cands.sort_by(|a, b| q(b.0).total_cmp(&q(a.0)).then(a.1.total_cmp(&b.1)).then(a.0.cmp(&b.0)));
-    }
-    for (id, _) in cands {
+    for &(id, _) in cands {
         if passes(&params, &tree, id, &mut w.rng) {
             w.candidates.push(id);
             break;
@@ -128,7 +136,7 @@ pub fn select<P: Propagator>(
         stats.rejected_selections += 1;
     }
     w.selected = w.candidates.first().copied();
-    timed(&mut times, 1, t0);
+    timed(&mut w.times, 1, t0);
 }
 
 /// The action from the selected node towards the target. When that node already had this
@@ -140,9 +148,8 @@ pub fn steer<P: Propagator>(
     mut tree: ResMut<Tree>,
     mut stats: ResMut<Stats>,
     mut work: ResMut<Work<P::State>>,
-    mut times: ResMut<StageTimes>,
 ) {
-    let t0 = clock(&stats);
+    let t0 = clock(&work);
     let w = &mut *work;
     let (Some(first), Some(target)) = (w.selected.take(), w.target) else {
         return;
@@ -166,7 +173,7 @@ pub fn steer<P: Propagator>(
             }
         }
     }
-    timed(&mut times, 2, t0);
+    timed(&mut w.times, 2, t0);
 }
 
 /// Monte Carlo propagation: N start particles by systematic resampling of the node's
@@ -180,9 +187,8 @@ pub fn propagate<P: Propagator>(
     particles: Query<&Particle<P::State>>,
     mut stats: ResMut<Stats>,
     mut work: ResMut<Work<P::State>>,
-    mut times: ResMut<StageTimes>,
 ) {
-    let t0 = clock(&stats);
+    let t0 = clock(&work);
     let w = &mut *work;
     let (Some(id), Some(action)) = (w.selected, w.action) else {
         return;
@@ -219,18 +225,12 @@ pub fn propagate<P: Propagator>(
     stats.simulator_steps += out.sim_steps;
     stats.failed_particles += out.failed.iter().filter(|f| **f).count() as u64;
     w.outcome = Some(out);
-    timed(&mut times, 3, t0);
+    timed(&mut w.times, 3, t0);
 }
 
 /// Cluster the surviving end states (RRT: its single particle, if it survived).
-pub fn cluster<P: Propagator>(
-    params: Res<Params>,
-    prop: Res<Prop<P>>,
-    stats: Res<Stats>,
-    mut work: ResMut<Work<P::State>>,
-    mut times: ResMut<StageTimes>,
-) {
-    let t0 = clock(&stats);
+pub fn cluster<P: Propagator>(params: Res<Params>, prop: Res<Prop<P>>, mut work: ResMut<Work<P::State>>) {
+    let t0 = clock(&work);
     let w = &mut *work;
     let Some(out) = &w.outcome else { return };
     let alive: Vec<usize> = (0..out.ends.len()).filter(|&i| !out.failed[i]).collect();
@@ -243,7 +243,7 @@ pub fn cluster<P: Propagator>(
             .map(|c| c.into_iter().map(|k| alive[k]).collect())
             .collect()
     };
-    timed(&mut times, 4, t0);
+    timed(&mut w.times, 4, t0);
 }
 
 /// Turn each cluster into a child node: P_reach in log space, pruning, mean and covariance,
@@ -257,9 +257,8 @@ pub fn insert<P: Propagator>(
     nodes: Query<&TreeNode>,
     mut stats: ResMut<Stats>,
     mut work: ResMut<Work<P::State>>,
-    mut times: ResMut<StageTimes>,
 ) {
-    let t0 = clock(&stats);
+    let t0 = clock(&work);
     let w = &mut *work;
     let (Some(id), Some(out)) = (w.selected, &w.outcome) else {
         return;
@@ -334,7 +333,7 @@ pub fn insert<P: Propagator>(
         stats.nodes += 1;
         w.new_nodes.push(new);
     }
-    timed(&mut times, 5, t0);
+    timed(&mut w.times, 5, t0);
 }
 
 /// Point-wise mean of particle tracks (circular mean of the heading).
@@ -361,10 +360,9 @@ pub fn goal_check<P: Propagator>(
     tree: Res<Tree>,
     mut stats: ResMut<Stats>,
     mut outcome: ResMut<Outcome>,
-    work: Res<Work<P::State>>,
-    mut times: ResMut<StageTimes>,
+    mut work: ResMut<Work<P::State>>,
 ) {
-    let t0 = clock(&stats);
+    let t0 = clock(&work);
     let g = &params.goal;
     for node in &work.new_nodes {
         let d = ((node.mean.0 - g.x).powi(2) + (node.mean.1 - g.y).powi(2)).sqrt();
@@ -392,10 +390,10 @@ pub fn goal_check<P: Propagator>(
         Some(Stop::IterationBudget)
     } else if b.nodes.is_some_and(|n| tree.index.len() as u64 >= n) {
         Some(Stop::NodeBudget)
-    } else if let (Some(s), Some(start)) = (b.seconds, times.started) {
+    } else if let (Some(s), Some(start)) = (b.seconds, work.times.started) {
         (start.elapsed().as_secs_f64() >= s).then_some(Stop::TimeBudget)
     } else {
         None
     };
-    timed(&mut times, 6, t0);
+    timed(&mut work.times, 6, t0);
 }

@@ -5,7 +5,7 @@
 use super::{colour, scene::on_ground};
 use crate::planner::Propagator;
 use crate::planner::components::{
-    NodeParticles, Outcome, Params, Particle, Prop, Segment, StageTimes, Stats, Tree, TreeNode, Work,
+    NodeParticles, Outcome, Params, Particle, Prop, Segment, Stats, Tree, TreeNode, Work,
 };
 use crate::terrain::Terrain;
 use bevy_ecs::prelude::*;
@@ -32,7 +32,6 @@ pub fn record_iteration<P: Propagator>(
     params: Res<Params>,
     tree: Res<Tree>,
     outcome: Res<Outcome>,
-    times: Res<StageTimes>,
     added: Query<(&TreeNode, Option<&Segment>, Option<&NodeParticles>), Added<TreeNode>>,
     nodes: Query<&TreeNode>,
     particles: Query<&Particle<P::State>>,
@@ -130,7 +129,7 @@ pub fn record_iteration<P: Propagator>(
     let _ = rec.log("stats/nodes", &rerun::Scalars::single(stats.nodes as f64));
     let best = outcome.best.map_or(0.0, |b| b.1);
     let _ = rec.log("stats/best_p_succ", &rerun::Scalars::single(best));
-    if let Some(started) = times.started {
+    if let Some(started) = work.times.started {
         let s = started.elapsed().as_secs_f64();
         if s > 0.0 {
             let _ = rec.log(
