@@ -218,8 +218,8 @@ impl NodeIndex {
     }
 
     /// Candidates holding the `k` nearest under the weighted distance for a target with a
-    /// heading: the nearest copies in the embedding give a bound `B` (the k-th best exact
-    /// distance among them), and a radius query with `B` collects every node that could beat
+    /// heading: the k nearest in the heading tree give a bound `B` (the k-th best exact
+    /// distance among them), and radius queries with `B` collect every node that could beat
     /// it (the embedded distance never exceeds the exact one).
     fn heading_candidates(&self, t: &Target, yaw: f64, k: usize) -> Vec<(u32, f64)> {
         let q = self.heading_query(t, yaw);
