@@ -100,7 +100,7 @@ fn dedup_sorted(c: &mut Vec<(u32, f64)>) {
 /// Node means indexed for nearest queries; items are node ids (insertion order).
 pub struct NodeIndex {
     tree: Tree<2>,
-    /// (x, y, w yaw) and the shifted copies.
+    /// (x, y, w yaw), the heading wrapped into [-pi, pi).
     tree3: Tree<3>,
     /// Nodes the k-d tree cannot take (more than a bucket of equal coordinates), scanned
     /// linearly; stays tiny in practice.
