@@ -91,7 +91,8 @@ impl Best {
     }
 }
 
-/// Sort candidates by distance (ties: lower id) and keep the first of each node.
+/// Sort candidates by distance (ties: lower id) and keep the first of each node (a node can
+/// turn up twice: about the target and about its image).
 fn dedup_sorted(c: &mut Vec<(u32, f64)>) {
     c.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
     c.dedup_by_key(|x| x.0);
@@ -210,9 +211,8 @@ impl NodeIndex {
         let k = k.min(self.means.len());
         let mut cands: Vec<(u32, f64)> = match t.yaw {
             Some(yaw) if self.w_yaw > 0.0 => self.heading_candidates(t, yaw, k),
-            _ => self.nearest_in(&self.tree, &[t.x, t.y], k, &self.overflow, t),
+            _ => self.planar_candidates(t, k),
         };
-        cands.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
         cands.truncate(k);
         cands
     }
@@ -269,25 +269,19 @@ impl NodeIndex {
         }
     }
 
-    /// The k nearest in one tree's own metric, plus the overflow, with exact distances.
-    fn nearest_in<const K: usize>(
-        &self,
-        tree: &Tree<K>,
-        p: &[f64; K],
-        k: usize,
-        overflow: &[u32],
-        t: &Target,
-    ) -> Vec<(u32, f64)> {
-        let mut out: Vec<(u32, f64)> = Vec::with_capacity(k + overflow.len());
-        if tree.size() > 0 && k == 1 {
-            let r = tree.query(p).nearest_one::<SquaredEuclidean<f64>>().execute();
-            out.push((r.item, self.exact(r.item, t)));
-        } else if tree.size() > 0 {
-            let kt = NonZero::new(k.min(tree.size())).expect("k > 0");
-            let res = tree.query(p).nearest_n::<SquaredEuclidean<f64>>(kt).execute();
+    /// The k nearest in the planar tree, plus the overflow, with exact distances, sorted
+    /// (without heading the planar distance is the exact one).
+    fn planar_candidates(&self, t: &Target, k: usize) -> Vec<(u32, f64)> {
+        let mut out: Vec<(u32, f64)> = self.overflow.iter().map(|&i| (i, self.exact(i, t))).collect();
+        if let Some(n) = NonZero::new(k.min(self.tree.size())) {
+            let res = self
+                .tree
+                .query(&[t.x, t.y])
+                .nearest_n::<SquaredEuclidean<f64>>(n)
+                .execute();
             out.extend(res.into_iter().map(|r| (r.item, self.exact(r.item, t))));
         }
-        out.extend(overflow.iter().map(|&i| (i, self.exact(i, t))));
+        dedup_sorted(&mut out);
         out
     }
 
@@ -318,7 +312,7 @@ impl NodeIndex {
     /// Reference answer by linear scan (tests and small trees).
     pub fn linear_k_nearest(&self, t: &Target, k: usize) -> Vec<(u32, f64)> {
         let mut all: Vec<(u32, f64)> = (0..self.means.len() as u32).map(|i| (i, self.exact(i, t))).collect();
-        all.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        dedup_sorted(&mut all);
         all.truncate(k);
         all
     }
