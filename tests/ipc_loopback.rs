@@ -77,11 +77,8 @@ fn exit_of(p: &mut Proc, secs: u64) -> (Option<i32>, String) {
 
 #[test]
 fn killing_central_stops_both_sides_and_they_report() {
-    let tmp = tempfile::tempdir().unwrap();
-    let p = tmp.path().join("slow.ron");
-    plan("tests/data/ipc_slow.ron", &p);
-    let (mut central, addr) = central();
-    let mut robot = robot_sim(&addr, "tests/data/ipc_slow.ron", "1");
+    let mut rig = rig("tests/data/ipc_slow.ron", "1");
+    let (p, addr) = (rig.plan.clone(), rig.addr.clone());
     let mut w = watcher(&addr, "test_watch_d");
     let mut drive = Proc(
         prrt(&["drive", p.to_str().unwrap(), "--central", &addr])
@@ -101,13 +98,37 @@ fn killing_central_stops_both_sides_and_they_report() {
         }
     }
     assert!(moving, "the robot never drove");
-    central.0.kill().unwrap();
+    rig.central.0.kill().unwrap();
     let (code, err) = exit_of(&mut drive, 10);
     assert_eq!(code, Some(1), "drive: {err}");
     assert!(err.contains("drive:"), "{err}");
-    let (code, err) = exit_of(&mut robot, 10);
+    let (code, err) = exit_of(&mut rig.robot, 10);
     assert_eq!(code, Some(1), "robot-sim: {err}");
     assert!(err.contains("lost central") && err.contains("stopped"), "{err}");
+}
+
+/// A plan of `scenario` in a temporary folder, a central and a robot-sim on it.
+struct Rig {
+    tmp: tempfile::TempDir,
+    plan: std::path::PathBuf,
+    central: Proc,
+    addr: String,
+    robot: Proc,
+}
+
+fn rig(scenario: &str, speedup: &str) -> Rig {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path().join("plan.ron");
+    plan(scenario, &p);
+    let (central, addr) = central();
+    let robot = robot_sim(&addr, scenario, speedup);
+    Rig {
+        tmp,
+        plan: p,
+        central,
+        addr,
+        robot,
+    }
 }
 
 fn plan(scenario: &str, out: &std::path::Path) {
@@ -133,16 +154,25 @@ fn watcher(addr: &str, name: &str) -> Client {
     }
 }
 
+/// The endpoint error a drive report's table row gives, m.
+fn endpoint_error(report: &str) -> f64 {
+    let row = report.lines().rfind(|l| l.starts_with("| ")).unwrap();
+    row.rsplit('|')
+        .nth(1)
+        .unwrap()
+        .trim()
+        .trim_end_matches(" m")
+        .parse()
+        .unwrap()
+}
+
 #[test]
 fn three_processes_drive_a_plan_and_report_the_endpoint_error() {
-    let tmp = tempfile::tempdir().unwrap();
-    let p = tmp.path().join("p.ron");
-    plan("scenarios/atrv_test1.ron", &p);
-    let (_central, addr) = central();
-    let _robot = robot_sim(&addr, "scenarios/atrv_test1.ron", "4");
+    let mut rig = rig("scenarios/atrv_test1.ron", "4");
+    let (p, addr) = (rig.plan.clone(), rig.addr.clone());
     let w = watcher(&addr, "test_watch_a");
     drop(w);
-    let report = tmp.path().join("report.md");
+    let report = rig.tmp.path().join("report.md");
     let out = prrt(&[
         "drive",
         p.to_str().unwrap(),
@@ -156,27 +186,27 @@ fn three_processes_drive_a_plan_and_report_the_endpoint_error() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
     assert!(text.contains("| path build time | path length | planned end (x, y) | reached (x, y) | endpoint error |"));
-    let row = text.lines().last().unwrap();
-    let error: f64 = row
-        .rsplit('|')
-        .nth(1)
-        .unwrap()
-        .trim()
-        .trim_end_matches(" m")
-        .parse()
-        .unwrap();
     // A 4.6 m straight drive of the physics plant ATRV-Jr: within a few centimetres.
-    assert!(error < 0.2, "{text}");
+    assert!(endpoint_error(&text) < 0.2, "{text}");
     assert_eq!(std::fs::read_to_string(report).unwrap(), text);
+    // Open loop too, on a fresh robot at the start (this one stands at the end of the plan):
+    // the commands of the plan's actions keep the robot's watchdog fed all the way.
+    rig.robot.0.kill().unwrap();
+    rig.robot.0.wait().unwrap();
+    rig.robot = robot_sim(&addr, "scenarios/atrv_test1.ron", "4");
+    drop(watcher(&addr, "test_watch_a2"));
+    let out = prrt(&["drive", p.to_str().unwrap(), "--central", &addr, "--mode", "open-loop"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(endpoint_error(&text) < 0.2, "{text}");
 }
 
 #[test]
 fn killing_the_driver_stops_the_robot_within_200_ms_of_its_last_command() {
-    let tmp = tempfile::tempdir().unwrap();
-    let p = tmp.path().join("slow.ron");
-    plan("tests/data/ipc_slow.ron", &p);
-    let (_central, addr) = central();
-    let _robot = robot_sim(&addr, "tests/data/ipc_slow.ron", "1");
+    let rig = rig("tests/data/ipc_slow.ron", "1");
+    let (p, addr) = (rig.plan.clone(), rig.addr.clone());
     let mut w = watcher(&addr, "test_watch_b");
     w.subscribe("carmen_base_velocity").ok();
     let mut drive = Proc(
@@ -233,12 +263,97 @@ fn killing_the_driver_stops_the_robot_within_200_ms_of_its_last_command() {
 }
 
 #[test]
+fn a_hung_driver_trips_the_watchdog_within_200_ms_of_its_last_command() {
+    // SIGSTOP: the driver's connection stays open, so no disconnect notice comes; only the
+    // robot's watchdog can stop it.
+    let mut rig = rig("tests/data/ipc_slow.ron", "1");
+    let (p, addr) = (rig.plan.clone(), rig.addr.clone());
+    let (tx, lines) = std::sync::mpsc::channel();
+    let err = rig.robot.0.stderr.take().unwrap();
+    std::thread::spawn(move || {
+        for l in BufReader::new(err).lines().map_while(Result::ok) {
+            let _ = tx.send(l);
+        }
+    });
+    let mut w = watcher(&addr, "test_watch_h");
+    w.subscribe("carmen_base_velocity").ok();
+    let drive = Proc(
+        prrt(&["drive", p.to_str().unwrap(), "--central", &addr])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let (mut moving, mut hung, mut last_cmd) = (false, false, f64::NEG_INFINITY);
+    let mut stop_line = None;
+    let mut rest_at = None;
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while Instant::now() < deadline && (stop_line.is_none() || rest_at.is_none()) {
+        match w.next_event(Duration::from_millis(200)).unwrap() {
+            Some(Event::Message { name, value }) if name == "carmen_base_odometry" => {
+                if let Value::Struct(f) = &value
+                    && let (Some(Value::Double(tv)), Some(Value::Double(t))) = (f.get(3), f.get(6))
+                {
+                    moving |= *tv > 0.4;
+                    if stop_line.is_some() && tv.abs() < 0.02 && rest_at.is_none() {
+                        rest_at = Some(*t);
+                    }
+                }
+            }
+            Some(Event::Message { name, value }) if name == "carmen_base_velocity" => {
+                if let Value::Struct(f) = &value
+                    && let Some(Value::Double(t)) = f.get(2)
+                {
+                    last_cmd = last_cmd.max(*t);
+                }
+                if moving && !hung {
+                    // SAFETY: signalling our own child process.
+                    assert_eq!(unsafe { libc::kill(drive.0.id() as i32, libc::SIGSTOP) }, 0);
+                    hung = true;
+                }
+            }
+            _ => {}
+        }
+        while let Ok(l) = lines.try_recv() {
+            if hung && l.contains("no command for") {
+                stop_line = Some(l);
+            }
+        }
+    }
+    assert!(hung, "the robot never drove");
+    let line = stop_line.expect("the watchdog never stopped the robot");
+    // "... (last at t = X s): stopping at t = Y s"
+    let num = |key: &str| -> f64 {
+        let at = line.find(key).unwrap() + key.len();
+        line[at..]
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .trim_end_matches(')')
+            .parse()
+            .unwrap()
+    };
+    let (received, stopped) = (num("last at t = "), num("stopping at t = "));
+    eprintln!("{line}; last command stamped {last_cmd:.3} s");
+    // The command's stamp is the driver's latest odometry time, at or before it was sent.
+    assert!(
+        stopped - last_cmd <= 0.2,
+        "zero velocity {:.3} s after the last command",
+        stopped - last_cmd
+    );
+    assert!(stopped - received <= 0.2, "{line}");
+    let rest = rest_at.expect("the robot never came to rest");
+    assert!(
+        rest - stopped < 0.3,
+        "at rest {:.3} s after the stop command",
+        rest - stopped
+    );
+}
+
+#[test]
 fn an_interrupted_driver_sends_the_stop_command_and_says_so() {
-    let tmp = tempfile::tempdir().unwrap();
-    let p = tmp.path().join("slow.ron");
-    plan("tests/data/ipc_slow.ron", &p);
-    let (_central, addr) = central();
-    let _robot = robot_sim(&addr, "tests/data/ipc_slow.ron", "1");
+    let rig = rig("tests/data/ipc_slow.ron", "1");
+    let (p, addr) = (rig.plan.clone(), rig.addr.clone());
     let mut w = watcher(&addr, "test_watch_e");
     w.subscribe("carmen_base_velocity").unwrap();
     let mut drive = Proc(
@@ -285,7 +400,8 @@ fn a_silent_driver_trips_the_watchdog() {
     let (_central, addr) = central();
     let _robot = robot_sim(&addr, "tests/data/ipc_slow.ron", "1");
     let mut w = watcher(&addr, "test_watch_c");
-    // One command, then silence (but connected): the robot must stop on its own after 500 ms.
+    // One command, then silence (but connected): the robot must stop on its own after the
+    // 150 ms watchdog.
     w.publish(
         "carmen_base_velocity",
         &Value::Struct(vec![
@@ -312,7 +428,7 @@ fn a_silent_driver_trips_the_watchdog() {
         }
     }
     let (t0, t1) = (start.expect("never moved"), stop.expect("never stopped"));
-    assert!(t1 - t0 > 0.35 && t1 - t0 < 0.8, "moved for {:.3} s", t1 - t0);
+    assert!(t1 - t0 > 0.05 && t1 - t0 < 0.35, "moved for {:.3} s", t1 - t0);
 }
 
 #[test]
@@ -322,21 +438,24 @@ fn central_drops_bad_clients_and_keeps_serving_the_others() {
     a.define("test_msg", "{int, string}").unwrap();
     a.subscribe("test_msg").unwrap();
     let mut b = Client::connect(&addr, "test_b", Duration::from_secs(3)).unwrap();
+    let define = b.lookup("x_ipc_registerMessageMsg").unwrap().unwrap().id;
+    let reg_handler = b.lookup("x_ipc_registerHandlerMsg").unwrap().unwrap().id;
+    let frame = |class, intent, data: Vec<u8>| {
+        let mut u = Vec::new();
+        Frame::new(Header::new(class, intent, 0, 0), vec![], data)
+            .write_to(&mut u)
+            .unwrap();
+        u
+    };
     // Bad clients: an unknown class, a non-zero alignment byte, an oversized length, a broadcast
-    // of a message id nobody defined. Each is dropped (EOF), nobody else notices.
+    // of a message id nobody defined... where the stock central would exit. Each is dropped
+    // (EOF), nobody else notices.
     let bad_frames: Vec<Vec<u8>> = {
-        let good = Header::new(Class::Inform, 4, 0, 0).encode();
+        let good = Header::new(Class::Inform, define, 0, 0).encode();
         let edit = |i: usize, b: &[u8]| {
             let mut h = good;
             h[i..i + b.len()].copy_from_slice(b);
             h.to_vec()
-        };
-        let frame = |class, intent, data: Vec<u8>| {
-            let mut u = Vec::new();
-            Frame::new(Header::new(class, intent, 0, 0), vec![], data)
-                .write_to(&mut u)
-                .unwrap();
-            u
         };
         // A deterministic stream of junk.
         let mut x = 0x9e37_79b9u32;
@@ -349,30 +468,70 @@ fn central_drops_bad_clients_and_keeps_serving_the_others() {
             })
             .collect();
         vec![
-            edit(16, &[0x22, 0, 0, 7]),               // unknown class 7
-            edit(16, &[0x22, 1, 0, 6]),               // non-zero alignment byte
-            edit(16, &[0x33, 0, 0, 6]),               // bad byte-order nibbles
-            edit(0, &(-5i32).to_be_bytes()),          // negative class length
-            edit(4, &(1i32 << 30).to_be_bytes()),     // 1 GiB message: over the limit
-            good[..10].to_vec(),                      // header cut short
-            frame(Class::Broadcast, 999, vec![0; 8]), // unknown message id
-            frame(Class::Query, -7, vec![]),          // query for a bad id
-            frame(Class::Inform, 4, vec![1, 2, 3]),   // define with malformed data
-            frame(Class::Reply, -1, vec![]),          // reply to no query
+            edit(16, &[0x22, 0, 0, 7]),                  // unknown class 7
+            edit(16, &[0x22, 0, 0, 0]),                  // class 0: central's own
+            edit(16, &[0x22, 1, 0, 6]),                  // non-zero alignment byte
+            edit(16, &[0x33, 0, 0, 6]),                  // bad byte-order nibbles
+            edit(0, &(-5i32).to_be_bytes()),             // negative class length
+            edit(4, &(1i32 << 30).to_be_bytes()),        // 1 GiB message: over the limit
+            good[..10].to_vec(),                         // header cut short
+            frame(Class::Broadcast, 999, vec![0; 8]),    // unknown message id
+            frame(Class::Query, -7, vec![]),             // query for a bad id
+            frame(Class::Inform, define, vec![1, 2, 3]), // define with malformed data
             junk,
         ]
     };
-    for frame in bad_frames {
+    for bad in bad_frames {
         let mut s = TcpStream::connect(&addr).unwrap();
         s.set_read_timeout(Some(Duration::from_secs(3))).unwrap();
         let mut greeting = vec![0u8; 4];
         s.read_exact(&mut greeting).unwrap();
-        s.write_all(&frame).unwrap();
+        s.write_all(&bad).unwrap();
+        if bad.len() < 28 {
+            // A frame cut short, then EOF.
+            s.shutdown(std::net::Shutdown::Write).unwrap();
+        }
         let mut rest = Vec::new();
         // Central closes the connection: read reaches EOF (after the greeting's two frames).
-        let _ = s.read_to_end(&mut rest);
+        let r = s.read_to_end(&mut rest);
+        assert!(r.is_ok(), "central kept a bad client ({bad:?}): {r:?}");
         assert!(rest.len() < 200, "central kept talking to a bad client");
     }
+    // Requests central understands but refuses (named in its log) do not cost the module its
+    // connection, as they would not on the stock central: a reply to no query, a redefinition
+    // of a built-in, a handler for a built-in query, a bad format string.
+    let s = |v: &str| {
+        let mut w = Vec::new();
+        w.extend_from_slice(&(v.len() as i32).to_le_bytes());
+        w.extend_from_slice(if v.is_empty() { b"Z" } else { v.as_bytes() });
+        w
+    };
+    let refused: Vec<Vec<u8>> = vec![
+        frame(Class::Reply, -1, vec![]),
+        frame(
+            Class::Inform,
+            define,
+            [s("x_ipc_waitMsg"), 15i32.to_le_bytes().to_vec(), s(""), s("")].concat(),
+        ),
+        frame(
+            Class::Inform,
+            define,
+            [s("test_bad"), 15i32.to_le_bytes().to_vec(), s("{int"), s("")].concat(),
+        ),
+        frame(
+            Class::Inform,
+            reg_handler,
+            [7i32.to_le_bytes().to_vec(), s("x_ipc_waitMsg"), s("h")].concat(),
+        ),
+    ];
+    let mut raw = Client::connect(&addr, "test_refused", Duration::from_secs(3)).unwrap();
+    for r in refused {
+        raw.send_raw(&r).unwrap();
+        // Still served: a lookup round trip answers.
+        assert!(raw.lookup("test_not_defined").unwrap().is_none());
+    }
+    assert!(raw.lookup("test_bad").unwrap().is_none());
+    raw.close().unwrap();
     // Three messages all arrive: acks keep central's capacity-1 queue moving.
     for i in 0..3 {
         b.publish(
@@ -436,4 +595,33 @@ fn drive_refuses_a_peer_with_other_formats() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("connect to central"));
+}
+
+#[test]
+fn probe_reports_what_central_is_and_round_trips_a_message() {
+    let (_central, addr) = central();
+    let out = prrt(&["ipc", "probe", "--central", &addr]).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("IPC 3.9"), "{text}");
+    assert!(text.contains("built-ins libipc needs: all 13 defined"), "{text}");
+    assert!(
+        text.contains("message `carmen_base_velocity`: not defined yet"),
+        "{text}"
+    );
+    assert!(
+        text.contains("round trip of `prrt_probe_echo` through central: median"),
+        "{text}"
+    );
+    // A peer that defined the drive message differently makes the probe fail, naming it.
+    let mut peer = Client::connect(&addr, "test_peer", Duration::from_secs(3)).unwrap();
+    peer.define("carmen_base_velocity", "{double, double}").unwrap();
+    let out = prrt(&["ipc", "probe", "--central", &addr]).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(text.contains("defined as `{double, double}`, configured"), "{text}");
+    // No central: a clear error.
+    let out = prrt(&["ipc", "probe", "--central", "127.0.0.1:1"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("probe of central"));
 }

@@ -29,6 +29,17 @@ pub enum IpcCommand {
         #[arg(long)]
         verbose: bool,
     },
+    /// Check a central (the stock CMU one or ours): its version, the built-ins stock C modules
+    /// need, the broadcast list, the robot's messages and their formats, and one message sent
+    /// through it and back. Exits 1 when prrt's traffic cannot run through it as configured.
+    Probe {
+        /// Central as HOST[:PORT] (default: $CENTRALHOST, else localhost:1381).
+        #[arg(long)]
+        central: Option<String>,
+        /// Robot config whose messages to check (default: scenarios/robots/atrv_jr_ipc.ron).
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
 }
 
 /// Where central is: `--central`, else `CENTRALHOST`, else localhost (port 1381 by default).
@@ -55,6 +66,28 @@ pub(super) fn load_config(path: &Option<PathBuf>) -> Result<(PathBuf, RobotConfi
 
 pub fn run_ipc(cmd: IpcCommand) -> i32 {
     match cmd {
+        IpcCommand::Probe { central, config } => {
+            let (_, cfg) = match load_config(&config) {
+                Ok(x) => x,
+                Err(code) => return code,
+            };
+            let central = central_of(&central);
+            let messages = [
+                (cfg.drive.name.as_str(), cfg.drive.format.as_str()),
+                (cfg.odometry.name.as_str(), cfg.odometry.format.as_str()),
+            ];
+            let timeout = std::time::Duration::from_millis(cfg.connect_timeout_ms);
+            match crate::ipc::probe::probe(&central, &format!("{}_probe", cfg.module), &messages, timeout) {
+                Ok(p) => {
+                    print!("{}", p.text);
+                    if p.ok { 0 } else { 1 }
+                }
+                Err(e) => {
+                    eprintln!("error: probe of central {central}: {e}");
+                    1
+                }
+            }
+        }
         IpcCommand::Central {
             port,
             bind,

@@ -77,6 +77,8 @@ pub struct Client {
     next_handler: i32,
     pub timeout: Duration,
     pub module: String,
+    /// The protocol version central reported at connect (major, minor).
+    pub version: (i32, i32),
 }
 
 /// `host[:port]` to an address, port 1381 by default (as `CENTRALHOST`).
@@ -132,6 +134,7 @@ impl Client {
             next_handler: 2,
             timeout,
             module: module.to_owned(),
+            version: (0, 0),
         };
         c.info.insert(
             MSG_INFO.into(),
@@ -148,9 +151,15 @@ impl Client {
             MODULE_CONNECT,
             &Value::Struct(vec![Value::Str(module.into()), Value::Str(host)]),
         )?;
-        match reply {
-            Value::Struct(v) if matches!(v.first(), Some(Value::Struct(ver)) if ver.first() == Some(&Value::Int(3))) => {
-            }
+        match &reply {
+            Value::Struct(v) => match v.first() {
+                Some(Value::Struct(ver)) if ver.first() == Some(&Value::Int(3)) => {
+                    if let Some(Value::Int(minor)) = ver.get(1) {
+                        c.version = (3, *minor);
+                    }
+                }
+                _ => return Err(IpcError::Protocol(format!("central is not IPC 3.x: {reply:?}"))),
+            },
             other => return Err(IpcError::Protocol(format!("central is not IPC 3.x: {other:?}"))),
         }
         c.query_builtin(WAIT, &Value::Struct(vec![]))?;
@@ -165,6 +174,14 @@ impl Client {
 
     fn send(&mut self, f: Frame) -> Result<(), IpcError> {
         f.write_to(&mut self.stream)
+    }
+
+    /// Write bytes to central as they are, unchecked: for conformance and fault tests, and
+    /// for probing a central with a frame prrt would not build.
+    pub fn send_raw(&mut self, bytes: &[u8]) -> Result<(), IpcError> {
+        use std::io::Write;
+        self.stream.write_all(bytes)?;
+        Ok(())
     }
 
     /// The next frame from central, from the backlog first.
@@ -231,6 +248,16 @@ impl Client {
             Some(f) => Ok(decode(f, &reply.data, reply.header.data_order)?),
             None => Ok(Value::Struct(vec![])),
         }
+    }
+
+    /// The value of one of central's global variables (`V_get_<var>`), `None` when central
+    /// has no such variable.
+    pub fn central_var(&mut self, var: &str) -> Result<Option<Value>, IpcError> {
+        let name = format!("V_get_{var}");
+        if self.lookup(&name)?.is_none() {
+            return Ok(None);
+        }
+        self.query_builtin(&name, &Value::Struct(vec![])).map(Some)
     }
 
     /// What central knows about `name` (`None`: not defined).
@@ -342,21 +369,23 @@ impl Client {
         h.msg_ref = self.fresh_ref();
         self.send(Frame::new(h, vec![], data))?;
         self.handlers.insert(id, name.into());
-        // Informs have no reply; a round trip makes sure central registered the handler before
-        // anyone relies on it.
-        self.sync()?;
+        // Informs have no reply. A lookup under the handler's name is the round trip that makes
+        // sure central registered the handler before anyone relies on it; it is also what
+        // libipc asks on a handler's first delivery, after which the stock central leaves the
+        // message name out of the deliveries.
+        self.lookup_for_handler(name, &format!("{}_{name}_{id}", self.module))?;
         Ok(id)
     }
 
-    /// A round trip to central: every frame this module sent before has been handled.
-    pub fn sync(&mut self) -> Result<(), IpcError> {
+    /// Look `name` up as handled by `handler` (a round trip; the answer is not needed).
+    fn lookup_for_handler(&mut self, name: &str, handler: &str) -> Result<(), IpcError> {
         let id = self.info[MSG_INFO].id;
         let data = encode(
             &Format::parse(MSG_INFO_QUERY)?,
-            &Value::Struct(vec![Value::Str(MSG_INFO.into()), Value::Str(String::new())]),
+            &Value::Struct(vec![Value::Str(name.into()), Value::Str(handler.into())]),
             self.order,
         )?;
-        self.query_frame(id, data, "x_ipc_msgInfoMsg").map(|_| ())
+        self.query_frame(id, data, MSG_INFO).map(|_| ())
     }
 
     /// Publish `v` as `name` (looked up, never a hard-coded id).

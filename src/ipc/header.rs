@@ -8,6 +8,9 @@ pub const HEADER_LEN: usize = 28;
 /// can be built or accepted.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Class {
+    /// Class 0 (`UNKNOWN` in libipc): the stock central's greeting frames and every reply it
+    /// makes itself (intent -4) carry it. Modules never send it.
+    Central = 0,
     Query = 3,
     Inform = 6,
     Reply = 11,
@@ -19,6 +22,7 @@ pub enum Class {
 impl Class {
     pub fn from_number(n: u32) -> Option<Class> {
         Some(match n {
+            0 => Class::Central,
             3 => Class::Query,
             6 => Class::Inform,
             11 => Class::Reply,

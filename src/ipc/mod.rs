@@ -7,7 +7,9 @@ pub mod client;
 mod format;
 mod frame;
 mod header;
-mod names;
+pub mod names;
+pub mod probe;
+pub mod trace;
 mod value;
 
 pub use format::{Format, Primitive};

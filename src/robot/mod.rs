@@ -66,6 +66,18 @@ impl RobotConfig {
                 out.push((f.into(), "expected a time > 0 ms".into()));
             }
         }
+        // The driver resends on odometry receipt, so its longest silence is the keepalive plus
+        // one odometry period; the robot's watchdog must wait longer than that.
+        let period_ms = 1000.0 / self.odometry_rate_hz;
+        if period_ms.is_finite() && self.keepalive_ms as f64 + period_ms >= self.watchdog_ms as f64 {
+            out.push((
+                "keepalive_ms".into(),
+                format!(
+                    "expected keepalive_ms + one odometry period ({period_ms:.0} ms) below watchdog_ms ({}), got {}",
+                    self.watchdog_ms, self.keepalive_ms
+                ),
+            ));
+        }
         out
     }
 }

@@ -118,10 +118,11 @@ impl Plant for RobotPlant {
         self.t = 0.0;
     }
 
+    /// Every control tick sends its command, changed or not: that is what feeds the robot's
+    /// watchdog at the command rate.
     fn command(&mut self, cmd: DriveCommand) {
         self.cmd = cmd;
         if self.error.is_none()
-            && self.sent.is_none_or(|(c, _)| c != cmd)
             && let Err(e) = self.publish(cmd)
         {
             self.fail(e);

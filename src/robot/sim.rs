@@ -132,7 +132,10 @@ pub fn run_robot_sim(o: SimOptions) -> Result<(), String> {
             }
         }
         if t - last_cmd > watchdog && cmd != STOP {
-            eprintln!("robot-sim: no command for {} ms: stopping", cfg.watchdog_ms);
+            eprintln!(
+                "robot-sim: no command for {} ms (last at t = {last_cmd:.3} s): stopping at t = {t:.3} s",
+                cfg.watchdog_ms
+            );
             cmd = STOP;
         }
         plant.command(cmd);

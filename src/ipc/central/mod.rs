@@ -1,0 +1,503 @@
+//! A central that stock C modules (linked with libipc 3.9.1) and prrt's own modules both
+//! connect through. It answers the built-ins libipc uses as the stock central does (same
+//! classes, intents, formats and data; `tests/ipc_conformance.rs` replays recorded stock
+//! conversations against it), routes broadcasts with per-module capacity 1 and
+//! acknowledgements, routes queries and replies, keeps the broadcast list libipc watches, and
+//! sends connect and disconnect notifications.
+//!
+//! Unlike the C original it survives bad clients. A malformed frame, an unknown class, an
+//! unknown message id or an oversized length (where the stock central exits) drops that one
+//! connection with a logged reason. A request it understands but will not carry out (a
+//! redefinition of a built-in, a reply to no query, ...) is refused with a logged, named
+//! reason and the module keeps being served.
+
+mod builtin;
+mod state;
+
+use crate::ipc::frame::{Frame, IpcError};
+use crate::ipc::names::*;
+use crate::ipc::{ByteOrder, Class, Format, Header, Value, decode};
+use builtin::{Builtin, CLASS_FORMATS};
+use state::{Handler, Message, Module, State};
+use std::collections::{HashMap, VecDeque};
+use std::net::{Shutdown, TcpListener, TcpStream};
+use std::sync::{Arc, Mutex};
+
+/// The central's configuration.
+#[derive(Clone, Debug)]
+pub struct CentralConfig {
+    /// Largest class plus message data accepted in one frame, bytes.
+    pub max_frame: usize,
+    pub verbose: bool,
+}
+
+impl Default for CentralConfig {
+    fn default() -> Self {
+        CentralConfig {
+            max_frame: crate::ipc::frame::DEFAULT_MAX_FRAME,
+            verbose: false,
+        }
+    }
+}
+
+pub struct Central {
+    state: Arc<Mutex<State>>,
+    config: CentralConfig,
+}
+
+fn log(msg: impl AsRef<str>) {
+    eprintln!("central: {}", msg.as_ref());
+}
+
+/// What handling one frame asks of the connection.
+enum Next {
+    Serve,
+    /// The module closed cleanly.
+    Closed,
+}
+
+/// A request central will not carry out; the module is told nothing more than the stock
+/// central would tell it, and keeps being served.
+fn refuse(st: &State, conn: u64, what: &str, why: impl AsRef<str>) -> Result<Next, IpcError> {
+    log(format!(
+        "refusing {what} from {}: {}",
+        st.module_name(conn),
+        why.as_ref()
+    ));
+    Ok(Next::Serve)
+}
+
+fn fields(v: Value, what: &str) -> Result<Vec<Value>, IpcError> {
+    match v {
+        Value::Struct(f) => Ok(f),
+        other => Err(IpcError::Protocol(format!("malformed {what}: {other:?}"))),
+    }
+}
+
+fn string(f: &[Value], i: usize, what: &str) -> Result<String, IpcError> {
+    match f.get(i) {
+        Some(Value::Str(s)) => Ok(s.clone()),
+        other => Err(IpcError::Protocol(format!("malformed {what}: field {i} is {other:?}"))),
+    }
+}
+
+fn int(f: &[Value], i: usize, what: &str) -> Result<i32, IpcError> {
+    match f.get(i) {
+        Some(Value::Int(x)) => Ok(*x),
+        other => Err(IpcError::Protocol(format!("malformed {what}: field {i} is {other:?}"))),
+    }
+}
+
+impl Central {
+    pub fn new(config: CentralConfig) -> Central {
+        Central {
+            state: Arc::new(Mutex::new(State::new())),
+            config,
+        }
+    }
+
+    /// Serve forever on `listener`, one thread per module.
+    pub fn serve(self, listener: TcpListener) -> std::io::Result<()> {
+        let shared = Arc::new(self);
+        for stream in listener.incoming() {
+            let Ok(stream) = stream else { continue };
+            let c = shared.clone();
+            std::thread::spawn(move || c.connection(stream));
+        }
+        Ok(())
+    }
+
+    fn connection(&self, stream: TcpStream) {
+        let peer = stream.peer_addr().map_or("?".into(), |a| a.to_string());
+        let _ = stream.set_nodelay(true);
+        // A module that stops reading must not hold central (and everyone else) up.
+        let _ = stream.set_write_timeout(Some(std::time::Duration::from_secs(1)));
+        let (Ok(mut reader), Ok(writer)) = (stream.try_clone(), stream.try_clone()) else {
+            return;
+        };
+        let conn = {
+            let mut st = self.state.lock().expect("central state");
+            st.next_conn += 1;
+            let conn = st.next_conn;
+            st.modules.insert(
+                conn,
+                Module {
+                    name: String::new(),
+                    host: String::new(),
+                    writer,
+                    waiting: false,
+                    queue: VecDeque::new(),
+                    in_flight: None,
+                    limits: HashMap::new(),
+                },
+            );
+            conn
+        };
+        let why = self.greet(conn).and_then(|_| self.serve_module(conn, &mut reader));
+        let mut st = self.state.lock().expect("central state");
+        let name = st.modules.get(&conn).map(|m| m.name.clone()).unwrap_or_default();
+        match &why {
+            Err(IpcError::Closed) | Ok(()) => {
+                if self.config.verbose {
+                    log(format!("{name} ({peer}) disconnected"));
+                }
+            }
+            Err(e) => log(format!(
+                "dropping {peer} ({}): {e}",
+                if name.is_empty() { "?" } else { &name }
+            )),
+        }
+        if let Some(m) = st.modules.remove(&conn) {
+            let _ = m.writer.shutdown(Shutdown::Both);
+        }
+        st.handlers.retain(|h| h.conn != conn);
+        st.queries.retain(|_, (querier, _)| *querier != conn);
+        if !name.is_empty() {
+            st.broadcast_value(DISCONNECT_NOTIFY, &Value::Str(name));
+        }
+        st.clean_broadcast();
+    }
+
+    /// The msgInfo query id, raw, then the query's two format trees, in class-0 frames.
+    fn greet(&self, conn: u64) -> Result<(), IpcError> {
+        let mut st = self.state.lock().expect("central state");
+        let id = st.id_of(MSG_INFO).unwrap_or(1);
+        let m = st.modules.get_mut(&conn).ok_or(IpcError::Closed)?;
+        use std::io::Write;
+        m.writer.write_all(&id.to_be_bytes())?;
+        for f in [MSG_INFO_QUERY, MSG_INFO_REPLY] {
+            let tree = Format::parse(f)?.tree_bytes(ByteOrder::native());
+            let mut h = Header::new(Class::Central, 0, 0, 0);
+            (h.parent_ref, h.dispatch_ref, h.msg_ref) = (0, 0, 0);
+            Frame::new(h, vec![], tree).write_to(&mut m.writer)?;
+        }
+        Ok(())
+    }
+
+    fn serve_module(&self, conn: u64, reader: &mut TcpStream) -> Result<(), IpcError> {
+        loop {
+            let f = Frame::read_from(reader, self.config.max_frame)?;
+            let mut st = self.state.lock().expect("central state");
+            if let Next::Closed = self.handle(&mut st, conn, f)? {
+                return Ok(());
+            }
+        }
+    }
+
+    /// Handle one frame. `Err` drops the connection (where the stock central would exit).
+    fn handle(&self, st: &mut State, conn: u64, f: Frame) -> Result<Next, IpcError> {
+        let h = f.header;
+        let bad = |s: String| Err(IpcError::Protocol(s));
+        match h.class {
+            Class::Query | Class::Inform | Class::Broadcast => {
+                let Some(msg) = st.message(h.intent) else {
+                    return bad(format!("{:?} of unknown message id {}", h.class, h.intent));
+                };
+                match msg.builtin {
+                    Some(b) => self.builtin(st, conn, b, f),
+                    None => Ok(self.user_message(st, conn, f)),
+                }
+            }
+            Class::Success => {
+                if let Some(m) = st.modules.get_mut(&conn)
+                    && m.in_flight == Some(h.dispatch_ref)
+                {
+                    m.in_flight = None;
+                }
+                st.pump(conn);
+                Ok(Next::Serve)
+            }
+            Class::Reply => {
+                let Some((querier, r)) = st.queries.remove(&h.dispatch_ref) else {
+                    return refuse(st, conn, "a reply", format!("no query {} is waiting", h.dispatch_ref));
+                };
+                // Forwarded as the responder sent it, to the querier's msg_ref.
+                let mut rh = h;
+                rh.intent = -4;
+                rh.msg_ref = r;
+                if let Some(m) = st.modules.get_mut(&querier) {
+                    let _ = Frame::new(rh, f.class_data, f.data).write_to(&mut m.writer);
+                }
+                Ok(Next::Serve)
+            }
+            Class::Failure => Ok(Next::Serve),
+            Class::Central => bad("class 0 is central's own; modules never send it".into()),
+        }
+    }
+
+    /// A module's own message: broadcast to its handlers, or a query to the one handling it.
+    fn user_message(&self, st: &mut State, conn: u64, f: Frame) -> Next {
+        let h = f.header;
+        match h.class {
+            Class::Broadcast => st.broadcast(h.intent, &f.data, h.data_order),
+            Class::Query => {
+                if !st.forward_query(h.intent, conn, h.msg_ref, f.data, h.data_order) {
+                    // No module handles it: fail the query rather than leave it waiting.
+                    let mut fh = Header::new(Class::Failure, -4, 0, 0);
+                    fh.msg_ref = h.msg_ref;
+                    if let Some(m) = st.modules.get_mut(&conn) {
+                        let _ = Frame::new(fh, vec![], vec![]).write_to(&mut m.writer);
+                    }
+                }
+            }
+            _ => {
+                // An inform: delivered like a broadcast, to every handler.
+                st.broadcast(h.intent, &f.data, h.data_order)
+            }
+        }
+        Next::Serve
+    }
+
+    fn builtin(&self, st: &mut State, conn: u64, b: Builtin, f: Frame) -> Result<Next, IpcError> {
+        let h = f.header;
+        let name = st.message(h.intent).map(|m| m.name.clone()).unwrap_or_default();
+        let request = |st: &State| -> Result<Value, IpcError> {
+            let m = st.message(h.intent).expect("looked up above");
+            match &m.msg_format {
+                Some(fmt) => Ok(decode(fmt, &f.data, h.data_order)?),
+                None => Ok(Value::Struct(vec![])),
+            }
+        };
+        match b {
+            Builtin::MsgInfo => {
+                let q = fields(request(st)?, "msgInfo query")?;
+                let wanted = string(&q, 0, "msgInfo query")?;
+                // Asked under a handler's name: that handler now knows the message, and later
+                // deliveries to it leave the name out, as the stock central's do.
+                let handler = string(&q, 1, "msgInfo query")?;
+                if !handler.is_empty() && st.id_of(&wanted).is_some() {
+                    for x in st.handlers.iter_mut().filter(|x| x.conn == conn && x.name == handler) {
+                        x.knows_message = true;
+                    }
+                }
+                let info = st
+                    .id_of(&wanted)
+                    .and_then(|id| st.message(id).map(|m| (id, m)))
+                    .map(|(id, m)| {
+                        Box::new(Value::Struct(vec![
+                            Value::Int(id),
+                            Value::Str(m.name.clone()),
+                            Value::Int(m.class),
+                            Value::Format(m.msg_format.clone()),
+                            Value::Format(m.user_format.clone()),
+                        ]))
+                    });
+                st.reply_value(conn, h.msg_ref, &name, &Value::Pointer(info));
+            }
+            Builtin::ClassInfo => {
+                let Value::Int(class) = request(st)? else {
+                    return bad_data(&name);
+                };
+                let info = CLASS_FORMATS.iter().find(|c| c.0 == class).map(|c| {
+                    Box::new(Value::Struct(vec![
+                        Value::Int(class),
+                        Value::Format(Some(Format::parse(c.1).expect("class format"))),
+                    ]))
+                });
+                st.reply_value(conn, h.msg_ref, &name, &Value::Pointer(info));
+            }
+            Builtin::ModuleConnect => {
+                let q = fields(request(st)?, "connect query")?;
+                let (module, host) = (string(&q, 0, "connect")?, string(&q, 1, "connect")?);
+                if module.is_empty() || module.len() >= 100 || host.len() > 32 {
+                    return Err(IpcError::Protocol(format!(
+                        "bad module name `{module}` or host `{host}`"
+                    )));
+                }
+                if st.modules.values().any(|m| m.name == module) {
+                    log(format!("a second module named `{module}` connected (both are served)"));
+                }
+                if let Some(m) = st.modules.get_mut(&conn) {
+                    (m.name, m.host) = (module.clone(), host.clone());
+                }
+                if self.config.verbose {
+                    log(format!("{module} connected from {host}"));
+                }
+                let reply = Value::Struct(vec![
+                    Value::Struct(vec![Value::Int(VERSION.0), Value::Int(VERSION.1)]),
+                    Value::Bool(false),
+                ]);
+                st.reply_value(conn, h.msg_ref, &name, &reply);
+                st.broadcast_value(CONNECT_NOTIFY, &Value::Str(module));
+            }
+            Builtin::Wait => {
+                st.reply_value(conn, h.msg_ref, &name, &Value::Int(1));
+                if let Some(m) = st.modules.get_mut(&conn) {
+                    m.waiting = true;
+                }
+                st.pump(conn);
+            }
+            Builtin::RegisterMessage => return self.register_message(st, conn, request(st)?),
+            Builtin::RegisterHandler => return self.register_handler(st, conn, request(st)?),
+            Builtin::DeregisterHandler => {
+                let q = fields(request(st)?, "deregister")?;
+                let (id, message) = (int(&q, 0, "deregister")?, string(&q, 1, "deregister")?);
+                st.handlers
+                    .retain(|x| !(x.conn == conn && x.id == id && x.message == message));
+                st.clean_broadcast();
+            }
+            Builtin::LimitPending => {
+                let q = fields(request(st)?, "limitPending")?;
+                let (message, module, limit) = (
+                    string(&q, 0, "limitPending")?,
+                    string(&q, 1, "limitPending")?,
+                    int(&q, 2, "limitPending")?,
+                );
+                if limit < 0 {
+                    return refuse(st, conn, &name, format!("negative limit {limit} for `{message}`"));
+                }
+                let target = st.modules.iter_mut().find(|(_, m)| m.name == module);
+                match target {
+                    Some((_, m)) => {
+                        m.limits.insert(message, limit as usize);
+                    }
+                    None => return refuse(st, conn, &name, format!("no module `{module}`")),
+                }
+            }
+            Builtin::DirectMsg => {
+                let Value::Str(message) = request(st)? else {
+                    return bad_data(&name);
+                };
+                match st.direct_handlers(&message) {
+                    Some(v) => st.reply_value(conn, h.msg_ref, &name, &v),
+                    None => st.central_reply(conn, h.msg_ref, vec![]),
+                }
+            }
+            Builtin::ModuleConnected => {
+                let Value::Str(module) = request(st)? else {
+                    return bad_data(&name);
+                };
+                let found = st.modules.values().any(|m| m.name == module);
+                st.reply_value(conn, h.msg_ref, &name, &Value::Int(found as i32));
+            }
+            Builtin::HandlerChangeNotify => {
+                return refuse(
+                    st,
+                    conn,
+                    &name,
+                    "handler-change notification needs direct mode, which prrt's central does not run",
+                );
+            }
+            Builtin::Close => return Ok(Next::Closed),
+            Builtin::GetVar(var) => {
+                let v = st.var_value(var);
+                st.reply_value(conn, h.msg_ref, &name, &v);
+            }
+            Builtin::Notify | Builtin::WatchVar(_) => {
+                return refuse(st, conn, &name, "only central sends it");
+            }
+        }
+        Ok(Next::Serve)
+    }
+
+    fn register_message(&self, st: &mut State, conn: u64, v: Value) -> Result<Next, IpcError> {
+        let what = REGISTER_MESSAGE;
+        let q = fields(v, "define")?;
+        let (name, class, mf, uf) = (
+            string(&q, 0, what)?,
+            int(&q, 1, what)?,
+            string(&q, 2, what)?,
+            string(&q, 3, what)?,
+        );
+        if !matches!(class, 3 | 6 | 15) {
+            return refuse(
+                st,
+                conn,
+                &format!("the definition of `{name}`"),
+                format!("class {class} is not Query, Inform or Broadcast"),
+            );
+        }
+        let parse = |s: &str| {
+            if s.is_empty() {
+                Ok(None)
+            } else {
+                Format::parse(s).map(Some)
+            }
+        };
+        let (mf, uf) = match (parse(&mf), parse(&uf)) {
+            (Ok(a), Ok(b)) => (a, b),
+            (Err(e), _) | (_, Err(e)) => {
+                return refuse(st, conn, &format!("the definition of `{name}`"), e.to_string());
+            }
+        };
+        match st.id_of(&name) {
+            Some(id) if st.message(id).is_some_and(|m| m.builtin.is_some()) => {
+                return refuse(
+                    st,
+                    conn,
+                    &format!("the definition of `{name}`"),
+                    "it is one of central's own messages",
+                );
+            }
+            // Re-defining replaces the formats, as the stock central does.
+            Some(id) => {
+                let m = &mut st.messages[id as usize - 1];
+                (m.class, m.msg_format, m.user_format) = (class, mf, uf);
+            }
+            None => st.messages.push(Message {
+                name: name.clone(),
+                class,
+                msg_format: mf,
+                user_format: uf,
+                builtin: None,
+            }),
+        }
+        // A handler may have come first: the broadcast list follows the message's class.
+        let handled = st.handlers.iter().any(|h| h.message == name);
+        if class == 15 && handled {
+            st.record_broadcast(&name, true);
+        } else if class != 15 {
+            st.record_broadcast(&name, false);
+        }
+        Ok(Next::Serve)
+    }
+
+    fn register_handler(&self, st: &mut State, conn: u64, v: Value) -> Result<Next, IpcError> {
+        let what = REGISTER_HANDLER;
+        let q = fields(v, "subscribe")?;
+        let (id, message, hname) = (int(&q, 0, what)?, string(&q, 1, what)?, string(&q, 2, what)?);
+        if id < 0 {
+            return refuse(
+                st,
+                conn,
+                &format!("the handler of `{message}`"),
+                format!("handler id {id} < 0"),
+            );
+        }
+        let defined = st
+            .id_of(&message)
+            .and_then(|i| st.message(i))
+            .map(|m| (m.class, m.builtin));
+        if let Some((_, Some(b))) = defined
+            && !matches!(b, Builtin::Notify | Builtin::WatchVar(_))
+        {
+            return refuse(
+                st,
+                conn,
+                &format!("the handler of `{message}`"),
+                "central handles it itself",
+            );
+        }
+        // As the stock central: the list changes (and watchers hear of it) before the new
+        // handler is in place; a handler of a message not yet defined counts as a broadcast.
+        if matches!(defined, Some((15, _))) {
+            st.record_broadcast(&message, true);
+        }
+        st.handlers.retain(|x| !(x.conn == conn && x.name == hname));
+        st.handlers.push(Handler {
+            conn,
+            id,
+            message: message.clone(),
+            name: hname,
+            knows_message: false,
+        });
+        if defined.is_none() {
+            st.record_broadcast(&message, true);
+        }
+        Ok(Next::Serve)
+    }
+}
+
+fn bad_data(name: &str) -> Result<Next, IpcError> {
+    Err(IpcError::Protocol(format!("malformed data for `{name}`")))
+}
