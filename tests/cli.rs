@@ -276,6 +276,13 @@ fn execute_replays_a_plan_and_writes_metrics() {
     ]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("no/such/vehicle.ron"), "{err}");
+    // A bad control setting is blamed on the flag that set it.
+    let (code, _, err) = prrt(&["execute", plan.to_str().unwrap(), "--rate", "0"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--rate") && !err.contains("--lookahead"), "{err}");
+    let (code, _, err) = prrt(&["execute", plan.to_str().unwrap(), "--lookahead=-1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--lookahead"), "{err}");
 }
 
 #[test]
@@ -370,6 +377,17 @@ fn fig2_campaign_sharded_and_merged_equals_one_run_and_resumes() {
         "2/2",
     ]);
     assert_eq!(code, 2, "{err}");
+    // A folder whose manifest names an experiment prrt does not have is refused, not read as
+    // fig2.
+    let forged = tmp.path().join("forged");
+    std::fs::create_dir_all(&forged).unwrap();
+    let manifest = std::fs::read_to_string(tmp.path().join("whole/campaign.ron"))
+        .unwrap()
+        .replace("\"fig2\"", "\"fig3\"");
+    std::fs::write(forged.join("campaign.ron"), manifest).unwrap();
+    let (code, _, err) = prrt(&["experiment", "merge", forged.to_str().unwrap(), &dir("whole")]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("`fig3`"), "{err}");
 }
 
 #[test]

@@ -178,6 +178,8 @@ fn three_processes_drive_a_plan_and_report_the_endpoint_error() {
         p.to_str().unwrap(),
         "--central",
         &addr,
+        "--mode",
+        "pure-pursuit",
         "--out",
         report.to_str().unwrap(),
     ])

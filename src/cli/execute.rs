@@ -1,32 +1,15 @@
 //! `prrt execute`: run a plan on a plant, open loop or with pure pursuit, and report the
 //! endpoint error.
 
-use crate::exec::{Execution, run_open_loop, run_pure_pursuit};
-use crate::physics::PhysicsPlant;
+use crate::exec::{ExecOverrides, Execution, Executor};
 use crate::planner::Plan;
-use crate::plant::{InternalPlant, Plant};
 use crate::rng;
-use crate::scenario::{Loaded, load_vehicle};
+use crate::scenario::{ExecMode, Loaded, PlantKind, load_vehicle};
 use crate::sim::SimModel;
 use crate::terrain::io::write_atomic;
-use clap::ValueEnum;
 use std::fmt::Write;
 use std::path::PathBuf;
 use std::sync::Arc;
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub enum PlantArg {
-    /// The internal simulator (the planner's own model).
-    Internal,
-    /// The rapier3d multibody rover on a heightfield (a different, higher-fidelity engine).
-    Physics,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, ValueEnum)]
-pub enum ModeArg {
-    OpenLoop,
-    PurePursuit,
-}
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -35,14 +18,16 @@ pub struct Args {
     /// Scenario the plan was made for (default: the one recorded in the plan).
     #[arg(long)]
     pub scenario: Option<PathBuf>,
+    /// What to execute on.
     #[arg(long, value_enum, default_value = "internal")]
-    pub plant: PlantArg,
+    pub plant: PlantKind,
     /// Vehicle file to execute with (default: the scenario's), e.g. a FIDO-like rover on the
     /// physics plant for plans made with a simpler model.
     #[arg(long)]
     pub vehicle: Option<PathBuf>,
+    /// How to execute.
     #[arg(long, value_enum, default_value = "open-loop")]
-    pub mode: ModeArg,
+    pub mode: ExecMode,
     /// True friction (default: the scenario's nominal value).
     #[arg(long)]
     pub friction: Option<f64>,
@@ -90,18 +75,18 @@ pub fn run(a: Args) -> i32 {
         vehicle: vehicle.clone(),
         ..loaded.clone()
     };
-    let lookahead = a.lookahead.or(ex.lookahead).unwrap_or(1.5 * vehicle.body.length);
-    let rate = a.rate.unwrap_or(ex.control_rate_hz);
-    if !(lookahead.is_finite() && lookahead > 0.0 && rate.is_finite() && rate > 0.0) {
-        return super::bad_arg(
-            "--lookahead",
-            format!("lookahead and rate must be > 0, got {lookahead} m, {rate} Hz"),
-        );
-    }
+    let overrides = ExecOverrides {
+        mode: Some(a.mode),
+        lookahead: a.lookahead,
+        rate_hz: a.rate,
+    };
+    let executor = match Executor::resolve(ex, &vehicle, overrides) {
+        Ok(e) => e,
+        Err((field, why)) => return super::bad_arg(&field, why),
+    };
     let model = Arc::new(SimModel::from_loaded(&on_vehicle));
     let mut r = rng::stream(sc.seed, &[rng::purpose::EXECUTE]);
     let nominal = a.friction.or(ex.friction).unwrap_or(sc.friction.nominal);
-    let max_k = vehicle.limits.max_curvature;
     let rec = match super::open_recording(&a.record, &sc.name, &loaded.terrain) {
         Ok(r) => r,
         Err(code) => return code,
@@ -118,16 +103,9 @@ pub fn run(a: Args) -> i32 {
         } else {
             nominal
         };
-        let mut plant: Box<dyn Plant> = match a.plant {
-            PlantArg::Internal => Box::new(InternalPlant::new(model.clone())),
-            PlantArg::Physics => Box::new(PhysicsPlant::new(&vehicle, &loaded)),
-        };
-        let plant = plant.as_mut();
+        let mut plant = crate::plant::build(a.plant, &loaded, &vehicle, &model);
         let t0 = std::time::Instant::now();
-        let e = match a.mode {
-            ModeArg::OpenLoop => run_open_loop(plant, &plan, mu),
-            ModeArg::PurePursuit => run_pure_pursuit(plant, &plan, mu, lookahead, rate, max_k),
-        };
+        let e = executor.run(plant.as_mut(), &plan, mu);
         if let Some(r) = &rec {
             let label = format!("run {i}, mu {mu:.3}, error {:.3} m", e.endpoint_error);
             if let Err(err) = crate::record::log_execution(r, i, &e.poses, &vehicle, &label) {

@@ -133,7 +133,11 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
             "fig2",
             &a,
             |c| (&c.scenario, if c.frictions.2 == 0 { 0 } else { 2 * c.repetitions }),
-            |c, _, l, shard| Ok(fig2::run(c, l, &a.out, shard, a.recordings().as_ref())),
+            |c, config, l, shard| {
+                let executor = fig2::executor(c, l)
+                    .map_err(|(field, why)| super::bad_arg(&field, format!("{}: {why}", config.display())))?;
+                Ok(fig2::run(c, l, &executor, &a.out, shard, a.recordings().as_ref()))
+            },
         ),
         ExperimentCommand::Calibration(a) => campaign::<CalibrationConfig>(
             "calibration",
@@ -172,6 +176,18 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
                 Ok(m) => m,
                 Err(e) => return super::bad_arg("DIR", format!("{}: not a campaign folder ({e})", dirs[0].display())),
             };
+            const KNOWN: [&str; 4] = ["fig2", "calibration", "atrv", "table3"];
+            if !KNOWN.contains(&manifest.experiment.as_str()) {
+                return super::bad_arg(
+                    "DIR",
+                    format!(
+                        "{}: campaign.ron names experiment `{}`; expected one of {}",
+                        dirs[0].display(),
+                        manifest.experiment,
+                        KNOWN.join(", ")
+                    ),
+                );
+            }
             if let Err(e) = campaign::merge_into(&dirs[0], &dirs[1..]) {
                 return super::bad_arg("DIR", format!("cannot merge: {e}"));
             }
@@ -182,6 +198,7 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
                 },
                 "atrv" => atrv::finish(&dirs[0], manifest.trials),
                 "table3" => table3::finish(&dirs[0], manifest.trials),
+                // fig2: the name was checked against KNOWN above.
                 _ => fig2::finish(&dirs[0], manifest.trials),
             };
             finish(r, &dirs[0])

@@ -1,6 +1,6 @@
 //! `prrt ipc central`, `prrt robot-sim` and `prrt drive`: the ATRV-Jr bridge over CMU IPC.
 
-use crate::exec::{run_open_loop, run_pure_pursuit};
+use crate::exec::{ExecOverrides, Executor};
 use crate::ipc::central::{Central, CentralConfig};
 use crate::planner::Plan;
 use crate::plant::Plant;
@@ -202,12 +202,6 @@ fn flat_ground() -> Terrain {
     Terrain::new(crate::terrain::generate::generate(&g, 1))
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, clap::ValueEnum)]
-pub enum DriveMode {
-    OpenLoop,
-    PurePursuit,
-}
-
 #[derive(clap::Args, Debug)]
 pub struct DriveArgs {
     /// Plan file written by `prrt plan --out`.
@@ -215,8 +209,9 @@ pub struct DriveArgs {
     /// Central as HOST[:PORT] (default: $CENTRALHOST, else localhost:1381).
     #[arg(long)]
     pub central: Option<String>,
+    /// How to execute the plan on the robot.
     #[arg(long, value_enum, default_value = "open-loop")]
-    pub mode: DriveMode,
+    pub mode: crate::scenario::ExecMode,
     /// Robot config (default: scenarios/robots/atrv_jr_ipc.ron).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -239,6 +234,14 @@ pub fn run_drive(a: DriveArgs) -> i32 {
         Ok(x) => x,
         Err(code) => return code,
     };
+    let overrides = ExecOverrides {
+        mode: Some(a.mode),
+        ..Default::default()
+    };
+    let executor = match Executor::resolve(&loaded.scenario.execution, &loaded.vehicle, overrides) {
+        Ok(e) => e,
+        Err((field, why)) => return super::bad_arg(&field, why),
+    };
     let central = central_of(&a.central);
     let mut plant = match RobotPlant::connect(&central, &cfg, loaded.vehicle.limits) {
         Ok(p) => p,
@@ -247,19 +250,7 @@ pub fn run_drive(a: DriveArgs) -> i32 {
             return 1;
         }
     };
-    let ex = &loaded.scenario.execution;
-    let lookahead = ex.lookahead.unwrap_or(1.5 * loaded.vehicle.body.length);
-    let e = match a.mode {
-        DriveMode::OpenLoop => run_open_loop(&mut plant, &plan, 0.0),
-        DriveMode::PurePursuit => run_pure_pursuit(
-            &mut plant,
-            &plan,
-            0.0,
-            lookahead,
-            ex.control_rate_hz,
-            loaded.vehicle.limits.max_curvature,
-        ),
-    };
+    let e = executor.run(&mut plant, &plan, 0.0);
     let failed = plant.error.clone();
     let stopped = plant.state().pose;
     if let Err(err) = plant.stop() {

@@ -9,7 +9,9 @@ pub use pursuit::{Pursuit, pursuit_curvature};
 use crate::control::DriveCommand;
 use crate::planner::Plan;
 use crate::plant::{InternalPlant, Plant};
+use crate::scenario::{ExecMode, ExecutionConfig};
 use crate::sim::{Failure, SimModel};
+use crate::vehicle::VehicleSpec;
 use std::sync::Arc;
 
 /// How an execution ended.
@@ -116,4 +118,144 @@ pub fn run_pure_pursuit(
 /// Open-loop replay on the internal simulator (the planner's own model).
 pub fn open_loop(model: &Arc<SimModel>, plan: &Plan, mu: f64) -> Execution {
     run_open_loop(&mut InternalPlant::new(model.clone()), plan, mu)
+}
+
+/// How a plan is executed, resolved once from the scenario's `execution` section, the vehicle
+/// that executes and any command-line overrides: the one place the defaults live.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Executor {
+    pub mode: ExecMode,
+    /// Pure-pursuit lookahead, m.
+    pub lookahead: f64,
+    /// Control rate, Hz.
+    pub rate_hz: f64,
+    /// The executing vehicle's largest curvature, 1/m (pure pursuit clamps to it).
+    pub max_curvature: f64,
+}
+
+/// Command-line overrides of the `execution` section.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ExecOverrides {
+    pub mode: Option<ExecMode>,
+    pub lookahead: Option<f64>,
+    pub rate_hz: Option<f64>,
+}
+
+/// The lookahead when neither the scenario nor the user gives one: 1.5 vehicle lengths.
+pub fn default_lookahead(vehicle: &VehicleSpec) -> f64 {
+    1.5 * vehicle.body.length
+}
+
+impl Executor {
+    /// Resolve; an invalid value is returned as (the flag or field that set it, why).
+    pub fn resolve(
+        ex: &ExecutionConfig,
+        vehicle: &VehicleSpec,
+        o: ExecOverrides,
+    ) -> Result<Executor, (String, String)> {
+        let (lookahead, from_flag) = match o.lookahead {
+            Some(l) => (l, true),
+            None => (ex.lookahead.unwrap_or_else(|| default_lookahead(vehicle)), false),
+        };
+        if !(lookahead.is_finite() && lookahead > 0.0) {
+            let field = if from_flag {
+                "--lookahead"
+            } else {
+                "execution.lookahead"
+            };
+            return Err((field.into(), format!("expected a lookahead > 0 m, got {lookahead}")));
+        }
+        let (rate_hz, from_flag) = match o.rate_hz {
+            Some(r) => (r, true),
+            None => (ex.control_rate_hz, false),
+        };
+        if !(rate_hz.is_finite() && rate_hz > 0.0) {
+            let field = if from_flag {
+                "--rate"
+            } else {
+                "execution.control_rate_hz"
+            };
+            return Err((field.into(), format!("expected a rate > 0 Hz, got {rate_hz}")));
+        }
+        Ok(Executor {
+            mode: o.mode.unwrap_or(ex.mode),
+            lookahead,
+            rate_hz,
+            max_curvature: vehicle.limits.max_curvature,
+        })
+    }
+
+    /// The same executor in another mode.
+    pub fn with_mode(self, mode: ExecMode) -> Executor {
+        Executor { mode, ..self }
+    }
+
+    /// Execute `plan` on `plant` at true friction `mu`.
+    pub fn run(&self, plant: &mut dyn Plant, plan: &Plan, mu: f64) -> Execution {
+        match self.mode {
+            ExecMode::OpenLoop => run_open_loop(plant, plan, mu),
+            ExecMode::PurePursuit => {
+                run_pure_pursuit(plant, plan, mu, self.lookahead, self.rate_hz, self.max_curvature)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn atrv() -> VehicleSpec {
+        crate::scenario::load_vehicle(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scenarios/vehicles/atrv_jr.ron"
+        )))
+        .unwrap()
+    }
+
+    #[test]
+    fn executor_defaults_overrides_and_blame() {
+        let v = atrv();
+        let ex = ExecutionConfig::default();
+        let e = Executor::resolve(&ex, &v, ExecOverrides::default()).unwrap();
+        assert_eq!(e.mode, ex.mode);
+        assert_eq!(e.lookahead, 1.5 * v.body.length);
+        assert_eq!(
+            (e.rate_hz, e.max_curvature),
+            (ex.control_rate_hz, v.limits.max_curvature)
+        );
+        let scenario = ExecutionConfig {
+            lookahead: Some(0.7),
+            ..ex.clone()
+        };
+        assert_eq!(
+            Executor::resolve(&scenario, &v, ExecOverrides::default())
+                .unwrap()
+                .lookahead,
+            0.7
+        );
+        let o = ExecOverrides {
+            mode: Some(ExecMode::PurePursuit),
+            lookahead: Some(1.1),
+            rate_hz: Some(5.0),
+        };
+        let e = Executor::resolve(&scenario, &v, o).unwrap();
+        assert_eq!((e.mode, e.lookahead, e.rate_hz), (ExecMode::PurePursuit, 1.1, 5.0));
+        let bad = |o: ExecOverrides, ex: &ExecutionConfig| Executor::resolve(ex, &v, o).unwrap_err().0;
+        let rate0 = ExecOverrides {
+            rate_hz: Some(0.0),
+            ..Default::default()
+        };
+        assert_eq!(bad(rate0, &ex), "--rate");
+        let nan = ExecOverrides {
+            lookahead: Some(f64::NAN),
+            ..Default::default()
+        };
+        assert_eq!(bad(nan, &ex), "--lookahead");
+        let neg = ExecutionConfig {
+            lookahead: Some(-1.0),
+            ..ex.clone()
+        };
+        assert_eq!(bad(ExecOverrides::default(), &neg), "execution.lookahead");
+    }
 }

@@ -83,7 +83,7 @@ pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize, rec:
         .friction
         .prior
         .sample(&mut rng::stream(seed, &[rng::purpose::EXECUTE]));
-    let e = run_open_loop(super::plant_for(cfg.plant, l, model).as_mut(), &p, mu);
+    let e = run_open_loop(crate::plant::build(cfg.plant, l, &l.vehicle, model).as_mut(), &p, mu);
     super::record_run(
         rec,
         0,

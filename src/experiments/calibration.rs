@@ -44,7 +44,7 @@ pub fn trial(cfg: &CalibrationConfig, l: &Loaded, model: &Arc<SimModel>, t: usiz
     let mut r = rng::stream(seed, &[rng::purpose::EXECUTE]);
     let mut ok = 0;
     // One plant for all executions (`start` resets it).
-    let mut plant = super::plant_for(cfg.plant, l, model);
+    let mut plant = crate::plant::build(cfg.plant, l, &l.vehicle, model);
     for k in 0..cfg.executions {
         let mu = l.scenario.friction.prior.sample(&mut r);
         let e = run_open_loop(plant.as_mut(), &p, mu);

@@ -3,10 +3,10 @@
 
 use super::campaign::{self, Shard};
 use super::svg::{Series, line_chart};
-use crate::exec::{run_open_loop, run_pure_pursuit};
+use crate::exec::{ExecOverrides, Executor};
 use crate::record::Recorder;
 use crate::rng;
-use crate::scenario::{Algorithm, Loaded, PlantKind};
+use crate::scenario::{Algorithm, ExecMode, Loaded, PlantKind};
 use crate::sim::SimModel;
 use crate::terrain::io::write_atomic;
 use serde::{Deserialize, Serialize};
@@ -40,7 +40,30 @@ pub const HEADER: &str = "trial,planner,repetition,friction,mode,error_pct,succe
 
 /// Trial `t`: planner `t % 2` (RRT, pRRT), repetition `t / 2`; one plan, executed at every
 /// friction in both modes.
-pub fn trial(cfg: &Fig2Config, l: &Loaded, model: &Arc<SimModel>, t: usize, rec: Option<&Recorder>) -> String {
+/// The executor of the campaign: the scenario's, with the config's lookahead.
+pub fn executor(cfg: &Fig2Config, l: &Loaded) -> Result<Executor, (String, String)> {
+    let overrides = ExecOverrides {
+        lookahead: cfg.lookahead,
+        ..Default::default()
+    };
+    Executor::resolve(&l.scenario.execution, &l.vehicle, overrides).map_err(|(f, why)| {
+        let f = if f == "execution.lookahead" && cfg.lookahead.is_some() {
+            "lookahead".into()
+        } else {
+            f
+        };
+        (f, why)
+    })
+}
+
+pub fn trial(
+    cfg: &Fig2Config,
+    l: &Loaded,
+    executor: &Executor,
+    model: &Arc<SimModel>,
+    t: usize,
+    rec: Option<&Recorder>,
+) -> String {
     let (alg, name) = if t.is_multiple_of(2) {
         (Algorithm::Rrt, "RRT")
     } else {
@@ -56,28 +79,21 @@ pub fn trial(cfg: &Fig2Config, l: &Loaded, model: &Arc<SimModel>, t: usize, rec:
     };
     let (lo, hi, n) = cfg.frictions;
     let dist = ((p.goal.0 - p.start.0).powi(2) + (p.goal.1 - p.start.1).powi(2)).sqrt();
-    let lookahead = cfg.lookahead.unwrap_or(1.5 * l.vehicle.body.length);
     // One plant for all executions: `start` resets it, and a physics plant's heightfield is
     // built once.
-    let mut plant = super::plant_for(cfg.plant, l, model);
+    let mut plant = crate::plant::build(cfg.plant, l, &l.vehicle, model);
     for j in 0..n {
         let mu = if n > 1 {
             lo + (hi - lo) * j as f64 / (n - 1) as f64
         } else {
             lo
         };
-        for mode in ["open-loop", "pure-pursuit"] {
-            let e = if mode == "open-loop" {
-                run_open_loop(plant.as_mut(), &p, mu)
+        for mode in [ExecMode::OpenLoop, ExecMode::PurePursuit] {
+            let e = executor.with_mode(mode).run(plant.as_mut(), &p, mu);
+            let mode = if mode == ExecMode::OpenLoop {
+                "open-loop"
             } else {
-                run_pure_pursuit(
-                    plant.as_mut(),
-                    &p,
-                    mu,
-                    lookahead,
-                    l.scenario.execution.control_rate_hz,
-                    l.vehicle.limits.max_curvature,
-                )
+                "pure-pursuit"
             };
             super::record_run(
                 rec,
@@ -102,13 +118,16 @@ pub fn trial(cfg: &Fig2Config, l: &Loaded, model: &Arc<SimModel>, t: usize, rec:
 pub fn run(
     cfg: &Fig2Config,
     l: &Loaded,
+    executor: &Executor,
     dir: &Path,
     shard: Shard,
     recordings: Option<&campaign::TrialRecordings>,
 ) -> std::io::Result<Option<String>> {
     let model = Arc::new(SimModel::from_loaded(l));
     let trials = 2 * cfg.repetitions;
-    campaign::run_trials(dir, trials, shard, recordings, |t, rec| trial(cfg, l, &model, t, rec))?;
+    campaign::run_trials(dir, trials, shard, recordings, |t, rec| {
+        trial(cfg, l, executor, &model, t, rec)
+    })?;
     finish(dir, trials)
 }
 

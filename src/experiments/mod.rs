@@ -10,23 +10,10 @@ mod svg;
 pub mod table3;
 
 use crate::exec::Execution;
-use crate::physics::PhysicsPlant;
 use crate::planner::{Outcome, Overrides, plan, plan_recorded};
-use crate::plant::{InternalPlant, Plant};
 use crate::record::{self, Recorder};
 use crate::scenario::{Algorithm, Loaded, PlantKind};
-use crate::sim::SimModel;
 use crate::vehicle::VehicleSpec;
-use std::sync::Arc;
-
-/// The plant an experiment executes on: the planner's own model (`model`), or the physics plant
-/// with the scenario's vehicle.
-pub fn plant_for(kind: PlantKind, l: &Loaded, model: &Arc<SimModel>) -> Box<dyn Plant> {
-    match kind {
-        PlantKind::Internal => Box::new(InternalPlant::new(model.clone())),
-        PlantKind::Physics => Box::new(PhysicsPlant::new(&l.vehicle, l)),
-    }
-}
 
 fn internal() -> PlantKind {
     PlantKind::Internal

@@ -4,7 +4,7 @@
 
 use super::campaign::{self, Shard};
 use super::svg::{Series, bar_chart};
-use crate::exec::{run_open_loop, run_pure_pursuit};
+use crate::exec::Executor;
 use crate::physics::PhysicsPlant;
 use crate::record::Recorder;
 use crate::rng;
@@ -59,6 +59,8 @@ pub struct Setup {
     pub cases: Vec<Vec<Loaded>>,
     pub labels: Vec<String>,
     pub executor: VehicleSpec,
+    /// How case c is executed (its `execution` section on the executing vehicle).
+    pub executors: Vec<Executor>,
 }
 
 pub fn load(cfg: &Table3Config, config: &Path) -> Result<Setup, crate::diag::Diagnostics> {
@@ -69,8 +71,13 @@ pub fn load(cfg: &Table3Config, config: &Path) -> Result<Setup, crate::diag::Dia
         .collect::<Result<_, _>>()?;
     let executor = load_vehicle(&crate::source::resolve(config, &cfg.executor))?;
     let mut cases = Vec::new();
+    let mut executors = Vec::new();
     for rel in &cfg.cases {
-        let l = load_scenario(&crate::source::resolve(config, rel))?;
+        let path = crate::source::resolve(config, rel);
+        let l = load_scenario(&path)?;
+        let e = Executor::resolve(&l.scenario.execution, &executor, Default::default())
+            .map_err(|(field, why)| crate::diag::Diagnostics::single(&path, None, Some(&field), why))?;
+        executors.push(e);
         cases.push(
             models
                 .iter()
@@ -86,6 +93,7 @@ pub fn load(cfg: &Table3Config, config: &Path) -> Result<Setup, crate::diag::Dia
         cases,
         labels: models.iter().map(|v| v.control.label().to_owned()).collect(),
         executor,
+        executors,
     })
 }
 
@@ -119,17 +127,7 @@ pub fn trial(cfg: &Table3Config, s: &Setup, t: usize, rec: Option<&Recorder>) ->
     };
     let mut plant = PhysicsPlant::new(&s.executor, l);
     let t0 = std::time::Instant::now();
-    let e = match cfg.mode {
-        ExecMode::OpenLoop => run_open_loop(&mut plant, &p, mu),
-        ExecMode::PurePursuit => run_pure_pursuit(
-            &mut plant,
-            &p,
-            mu,
-            sc.execution.lookahead.unwrap_or(1.5 * s.executor.body.length),
-            sc.execution.control_rate_hz,
-            s.executor.limits.max_curvature,
-        ),
-    };
+    let e = s.executors[c].with_mode(cfg.mode).run(&mut plant, &p, mu);
     super::record_run(
         rec,
         0,

@@ -3,8 +3,20 @@
 //! rapier3d physics plant in `crate::physics`, and a robot over IPC in `crate::robot`.
 
 use crate::control::DriveCommand;
+use crate::scenario::{Loaded, PlantKind};
 use crate::sim::{BodyState, Failure, SimModel, SimWorld};
+use crate::vehicle::VehicleSpec;
 use std::sync::Arc;
+
+/// Build the plant of `kind`: the internal simulator runs `model` (the planner's own model, or
+/// one made for another vehicle); the physics plant builds `vehicle` on `l`'s terrain. The one
+/// place a plant kind becomes a plant.
+pub fn build(kind: PlantKind, l: &Loaded, vehicle: &VehicleSpec, model: &Arc<SimModel>) -> Box<dyn Plant> {
+    match kind {
+        PlantKind::Internal => Box::new(InternalPlant::new(model.clone())),
+        PlantKind::Physics => Box::new(crate::physics::PhysicsPlant::new(vehicle, l)),
+    }
+}
 
 /// What a plant reports.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -212,15 +212,21 @@ impl Default for SimulatorConfig {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// What a plan is executed on (the same names in RON and on the command line).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 pub enum PlantKind {
+    /// The internal simulator (the planner's own model).
     Internal,
+    /// The rapier3d multibody rover on a heightfield (a different, higher-fidelity engine).
     Physics,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// How a plan is executed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 pub enum ExecMode {
+    /// Replay the plan's actions, no feedback.
     OpenLoop,
+    /// Track the plan's mean path with pure pursuit (Coulter) at the control rate.
     PurePursuit,
 }
 
