@@ -13,6 +13,7 @@ use crate::geom::Shape;
 use crate::plant::{Plant, PlantState};
 use crate::scenario::{Loaded, SimulatorConfig};
 use crate::sim::Failure;
+use crate::sim::stuck::StuckWindow;
 use crate::terrain::Terrain;
 use crate::vehicle::{Geometry, VehicleSpec};
 use glam::{DMat3, DQuat, DVec2};
@@ -52,8 +53,8 @@ struct Run {
     hook: ground::FrictionHook,
     t: f64,
     failure: Option<Failure>,
-    /// Stuck window: start time, start position, distance commanded since.
-    window: (f64, DVec2, f64),
+    /// The stuck rule's current window (the internal simulator's rule).
+    window: StuckWindow,
     cmd: DriveCommand,
 }
 
@@ -226,15 +227,15 @@ impl PhysicsPlant {
             }
         }
         let cfg = &self.stuck;
-        run.window.2 += run.cmd.v.abs().min(self.spec.limits.max_velocity) * STEP;
-        if run.t - run.window.0 >= cfg.stuck_window - 1e-9 {
-            let heading = m.x_axis.truncate().normalize_or_zero();
-            let progress = (xy - run.window.1).dot(heading) * run.cmd.v.signum();
-            let stuck = run.window.2 > 1e-6 && progress < cfg.stuck_fraction * run.window.2;
-            run.window = (run.t, xy, 0.0);
-            if stuck {
-                return Some(Failure::Stuck);
-            }
+        let v = run.cmd.v;
+        run.window
+            .command(v.signum() * v.abs().min(self.spec.limits.max_velocity), STEP);
+        let heading = m.x_axis.truncate().normalize_or_zero();
+        if run
+            .window
+            .check(run.t, xy, heading, cfg.stuck_window, cfg.stuck_fraction)
+        {
+            return Some(Failure::Stuck);
         }
         None
     }
@@ -287,7 +288,7 @@ impl Plant for PhysicsPlant {
             hook,
             t: -SETTLE_SECONDS,
             failure: None,
-            window: (0.0, DVec2::new(pose.0, pose.1), 0.0),
+            window: StuckWindow::new(DVec2::new(pose.0, pose.1), 0.0),
             cmd: DriveCommand { v: 0.0, curvature: 0.0 },
         });
         let settle = (SETTLE_SECONDS / STEP).round() as u64;
@@ -297,7 +298,7 @@ impl Plant for PhysicsPlant {
         if let Some(run) = &mut self.run {
             run.t = 0.0;
             let (xy, _, _) = Self::pose_of(run);
-            run.window = (0.0, xy, 0.0);
+            run.window = StuckWindow::new(xy, 0.0);
         }
     }
 

@@ -90,12 +90,8 @@ pub struct Health {
     pub odometer: f64,
     /// Distance the commands asked for, m.
     pub commanded: f64,
-    /// Start of the current stuck window: position and time.
-    pub window_origin: DVec2,
-    pub window_start: f64,
-    pub window_commanded: f64,
-    /// +1 driving forwards, -1 in reverse (the direction progress is measured in).
-    pub window_direction: f64,
+    /// The current window of the stuck rule.
+    pub window: super::stuck::StuckWindow,
     /// Steps simulated while alive.
     pub steps: u64,
 }
@@ -106,10 +102,7 @@ impl Health {
             failure: None,
             odometer: 0.0,
             commanded: 0.0,
-            window_origin: at,
-            window_start: t,
-            window_commanded: 0.0,
-            window_direction: 1.0,
+            window: super::stuck::StuckWindow::new(at, t),
             steps: 0,
         }
     }

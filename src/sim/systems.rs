@@ -5,7 +5,7 @@ use super::physics::{self, RigidState};
 use crate::control::{clamp_command, wheel_command};
 use bevy_ecs::prelude::*;
 use bevy_ecs::relationship::RelationshipTarget;
-use glam::{DVec2, DVec3};
+use glam::DVec3;
 
 /// The stages of one simulator step, in order.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -247,12 +247,9 @@ pub fn detect_failures(
         if !chassis.alive {
             continue;
         }
-        let asked = cmd.0.v.abs().min(v.limits.max_velocity) * dt;
-        if cmd.0.v != 0.0 {
-            health.window_direction = cmd.0.v.signum();
-        }
-        health.commanded += asked;
-        health.window_commanded += asked;
+        let capped = cmd.0.v.signum() * cmd.0.v.abs().min(v.limits.max_velocity);
+        health.commanded += capped.abs() * dt;
+        health.window.command(capped, dt);
         health.steps += 1;
         health.failure = check(m, &chassis, &mut health, t, clock.steps.is_multiple_of(COLLISION_EVERY));
         chassis.alive = health.failure.is_none();
@@ -289,18 +286,12 @@ fn check(m: &super::model::SimModel, frame: &Chassis, health: &mut Health, t: f6
         }
     }
     let cfg = &m.config;
-    if t - health.window_start >= cfg.stuck_window - 1e-9 {
-        // Progress counts along the heading in the commanded direction: sliding back is no
-        // progress.
-        let heading = frame.rotation.x_axis.truncate().normalize_or_zero();
-        let progress = (s.p.truncate() - health.window_origin).dot(heading) * health.window_direction;
-        let stuck = health.window_commanded > 1e-6 && progress < cfg.stuck_fraction * health.window_commanded;
-        health.window_origin = DVec2::new(s.p.x, s.p.y);
-        health.window_start = t;
-        health.window_commanded = 0.0;
-        if stuck {
-            return Some(Failure::Stuck);
-        }
+    let heading = frame.rotation.x_axis.truncate().normalize_or_zero();
+    if health
+        .window
+        .check(t, s.p.truncate(), heading, cfg.stuck_window, cfg.stuck_fraction)
+    {
+        return Some(Failure::Stuck);
     }
     None
 }
