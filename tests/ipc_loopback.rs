@@ -28,7 +28,11 @@ fn prrt(args: &[&str]) -> Command {
 
 /// Start a central on a free port; returns it and "127.0.0.1:PORT".
 fn central() -> (Proc, String) {
-    let mut child = prrt(&["ipc", "central", "--port", "0", "--bind", "127.0.0.1"])
+    central_with(&[])
+}
+
+fn central_with(extra: &[&str]) -> (Proc, String) {
+    let mut child = prrt(&[&["ipc", "central", "--port", "0", "--bind", "127.0.0.1"], extra].concat())
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
@@ -626,4 +630,37 @@ fn probe_reports_what_central_is_and_round_trips_a_message() {
     let out = prrt(&["ipc", "probe", "--central", "127.0.0.1:1"]).output().unwrap();
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("probe of central"));
+}
+
+#[test]
+fn central_drops_silent_connections_and_keeps_room_for_healthy_modules() {
+    let (_central, addr) = central_with(&["--handshake-timeout", "0.3", "--max-connections", "3"]);
+    let silent = || {
+        let s = TcpStream::connect(&addr).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+        s
+    };
+    // A connection that sends nothing (slow-loris) is dropped after the handshake timeout.
+    let t0 = Instant::now();
+    let mut s = silent();
+    let mut rest = Vec::new();
+    assert!(s.read_to_end(&mut rest).is_ok(), "central kept a silent connection");
+    let waited = t0.elapsed().as_secs_f64();
+    assert!((0.25..2.0).contains(&waited), "dropped after {waited:.3} s");
+    // Full of silent connections, a healthy module still gets in: it takes the place of the
+    // oldest connection that never sent its connect request.
+    let mut a = Client::connect(&addr, "test_a", Duration::from_secs(3)).unwrap();
+    let (mut s1, _s2) = (silent(), silent());
+    let mut b = Client::connect(&addr, "test_b", Duration::from_secs(3)).unwrap();
+    rest.clear();
+    assert!(s1.read_to_end(&mut rest).is_ok());
+    // A connected module may stay quiet longer than the timeout.
+    std::thread::sleep(Duration::from_millis(600));
+    assert!(a.lookup("test_not_defined").unwrap().is_none());
+    assert!(b.lookup("test_not_defined").unwrap().is_none());
+    // With every place taken by a connected module, a newcomer is refused, not left hanging.
+    let _c = Client::connect(&addr, "test_c", Duration::from_secs(3)).unwrap();
+    let t0 = Instant::now();
+    assert!(Client::connect(&addr, "test_d", Duration::from_secs(3)).is_err());
+    assert!(t0.elapsed() < Duration::from_secs(2));
 }

@@ -28,6 +28,14 @@ pub enum IpcCommand {
         /// Log module connects and disconnects too.
         #[arg(long)]
         verbose: bool,
+        /// Most connections at once; when full, a newcomer replaces the oldest connection that
+        /// never sent its connect request, else it is refused.
+        #[arg(long, default_value_t = 256)]
+        max_connections: usize,
+        /// Seconds a new connection has to send its connect request, and a begun frame to
+        /// arrive whole; slower peers are dropped and logged.
+        #[arg(long, default_value_t = 10.0)]
+        handshake_timeout: f64,
     },
     /// Check a central (the stock CMU one or ours): its version, the built-ins stock C modules
     /// need, the broadcast list, the robot's messages and their formats, and one message sent
@@ -93,7 +101,18 @@ pub fn run_ipc(cmd: IpcCommand) -> i32 {
             bind,
             max_frame,
             verbose,
+            max_connections,
+            handshake_timeout,
         } => {
+            if max_connections == 0 {
+                return super::bad_arg("--max-connections", "expected at least 1".into());
+            }
+            if !(handshake_timeout.is_finite() && handshake_timeout > 0.0 && handshake_timeout <= 3600.0) {
+                return super::bad_arg(
+                    "--handshake-timeout",
+                    format!("expected seconds in (0, 3600], got {handshake_timeout}"),
+                );
+            }
             let listener = match std::net::TcpListener::bind((bind.as_str(), port)) {
                 Ok(l) => l,
                 Err(e) => return super::bad_arg("--port", format!("cannot listen on {bind}:{port}: {e}")),
@@ -103,7 +122,13 @@ pub fn run_ipc(cmd: IpcCommand) -> i32 {
                 .map_or(format!("{bind}:{port}"), |a| a.to_string());
             println!("central listening on {addr}");
             let _ = std::io::Write::flush(&mut std::io::stdout());
-            match Central::new(CentralConfig { max_frame, verbose }).serve(listener) {
+            let config = CentralConfig {
+                max_frame,
+                verbose,
+                max_connections,
+                handshake_timeout: std::time::Duration::from_secs_f64(handshake_timeout),
+            };
+            match Central::new(config).serve(listener) {
                 Ok(()) => 0,
                 Err(e) => {
                     eprintln!("error: central: {e}");

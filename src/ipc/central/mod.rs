@@ -29,6 +29,12 @@ pub struct CentralConfig {
     /// Largest class plus message data accepted in one frame, bytes.
     pub max_frame: usize,
     pub verbose: bool,
+    /// Most connections served at once. When full, a new connection takes the place of the
+    /// oldest one that has not sent its connect request yet; with none such, it is refused.
+    pub max_connections: usize,
+    /// A module must send its connect request within this of opening the connection, and
+    /// every frame, once begun, must arrive whole within it (slow or silent peers are dropped).
+    pub handshake_timeout: std::time::Duration,
 }
 
 impl Default for CentralConfig {
@@ -36,6 +42,8 @@ impl Default for CentralConfig {
         CentralConfig {
             max_frame: crate::ipc::frame::DEFAULT_MAX_FRAME,
             verbose: false,
+            max_connections: 256,
+            handshake_timeout: std::time::Duration::from_secs(10),
         }
     }
 }
@@ -117,6 +125,33 @@ impl Central {
         };
         let conn = {
             let mut st = self.state.lock().expect("central state");
+            if st.modules.len() >= self.config.max_connections {
+                let oldest_silent = st
+                    .modules
+                    .iter()
+                    .filter(|(_, m)| m.name.is_empty())
+                    .min_by_key(|(_, m)| m.opened)
+                    .map(|(c, m)| (*c, m.peer.clone()));
+                match oldest_silent {
+                    Some((c, old)) => {
+                        log(format!(
+                            "{} connections (the limit): dropping {old}, which never sent its connect request, for {peer}",
+                            st.modules.len()
+                        ));
+                        if let Some(m) = st.modules.get(&c) {
+                            let _ = m.writer.shutdown(Shutdown::Both);
+                        }
+                    }
+                    None => {
+                        log(format!(
+                            "refusing {peer}: {} modules connected, the limit (--max-connections)",
+                            st.modules.len()
+                        ));
+                        let _ = stream.shutdown(Shutdown::Both);
+                        return;
+                    }
+                }
+            }
             st.next_conn += 1;
             let conn = st.next_conn;
             st.modules.insert(
@@ -124,6 +159,8 @@ impl Central {
                 Module {
                     name: String::new(),
                     host: String::new(),
+                    peer: peer.clone(),
+                    opened: std::time::Instant::now(),
                     writer,
                     waiting: false,
                     queue: VecDeque::new(),
@@ -175,8 +212,43 @@ impl Central {
     }
 
     fn serve_module(&self, conn: u64, reader: &mut TcpStream) -> Result<(), IpcError> {
+        let limit = self.config.handshake_timeout;
+        let deadline = std::time::Instant::now() + limit;
         loop {
-            let f = Frame::read_from(reader, self.config.max_frame)?;
+            let named = self
+                .state
+                .lock()
+                .expect("central state")
+                .modules
+                .get(&conn)
+                .is_some_and(|m| !m.name.is_empty());
+            if named {
+                // A connected module may stay quiet as long as it likes; once a frame begins,
+                // it must arrive whole in time.
+                reader.set_read_timeout(None)?;
+                if reader.peek(&mut [0u8; 1])? == 0 {
+                    return Err(IpcError::Closed);
+                }
+                reader.set_read_timeout(Some(limit))?;
+            } else {
+                let left = deadline.saturating_duration_since(std::time::Instant::now());
+                reader.set_read_timeout(Some(left.max(std::time::Duration::from_millis(1))))?;
+            }
+            let f = Frame::read_from(reader, self.config.max_frame).map_err(|e| match e {
+                IpcError::Io(io)
+                    if matches!(io.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) =>
+                {
+                    IpcError::Timeout(
+                        limit.as_millis() as u64,
+                        if named {
+                            "the rest of a frame".into()
+                        } else {
+                            "its connect request".into()
+                        },
+                    )
+                }
+                other => other,
+            })?;
             let mut st = self.state.lock().expect("central state");
             if let Next::Closed = self.handle(&mut st, conn, f)? {
                 return Ok(());

@@ -32,6 +32,9 @@ impl Delivery {
 pub struct Module {
     pub name: String,
     pub host: String,
+    /// The peer's address, and when it connected.
+    pub peer: String,
+    pub opened: std::time::Instant,
     pub writer: TcpStream,
     /// Has it sent the wait query (central delivers nothing before)?
     pub waiting: bool,
