@@ -442,3 +442,22 @@ fn atrv_campaign_reports_next_to_the_paper() {
     assert_eq!(csv.lines().count(), 4);
     assert!(!csv.contains("unsolved"), "{csv}");
 }
+
+#[test]
+fn out_of_range_flags_are_refused_before_any_work() {
+    // Each of these used to panic, hang or allocate without bound.
+    for (args, flag) in [
+        (&["robot-sim", "--speedup", "1e-300"][..], "--speedup"),
+        (&["robot-sim", "--duration", "NaN"][..], "--duration"),
+        (&["plan", "--particles", "10000000"][..], "--particles"),
+        (&["ipc", "central", "--max-connections", "0"][..], "--max-connections"),
+        (
+            &["ipc", "central", "--handshake-timeout", "inf"][..],
+            "--handshake-timeout",
+        ),
+    ] {
+        let (code, _, err) = prrt(args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(&format!("field `{flag}`")), "{args:?}: {err}");
+    }
+}

@@ -40,8 +40,13 @@ pub fn run(a: Args) -> i32 {
         Err(code) => return code,
     };
     let bad = super::bad_arg;
-    if a.particles == Some(0) {
-        return bad("--particles", "expected at least 1".into());
+    if let Some(n) = a.particles
+        && !(1..=1_000_000).contains(&n)
+    {
+        return bad(
+            "--particles",
+            format!("expected 1..=1000000 particles (as the scenario field), got {n}"),
+        );
     }
     if let Some(s) = a.seconds
         && !(s.is_finite() && s > 0.0)

@@ -157,7 +157,7 @@ pub struct SimArgs {
     /// True friction of the ground.
     #[arg(long, default_value_t = 0.8)]
     pub friction: f64,
-    /// Run this many times faster than real time.
+    /// Run this many times faster than real time (0.001 to 1000).
     #[arg(long, default_value_t = 1.0)]
     pub speedup: f64,
     /// Stop after this much robot time, s (default: until Ctrl-C).
@@ -171,8 +171,18 @@ pub fn run_sim(a: SimArgs) -> i32 {
         Ok(x) => x,
         Err(code) => return code,
     };
-    if !(a.speedup.is_finite() && a.speedup > 0.0) {
-        return super::bad_arg("--speedup", format!("expected a factor > 0, got {}", a.speedup));
+    if let Some(d) = a.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        return super::bad_arg("--duration", format!("expected a robot time > 0 s, got {d}"));
+    }
+    // The robot polls its link every 10 ms of robot time: slower than 1/1000 of real time or
+    // faster than 1000x, the wall-clock step leaves the range a machine can keep.
+    if !(a.speedup.is_finite() && (1e-3..=1e3).contains(&a.speedup)) {
+        return super::bad_arg(
+            "--speedup",
+            format!("expected a factor in [0.001, 1000], got {:?}", a.speedup),
+        );
     }
     if !(a.friction.is_finite() && a.friction >= 0.0) {
         return super::bad_arg("--friction", format!("expected a friction >= 0, got {}", a.friction));

@@ -141,6 +141,13 @@ pub struct ExecOverrides {
     pub rate_hz: Option<f64>,
 }
 
+/// Control rates an executor accepts, Hz: below, one cycle outlasts any plan; above, the
+/// cycles outnumber any plant's steps (and a run's trace would grow without bound).
+pub const MIN_RATE_HZ: f64 = 0.1;
+pub const MAX_RATE_HZ: f64 = 1000.0;
+/// Largest pure-pursuit lookahead, m (longer than any map prrt plans on).
+pub const MAX_LOOKAHEAD: f64 = 1000.0;
+
 /// The lookahead when neither the scenario nor the user gives one: 1.5 vehicle lengths.
 pub fn default_lookahead(vehicle: &VehicleSpec) -> f64 {
     1.5 * vehicle.body.length
@@ -157,25 +164,31 @@ impl Executor {
             Some(l) => (l, true),
             None => (ex.lookahead.unwrap_or_else(|| default_lookahead(vehicle)), false),
         };
-        if !(lookahead.is_finite() && lookahead > 0.0) {
+        if !(lookahead.is_finite() && lookahead > 0.0 && lookahead <= MAX_LOOKAHEAD) {
             let field = if from_flag {
                 "--lookahead"
             } else {
                 "execution.lookahead"
             };
-            return Err((field.into(), format!("expected a lookahead > 0 m, got {lookahead}")));
+            return Err((
+                field.into(),
+                format!("expected a lookahead in (0, {MAX_LOOKAHEAD}] m, got {lookahead}"),
+            ));
         }
         let (rate_hz, from_flag) = match o.rate_hz {
             Some(r) => (r, true),
             None => (ex.control_rate_hz, false),
         };
-        if !(rate_hz.is_finite() && rate_hz > 0.0) {
+        if !(rate_hz.is_finite() && (MIN_RATE_HZ..=MAX_RATE_HZ).contains(&rate_hz)) {
             let field = if from_flag {
                 "--rate"
             } else {
                 "execution.control_rate_hz"
             };
-            return Err((field.into(), format!("expected a rate > 0 Hz, got {rate_hz}")));
+            return Err((
+                field.into(),
+                format!("expected a rate in [{MIN_RATE_HZ}, {MAX_RATE_HZ}] Hz, got {rate_hz}"),
+            ));
         }
         Ok(Executor {
             mode: o.mode.unwrap_or(ex.mode),
@@ -242,11 +255,13 @@ mod tests {
         let e = Executor::resolve(&scenario, &v, o).unwrap();
         assert_eq!((e.mode, e.lookahead, e.rate_hz), (ExecMode::PurePursuit, 1.1, 5.0));
         let bad = |o: ExecOverrides, ex: &ExecutionConfig| Executor::resolve(ex, &v, o).unwrap_err().0;
-        let rate0 = ExecOverrides {
-            rate_hz: Some(0.0),
-            ..Default::default()
-        };
-        assert_eq!(bad(rate0, &ex), "--rate");
+        for r in [0.0, 1e12, f64::INFINITY] {
+            let o = ExecOverrides {
+                rate_hz: Some(r),
+                ..Default::default()
+            };
+            assert_eq!(bad(o, &ex), "--rate");
+        }
         let nan = ExecOverrides {
             lookahead: Some(f64::NAN),
             ..Default::default()

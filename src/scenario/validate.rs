@@ -75,9 +75,16 @@ pub fn validate_scenario(sc: &Scenario, c: &mut Checker) {
     c.positive("simulator.stuck_window", s.stuck_window);
     c.in_range("simulator.stuck_fraction", s.stuck_fraction, 0.0, 1.0);
     let e = &sc.execution;
-    c.positive("execution.control_rate_hz", e.control_rate_hz);
+    use crate::exec::{MAX_LOOKAHEAD, MAX_RATE_HZ, MIN_RATE_HZ};
+    c.in_range("execution.control_rate_hz", e.control_rate_hz, MIN_RATE_HZ, MAX_RATE_HZ);
     if let Some(l) = e.lookahead {
         c.positive("execution.lookahead", l);
+        if l > MAX_LOOKAHEAD {
+            c.error(
+                "execution.lookahead",
+                format!("expected a lookahead in (0, {MAX_LOOKAHEAD}] m, got {l}"),
+            );
+        }
     }
     if let Some(mu) = e.friction {
         c.non_negative("execution.friction", mu);
