@@ -42,6 +42,16 @@ const Q: i32 = 3;
 const I: i32 = 6;
 const B: i32 = 15;
 
+/// A variable's read: a query with no data, answered with the value.
+const fn get(var: Var, name: &'static str, format: &'static str) -> Entry {
+    (Builtin::GetVar(var), name, Q, None, Some(format))
+}
+
+/// A variable's watch: the broadcast central sends to its handlers when the value changes.
+const fn watch(var: Var, name: &'static str, format: &'static str) -> Entry {
+    (Builtin::WatchVar(var), name, B, Some(format), None)
+}
+
 /// Every built-in, in the order central numbers them (ids 1, 2, ...). The msgInfo query is
 /// first: its id is the raw i32 of central's greeting.
 pub const TABLE: &[Entry] = &[
@@ -119,62 +129,14 @@ pub const TABLE: &[Entry] = &[
     (Builtin::Close, CLOSE, I, None, None),
     (Builtin::Notify, CONNECT_NOTIFY, B, Some("string"), None),
     (Builtin::Notify, DISCONNECT_NOTIFY, B, Some("string"), None),
-    (
-        Builtin::GetVar(Var::TerminalLog),
-        "V_get_CENTRAL_TERMINAL_LOG_VAR",
-        Q,
-        None,
-        Some(LOG_VAR),
-    ),
-    (
-        Builtin::WatchVar(Var::TerminalLog),
-        "V_watch_CENTRAL_TERMINAL_LOG_VAR",
-        B,
-        Some(LOG_VAR),
-        None,
-    ),
-    (
-        Builtin::GetVar(Var::FileLog),
-        "V_get_CENTRAL_FILE_LOG_VAR",
-        Q,
-        None,
-        Some(LOG_VAR),
-    ),
-    (
-        Builtin::WatchVar(Var::FileLog),
-        "V_watch_CENTRAL_FILE_LOG_VAR",
-        B,
-        Some(LOG_VAR),
-        None,
-    ),
-    (
-        Builtin::GetVar(Var::TappedMsgs),
-        "V_get_X_IPC_TAPPED_MSG_VAR",
-        Q,
-        None,
-        Some(STR_LIST),
-    ),
-    (
-        Builtin::WatchVar(Var::TappedMsgs),
-        "V_watch_X_IPC_TAPPED_MSG_VAR",
-        B,
-        Some(STR_LIST),
-        None,
-    ),
-    (
-        Builtin::GetVar(Var::BroadcastMsgs),
-        "V_get_X_IPC_BROADCAST_MSG_VAR",
-        Q,
-        None,
-        Some(STR_LIST),
-    ),
-    (
-        Builtin::WatchVar(Var::BroadcastMsgs),
-        "V_watch_X_IPC_BROADCAST_MSG_VAR",
-        B,
-        Some(STR_LIST),
-        None,
-    ),
+    get(Var::TerminalLog, "V_get_CENTRAL_TERMINAL_LOG_VAR", LOG_VAR),
+    watch(Var::TerminalLog, "V_watch_CENTRAL_TERMINAL_LOG_VAR", LOG_VAR),
+    get(Var::FileLog, "V_get_CENTRAL_FILE_LOG_VAR", LOG_VAR),
+    watch(Var::FileLog, "V_watch_CENTRAL_FILE_LOG_VAR", LOG_VAR),
+    get(Var::TappedMsgs, "V_get_X_IPC_TAPPED_MSG_VAR", STR_LIST),
+    watch(Var::TappedMsgs, "V_watch_X_IPC_TAPPED_MSG_VAR", STR_LIST),
+    get(Var::BroadcastMsgs, "V_get_X_IPC_BROADCAST_MSG_VAR", STR_LIST),
+    watch(Var::BroadcastMsgs, "V_watch_X_IPC_BROADCAST_MSG_VAR", STR_LIST),
 ];
 
 /// The name of the watch message of `var`.
