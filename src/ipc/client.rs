@@ -151,17 +151,17 @@ impl Client {
             MODULE_CONNECT,
             &Value::Struct(vec![Value::Str(module.into()), Value::Str(host)]),
         )?;
-        match &reply {
+        let ver: &[Value] = match &reply {
             Value::Struct(v) => match v.first() {
-                Some(Value::Struct(ver)) if ver.first() == Some(&Value::Int(3)) => {
-                    if let Some(Value::Int(minor)) = ver.get(1) {
-                        c.version = (3, *minor);
-                    }
-                }
-                _ => return Err(IpcError::Protocol(format!("central is not IPC 3.x: {reply:?}"))),
+                Some(Value::Struct(ver)) => ver,
+                _ => &[],
             },
-            other => return Err(IpcError::Protocol(format!("central is not IPC 3.x: {other:?}"))),
-        }
+            _ => &[],
+        };
+        let [Value::Int(3), minor @ ..] = ver else {
+            return Err(IpcError::Protocol(format!("central is not IPC 3.x: {reply:?}")));
+        };
+        c.version = (3, if let [Value::Int(m), ..] = minor { *m } else { 0 });
         c.query_builtin(WAIT, &Value::Struct(vec![]))?;
         Ok(c)
     }

@@ -5,7 +5,7 @@ use super::{ByteOrder, CodecError};
 pub const HEADER_LEN: usize = 28;
 
 /// The message classes IPC uses. Any other class makes the real central exit, so none other
-/// can be built or accepted.
+/// can be built or accepted; class 0 only ever comes from central.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Class {
     /// Class 0 (`UNKNOWN` in libipc): the stock central's greeting frames and every reply it
@@ -63,6 +63,18 @@ impl Header {
             class_order: ByteOrder::native(),
             dispatch_ref: -1,
             msg_ref: -1,
+        }
+    }
+
+    /// A frame central makes itself, as the stock central makes it: class 0, parent and
+    /// dispatch 0, `intent` (0 in the greeting, -4 on a reply) and `msg_ref` (0, or the
+    /// query's ref).
+    pub fn central(intent: i32, msg_ref: i32) -> Header {
+        Header {
+            parent_ref: 0,
+            dispatch_ref: 0,
+            msg_ref,
+            ..Header::new(Class::Central, intent, 0, 0)
         }
     }
 

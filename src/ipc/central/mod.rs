@@ -17,7 +17,7 @@ mod state;
 
 use crate::ipc::frame::{Frame, IpcError};
 use crate::ipc::names::*;
-use crate::ipc::{ByteOrder, Class, Format, Header, Value};
+use crate::ipc::{ByteOrder, Class, Format, Header, Value, decode};
 use state::{Module, State};
 use std::collections::{HashMap, VecDeque};
 use std::net::{Shutdown, TcpListener, TcpStream};
@@ -183,9 +183,7 @@ impl Central {
         m.writer.write_all(&id.to_be_bytes())?;
         for f in [MSG_INFO_QUERY, MSG_INFO_REPLY] {
             let tree = Format::parse(f)?.tree_bytes(ByteOrder::native());
-            let mut h = Header::new(Class::Central, 0, 0, 0);
-            (h.parent_ref, h.dispatch_ref, h.msg_ref) = (0, 0, 0);
-            Frame::new(h, vec![], tree).write_to(&mut m.writer)?;
+            Frame::new(Header::central(0, 0), vec![], tree).write_to(&mut m.writer)?;
         }
         Ok(())
     }
@@ -193,14 +191,10 @@ impl Central {
     fn serve_module(&self, conn: u64, reader: &mut TcpStream) -> Result<(), IpcError> {
         let limit = self.config.handshake_timeout;
         let deadline = std::time::Instant::now() + limit;
+        // Once the module has sent its connect request it stays connected; until then the
+        // state is asked after every frame.
+        let mut named = false;
         loop {
-            let named = self
-                .state
-                .lock()
-                .expect("central state")
-                .modules
-                .get(&conn)
-                .is_some_and(|m| !m.name.is_empty());
             if named {
                 // A connected module may stay quiet as long as it likes; once a frame begins,
                 // it must arrive whole in time.
@@ -232,6 +226,7 @@ impl Central {
             if let Next::Closed = self.handle(&mut st, conn, f)? {
                 return Ok(());
             }
+            named = named || st.modules.get(&conn).is_some_and(|m| !m.name.is_empty());
         }
     }
 
@@ -244,10 +239,18 @@ impl Central {
                 let Some(msg) = st.message(h.intent) else {
                     return bad(format!("{:?} of unknown message id {}", h.class, h.intent));
                 };
-                match msg.builtin {
-                    Some(b) => self.builtin(st, conn, b, f),
-                    None => Ok(self.user_message(st, conn, f)),
-                }
+                let Some(b) = msg.builtin else {
+                    return Ok(self.user_message(st, conn, f));
+                };
+                // A built-in query or inform is decoded by its own format; data that does not
+                // decode drops the module, as it would make the stock central exit. (Central's
+                // own broadcasts are refused unread.)
+                let request = match (&msg.msg_format, msg.class) {
+                    (Some(fmt), 3 | 6) => decode(fmt, &f.data, h.data_order)?,
+                    _ => Value::Struct(vec![]),
+                };
+                let name = msg.name.clone();
+                self.builtin(st, conn, (b, &name), h, request)
             }
             Class::Success => {
                 if let Some(m) = st.modules.get_mut(&conn)
@@ -280,7 +283,6 @@ impl Central {
     fn user_message(&self, st: &mut State, conn: u64, f: Frame) -> Next {
         let h = f.header;
         match h.class {
-            Class::Broadcast => st.broadcast(h.intent, &f.data, h.data_order),
             Class::Query => {
                 if !st.forward_query(h.intent, conn, h.msg_ref, f.data, h.data_order) {
                     // No module handles it: fail the query rather than leave it waiting.
@@ -291,10 +293,8 @@ impl Central {
                     }
                 }
             }
-            _ => {
-                // An inform: delivered like a broadcast, to every handler.
-                st.broadcast(h.intent, &f.data, h.data_order)
-            }
+            // A broadcast, or an inform: delivered to every handler.
+            _ => st.broadcast(h.intent, &f.data, h.data_order),
         }
         Next::Serve
     }

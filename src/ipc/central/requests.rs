@@ -6,9 +6,9 @@
 use super::builtin::{Builtin, CLASS_FORMATS};
 use super::state::{Handler, Message, State};
 use super::{Central, Next, log, refuse};
-use crate::ipc::frame::{Frame, IpcError};
+use crate::ipc::frame::IpcError;
 use crate::ipc::names::*;
-use crate::ipc::{Format, Value, decode};
+use crate::ipc::{Format, Header, Value};
 
 fn fields(v: Value, what: &str) -> Result<Vec<Value>, IpcError> {
     match v {
@@ -32,44 +32,43 @@ fn int(f: &[Value], i: usize, what: &str) -> Result<i32, IpcError> {
 }
 
 impl Central {
-    pub(super) fn builtin(&self, st: &mut State, conn: u64, b: Builtin, f: Frame) -> Result<Next, IpcError> {
-        let h = f.header;
-        let name = st.message(h.intent).map(|m| m.name.clone()).unwrap_or_default();
-        let request = |st: &State| -> Result<Value, IpcError> {
-            let m = st.message(h.intent).expect("looked up above");
-            match &m.msg_format {
-                Some(fmt) => Ok(decode(fmt, &f.data, h.data_order)?),
-                None => Ok(Value::Struct(vec![])),
-            }
-        };
+    /// Answer built-in `b` (message `name`) of a request frame `h`, its data decoded by the
+    /// built-in's format into `request`.
+    pub(super) fn builtin(
+        &self,
+        st: &mut State,
+        conn: u64,
+        (b, name): (Builtin, &str),
+        h: Header,
+        request: Value,
+    ) -> Result<Next, IpcError> {
+        let name = name.to_owned();
         match b {
             Builtin::MsgInfo => {
-                let q = fields(request(st)?, "msgInfo query")?;
+                let q = fields(request, "msgInfo query")?;
                 let wanted = string(&q, 0, "msgInfo query")?;
                 // Asked under a handler's name: that handler now knows the message, and later
                 // deliveries to it leave the name out, as the stock central's do.
                 let handler = string(&q, 1, "msgInfo query")?;
-                if !handler.is_empty() && st.id_of(&wanted).is_some() {
+                let id = st.id_of(&wanted);
+                if !handler.is_empty() && id.is_some() {
                     for x in st.handlers.iter_mut().filter(|x| x.conn == conn && x.name == handler) {
                         x.knows_message = true;
                     }
                 }
-                let info = st
-                    .id_of(&wanted)
-                    .and_then(|id| st.message(id).map(|m| (id, m)))
-                    .map(|(id, m)| {
-                        Box::new(Value::Struct(vec![
-                            Value::Int(id),
-                            Value::Str(m.name.clone()),
-                            Value::Int(m.class),
-                            Value::Format(m.msg_format.clone()),
-                            Value::Format(m.user_format.clone()),
-                        ]))
-                    });
+                let info = id.and_then(|id| st.message(id).map(|m| (id, m))).map(|(id, m)| {
+                    Box::new(Value::Struct(vec![
+                        Value::Int(id),
+                        Value::Str(m.name.clone()),
+                        Value::Int(m.class),
+                        Value::Format(m.msg_format.clone()),
+                        Value::Format(m.user_format.clone()),
+                    ]))
+                });
                 st.reply_value(conn, h.msg_ref, &name, &Value::Pointer(info));
             }
             Builtin::ClassInfo => {
-                let Value::Int(class) = request(st)? else {
+                let Value::Int(class) = request else {
                     return bad_data(&name);
                 };
                 let info = CLASS_FORMATS.iter().find(|c| c.0 == class).map(|c| {
@@ -81,7 +80,7 @@ impl Central {
                 st.reply_value(conn, h.msg_ref, &name, &Value::Pointer(info));
             }
             Builtin::ModuleConnect => {
-                let q = fields(request(st)?, "connect query")?;
+                let q = fields(request, "connect query")?;
                 let (module, host) = (string(&q, 0, "connect")?, string(&q, 1, "connect")?);
                 if module.is_empty() || module.len() >= 100 || host.len() > 32 {
                     return Err(IpcError::Protocol(format!(
@@ -111,17 +110,17 @@ impl Central {
                 }
                 st.pump(conn);
             }
-            Builtin::RegisterMessage => return self.register_message(st, conn, request(st)?),
-            Builtin::RegisterHandler => return self.register_handler(st, conn, request(st)?),
+            Builtin::RegisterMessage => return self.register_message(st, conn, request),
+            Builtin::RegisterHandler => return self.register_handler(st, conn, request),
             Builtin::DeregisterHandler => {
-                let q = fields(request(st)?, "deregister")?;
+                let q = fields(request, "deregister")?;
                 let (id, message) = (int(&q, 0, "deregister")?, string(&q, 1, "deregister")?);
                 st.handlers
                     .retain(|x| !(x.conn == conn && x.id == id && x.message == message));
                 st.clean_broadcast();
             }
             Builtin::LimitPending => {
-                let q = fields(request(st)?, "limitPending")?;
+                let q = fields(request, "limitPending")?;
                 let (message, module, limit) = (
                     string(&q, 0, "limitPending")?,
                     string(&q, 1, "limitPending")?,
@@ -139,7 +138,7 @@ impl Central {
                 }
             }
             Builtin::DirectMsg => {
-                let Value::Str(message) = request(st)? else {
+                let Value::Str(message) = request else {
                     return bad_data(&name);
                 };
                 match st.direct_handlers(&message) {
@@ -148,7 +147,7 @@ impl Central {
                 }
             }
             Builtin::ModuleConnected => {
-                let Value::Str(module) = request(st)? else {
+                let Value::Str(module) = request else {
                     return bad_data(&name);
                 };
                 let found = st.modules.values().any(|m| m.name == module);

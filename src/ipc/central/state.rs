@@ -161,10 +161,13 @@ impl State {
 
     /// Queue `frame` (a delivery of message `msg_id`) for `conn`, honouring its pending limit.
     fn deliver(&mut self, conn: u64, frame: Frame, msg_id: i32) {
-        let name = self.message(msg_id).map(|m| m.name.clone()).unwrap_or_default();
         if let Some(m) = self.modules.get_mut(&conn) {
             m.queue.push_back(Delivery { frame, msg_id });
-            if let Some(&limit) = m.limits.get(&name) {
+            let limit = match self.messages.get(msg_id as usize - 1) {
+                Some(msg) if !m.limits.is_empty() => m.limits.get(&msg.name).copied(),
+                _ => None,
+            };
+            if let Some(limit) = limit {
                 // Drop the oldest queued deliveries of this message beyond the limit.
                 let mut n = m.queue.iter().filter(|d| d.msg_id == msg_id).count();
                 m.queue.retain(|d| {
@@ -236,12 +239,8 @@ impl State {
     /// A reply central makes itself: class 0, intent -4, parent and dispatch 0, the querier's
     /// msg_ref; `data` empty is the null reply.
     pub fn central_reply(&mut self, conn: u64, to_ref: i32, data: Vec<u8>) {
-        let mut h = Header::new(Class::Central, -4, 0, 0);
-        h.parent_ref = 0;
-        h.dispatch_ref = 0;
-        h.msg_ref = to_ref;
         if let Some(m) = self.modules.get_mut(&conn) {
-            let _ = Frame::new(h, vec![], data).write_to(&mut m.writer);
+            let _ = Frame::new(Header::central(-4, to_ref), vec![], data).write_to(&mut m.writer);
         }
     }
 
