@@ -43,10 +43,6 @@ struct Ids {
 }
 
 impl Ids {
-    fn learn(map: &mut HashMap<i32, i32>, stock: i32, ours: i32) -> Result<(), String> {
-        map.insert(stock, ours);
-        Ok(())
-    }
     fn msg(&self, stock: i32) -> i32 {
         *self.msg.get(&stock).unwrap_or(&stock)
     }
@@ -63,7 +59,7 @@ fn replay_modules_against_prrt_central(file: &str) -> usize {
     let mut socks: HashMap<u32, TcpStream> = HashMap::new();
     // Per connection: ref of each msgInfo query (its reply carries an allocated id), and the
     // stock id of msgInfo itself (the greeting).
-    let mut info_refs: HashMap<(u32, i32), ()> = HashMap::new();
+    let mut info_refs: std::collections::HashSet<(u32, i32)> = Default::default();
     let mut stock_info_id = 0;
     let mut ids = Ids::default();
     let mut compared = 0;
@@ -79,7 +75,7 @@ fn replay_modules_against_prrt_central(file: &str) -> usize {
                 let mut b = [0u8; 4];
                 socks.get_mut(&e.conn).unwrap().read_exact(&mut b).unwrap();
                 stock_info_id = *stock;
-                Ids::learn(&mut ids.msg, *stock, i32::from_be_bytes(b)).unwrap();
+                ids.msg.insert(*stock, i32::from_be_bytes(b));
             }
             Ev::Frame(Dir::ToCentral, rec) => {
                 let mut f = rec.clone();
@@ -89,7 +85,7 @@ fn replay_modules_against_prrt_central(file: &str) -> usize {
                 }
                 f.words[2] = ids.dispatch(rec.parent());
                 if rec.class() == 3 && rec.intent() == stock_info_id {
-                    info_refs.insert((e.conn, rec.msg_ref()), ());
+                    info_refs.insert((e.conn, rec.msg_ref()));
                 }
                 socks.get_mut(&e.conn).unwrap().write_all(&f.to_bytes()).unwrap();
             }
@@ -100,7 +96,7 @@ fn replay_modules_against_prrt_central(file: &str) -> usize {
                 let delivery = matches!(rec.class(), 3 | 15) && rec.intent() >= 0;
                 if delivery {
                     // A delivery: central allocates its dispatch id.
-                    Ids::learn(&mut ids.dispatch, rec.msg_ref(), got.msg_ref()).unwrap();
+                    ids.dispatch.insert(rec.msg_ref(), got.msg_ref());
                     want.words[6] = got.msg_ref();
                 } else if rec.class() == 11 {
                     // A forwarded reply carries the responder's reference to its delivery.
@@ -109,14 +105,14 @@ fn replay_modules_against_prrt_central(file: &str) -> usize {
                 }
                 if rec.class() == 0
                     && rec.intent() == -4
-                    && info_refs.contains_key(&(e.conn, rec.msg_ref()))
+                    && info_refs.contains(&(e.conn, rec.msg_ref()))
                     && rec.data.len() >= 5
                     && rec.data[0] != 0
                 {
                     // A msgInfo reply: the id it reports is allocated.
                     let id = |d: &[u8]| i32::from_le_bytes([d[1], d[2], d[3], d[4]]);
                     assert!(got.data.len() >= 5, "{at}: short msgInfo reply {got:?}");
-                    Ids::learn(&mut ids.msg, id(&rec.data), id(&got.data)).unwrap();
+                    ids.msg.insert(id(&rec.data), id(&got.data));
                     want.data[1..5].copy_from_slice(&got.data[1..5]);
                 }
                 assert_eq!(got, want, "{at}: central's frame differs from the stock central's");
