@@ -37,6 +37,39 @@ fn build_times(c: &mut Criterion) {
     g.finish();
 }
 
+/// Tree growth at equal work (a fixed number of iterations, goal test off): compares planner
+/// versions whose random streams differ, where time to a first solution would compare trees.
+fn growth(c: &mut Criterion) {
+    let mut g = c.benchmark_group("growth");
+    g.sample_size(20);
+    let runs = [
+        (
+            "scenarios/bench/six_discs.ron",
+            "six_discs RRT 3000 iterations",
+            3000,
+            1,
+        ),
+        ("scenarios/atrv_test3.ron", "atrv_test3 pRRT N=32 60 iterations", 60, 2),
+    ];
+    for (rel, label, iterations, threads) in runs {
+        let mut l = scenario(rel);
+        l.scenario.planner.mode = prrt::scenario::Mode::Anytime;
+        l.scenario.planner.budget = prrt::scenario::Budget {
+            iterations: Some(iterations),
+            nodes: None,
+            seconds: None,
+        };
+        let o = Overrides {
+            particles: Some(32),
+            disable_goal: true,
+            ..Default::default()
+        };
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        g.bench_function(label, |b| b.iter(|| pool.install(|| plan(&l, &o))));
+    }
+    g.finish();
+}
+
 fn nearest(c: &mut Criterion) {
     let mut g = c.benchmark_group("nearest");
     for n in [10_000usize, 100_000] {
@@ -48,5 +81,5 @@ fn nearest(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, build_times, nearest);
+criterion_group!(benches, build_times, growth, nearest);
 criterion_main!(benches);

@@ -1,9 +1,9 @@
-fn main() {
+fn main() -> std::process::ExitCode {
     // Die quietly on a closed pipe (`prrt plan | head`) like other Unix tools, instead of
     // panicking on the next print.
     #[cfg(unix)]
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    std::process::exit(prrt::cli::main());
+    prrt::cli::main()
 }

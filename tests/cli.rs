@@ -254,6 +254,11 @@ fn execute_replays_a_plan_and_writes_metrics() {
     assert_eq!(text.lines().count(), 4);
     let (code, _, err) = prrt(&["execute", "no/such/plan.ron"]);
     assert_eq!(code, 2, "{err}");
+    // On ice the rover cannot follow the plan: the report is printed and the exit code says so.
+    let (code, out, err) = prrt(&["execute", plan.to_str().unwrap(), "--friction", "0.02"]);
+    assert_eq!(code, 1, "{out}{err}");
+    assert!(out.contains("0 of 1 within the goal tolerance"), "{out}");
+    assert!(err.contains("1 of 1 runs did not end inside the goal"), "{err}");
     // The same plan on the physics plant, tracked by pure pursuit, still arrives.
     let (code, out, err) = prrt(&[
         "execute",

@@ -2,7 +2,8 @@
 //! pure pursuit tracks straight and curved paths closely on good ground.
 
 use prrt::exec::{open_loop, run_pure_pursuit};
-use prrt::planner::{Action, Overrides, Plan, PlanNode, Stats, Stop, plan};
+use prrt::geom::Pose2;
+use prrt::planner::{Action, Overrides, Plan, PlanGoal, PlanNode, Stats, Stop, plan};
 use prrt::plant::InternalPlant;
 use prrt::scenario::{Algorithm, SimulatorConfig, load_scenario, load_vehicle};
 use prrt::sim::SimModel;
@@ -36,6 +37,7 @@ fn flat_model() -> Arc<SimModel> {
 }
 
 fn path_plan(path: Vec<(f64, f64, f64)>) -> Plan {
+    let path: Vec<Pose2> = path.into_iter().map(Pose2::from).collect();
     let end = *path.last().unwrap();
     Plan {
         scenario: "test".into(),
@@ -48,7 +50,11 @@ fn path_plan(path: Vec<(f64, f64, f64)>) -> Plan {
         path_length: 0.0,
         step_seconds: 0.005,
         start: path[0],
-        goal: (end.0, end.1, 0.3),
+        goal: PlanGoal {
+            x: end.x,
+            y: end.y,
+            tolerance: 0.3,
+        },
         actions: vec![Action {
             v: 1.0,
             curvature: 0.0,

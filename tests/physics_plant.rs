@@ -3,6 +3,7 @@
 //! on rough ground, and repeats itself exactly.
 
 use prrt::control::DriveCommand;
+use prrt::geom::Pose2;
 use prrt::physics::PhysicsPlant;
 use prrt::plant::Plant;
 use prrt::scenario::{SimulatorConfig, load_vehicle};
@@ -51,7 +52,7 @@ fn settles_statically_on_its_springs() {
     for name in ALL {
         let v = vehicle(name);
         let mut p = plant(&v, flat());
-        p.start((0.0, 0.0, 0.0), 0.8);
+        p.start(Pose2::new(0.0, 0.0, 0.0), 0.8);
         let before = p.chassis_position().unwrap();
         p.command(DriveCommand { v: 0.0, curvature: 0.0 });
         let s = p.advance(2.0);
@@ -81,15 +82,15 @@ fn drives_straight_at_v_times_t() {
     for name in ["4wb.ron", "fido_like.ron", "atrv_jr.ron"] {
         let v = vehicle(name);
         let mut p = plant(&v, flat());
-        p.start((0.0, 0.0, 0.0), 0.8);
-        let (x0, y0, _) = p.state().pose;
+        p.start(Pose2::new(0.0, 0.0, 0.0), 0.8);
+        let Pose2 { x: x0, y: y0, .. } = p.state().pose;
         p.command(DriveCommand { v: 1.0, curvature: 0.0 });
         let s = p.advance(6.0);
         assert_eq!(s.failure, None, "{name}");
-        let d = s.pose.0 - x0;
+        let d = s.pose.x - x0;
         assert!((d - 6.0).abs() / 6.0 < 0.05, "{name}: covered {d:.4} m of 6 m");
-        assert!((s.pose.1 - y0).abs() < 0.05, "{name}: drifted sideways to {}", s.pose.1);
-        assert!(s.pose.2.abs() < 0.02, "{name}: yawed {}", s.pose.2);
+        assert!((s.pose.y - y0).abs() < 0.05, "{name}: drifted sideways to {}", s.pose.y);
+        assert!(s.pose.yaw.abs() < 0.02, "{name}: yawed {}", s.pose.yaw);
     }
 }
 
@@ -99,16 +100,16 @@ fn turns_on_the_commanded_circle() {
     // FIDO-like turns about its middle axle: the body centre is on the 5 m circle around (0, 5).
     let v = vehicle("fido_like.ron");
     let mut p = plant(&v, flat());
-    p.start((0.0, 0.0, 0.0), 0.8);
+    p.start(Pose2::new(0.0, 0.0, 0.0), 0.8);
     p.command(DriveCommand { v: 1.0, curvature: k });
     let mut radii = Vec::new();
     for _ in 0..40 {
         let s = p.advance(0.25);
-        radii.push((s.pose.0.powi(2) + (s.pose.1 - 5.0).powi(2)).sqrt());
+        radii.push((s.pose.x.powi(2) + (s.pose.y - 5.0).powi(2)).sqrt());
     }
     let worst = radii.iter().map(|r| (r - 5.0).abs() / 5.0).fold(0.0, f64::max);
     assert!(worst < 0.05, "radius off by {:.1} % ({radii:?})", 100.0 * worst);
-    let yaw = p.state().pose.2;
+    let yaw = p.state().pose.yaw;
     assert!(
         yaw > 1.5 && yaw < 2.3,
         "turned {yaw} rad in 10 s at 1 m/s on R = 5 m (2 rad)"
@@ -131,10 +132,10 @@ fn slides_back_on_a_slope_it_cannot_hold() {
     let mut last = f64::INFINITY;
     for mu in [1.0, 0.5, 0.2, 0.1] {
         let mut p = plant(&v, t.clone());
-        p.start((0.0, 0.0, 0.0), mu);
-        let x0 = p.state().pose.0;
+        p.start(Pose2::new(0.0, 0.0, 0.0), mu);
+        let x0 = p.state().pose.x;
         p.command(DriveCommand { v: 1.0, curvature: 0.0 });
-        let progress = p.advance(4.0).pose.0 - x0;
+        let progress = p.advance(4.0).pose.x - x0;
         assert!(progress < last, "mu {mu}: progress {progress} not below {last}");
         if mu < tan {
             assert!(
@@ -162,7 +163,7 @@ fn rocker_bogie_keeps_six_wheels_down_over_rough_ground() {
     );
     let v = vehicle("fido_like.ron");
     let mut p = plant(&v, t);
-    p.start((0.0, 0.0, 0.0), 0.8);
+    p.start(Pose2::new(0.0, 0.0, 0.0), 0.8);
     p.command(DriveCommand { v: 0.8, curvature: 0.0 });
     let (mut all_down, mut samples, mut max_rocker) = (0, 0, 0.0f64);
     for _ in 0..100 {
@@ -186,7 +187,7 @@ fn rocker_bogie_keeps_six_wheels_down_over_rough_ground() {
 fn same_start_same_run() {
     let run = || {
         let mut p = plant(&vehicle("fido_like.ron"), flat());
-        p.start((1.0, 0.5, 0.3), 0.6);
+        p.start(Pose2::new(1.0, 0.5, 0.3), 0.6);
         p.command(DriveCommand {
             v: 1.2,
             curvature: -0.1,
@@ -199,7 +200,7 @@ fn same_start_same_run() {
 #[test]
 fn leaving_the_map_is_a_failure() {
     let mut p = plant(&vehicle("4wb.ron"), terrain(vec![], (4.0, 4.0), (-2.0, -2.0)));
-    p.start((0.0, 0.0, 0.0), 0.8);
+    p.start(Pose2::new(0.0, 0.0, 0.0), 0.8);
     p.command(DriveCommand { v: 1.5, curvature: 0.0 });
     assert_eq!(p.advance(3.0).failure, Some(Failure::OutOfMap));
 }

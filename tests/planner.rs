@@ -3,7 +3,7 @@
 
 use prrt::exec::open_loop;
 use prrt::planner::kinematic::step;
-use prrt::planner::{Overrides, Plan, plan};
+use prrt::planner::{Overrides, Plan, Planner, Progress, Stop, Termination, plan};
 use prrt::scenario::{Algorithm, Loaded, load_scenario};
 use prrt::sim::SimModel;
 use rand::SeedableRng;
@@ -88,7 +88,7 @@ fn the_paper_scenarios_and_six_discs_are_solved() {
             let end = p.end();
             let g = &l.scenario.goal;
             assert!(
-                ((end.0 - g.x).powi(2) + (end.1 - g.y).powi(2)).sqrt() < g.tolerance,
+                ((end.x - g.x).powi(2) + (end.y - g.y).powi(2)).sqrt() < g.tolerance,
                 "{rel}: ends at {end:?}"
             );
             assert!(p.p_succ > 0.0 && p.p_succ <= 1.0);
@@ -102,7 +102,7 @@ fn the_paper_scenarios_and_six_discs_are_solved() {
     let l = load("scenarios/bench/six_discs.ron");
     let p = plan_with(&l, None, 1).plan.expect("six_discs solved");
     let end = p.end();
-    assert!(((end.0 - 18.0).powi(2) + (end.1 - 18.0).powi(2)).sqrt() < 0.5);
+    assert!(((end.x - 18.0).powi(2) + (end.y - 18.0).powi(2)).sqrt() < 0.5);
     // Every state on the path is valid: inside the square, outside every disc.
     let discs = [
         (6.0, 4.0, 2.0),
@@ -112,7 +112,7 @@ fn the_paper_scenarios_and_six_discs_are_solved() {
         (9.0, 15.0, 2.0),
         (14.0, 12.0, 2.0),
     ];
-    for &(x, y, _) in &p.mean_path {
+    for &prrt::geom::Pose2 { x, y, .. } in &p.mean_path {
         assert!((0.0..=20.0).contains(&x) && (0.0..=20.0).contains(&y));
         for (cx, cy, r) in discs {
             assert!(
@@ -166,3 +166,110 @@ fn prrt_plans_execute_open_loop_better_than_rrt_on_fig2_slope() {
     );
     assert!(e_prrt < e_rrt, "pRRT {e_prrt} vs RRT {e_rrt}");
 }
+
+/// The targets the planner sampled, per iteration, seen by an observer.
+#[derive(bevy_ecs::prelude::Resource, Default)]
+struct SeenTargets(Vec<(u64, f64, f64)>);
+
+fn watch_targets(
+    stats: bevy_ecs::prelude::Res<prrt::planner::Stats>,
+    sampled: bevy_ecs::prelude::Res<prrt::planner::components::Sampled>,
+    mut seen: bevy_ecs::prelude::ResMut<SeenTargets>,
+) {
+    if let Some(t) = sampled.0 {
+        seen.0.push((stats.iterations, t.x, t.y));
+    }
+}
+
+fn observed_targets(l: &Loaded, algorithm: Algorithm) -> Vec<(u64, f64, f64)> {
+    let mut planner = Planner::new(
+        l,
+        &Overrides {
+            algorithm: Some(algorithm),
+            ..Default::default()
+        },
+    );
+    planner.world_mut().init_resource::<SeenTargets>();
+    planner.observe(watch_targets);
+    planner.solve(&Termination::Iterations(40));
+    std::mem::take(&mut planner.world_mut().resource_mut::<SeenTargets>().0)
+}
+
+#[test]
+fn an_observer_sees_every_iteration_and_the_targets_depend_on_seed_and_iteration_only() {
+    // pRRT and RRT select, steer and propagate differently, drawing different numbers of
+    // values; with one stream per stage the targets still agree iteration by iteration.
+    let l = load("scenarios/atrv_test3.ron");
+    let prrt_targets = observed_targets(&l, Algorithm::Prrt);
+    let rrt_targets = observed_targets(&l, Algorithm::Rrt);
+    assert_eq!(prrt_targets.len(), 40);
+    assert_eq!(
+        prrt_targets.iter().map(|t| t.0).collect::<Vec<_>>(),
+        (1..=40).collect::<Vec<_>>()
+    );
+    assert_eq!(prrt_targets, rrt_targets);
+}
+
+#[test]
+fn solving_in_two_calls_grows_the_same_tree_as_one() {
+    let mut l = load("scenarios/atrv_test1.ron");
+    l.scenario.planner.mode = prrt::scenario::Mode::Anytime;
+    let o = Overrides {
+        particles: Some(16),
+        ..Default::default()
+    };
+    let mut once = Planner::new(&l, &o);
+    let a = once.solve(&Termination::Iterations(30));
+    let mut twice = Planner::new(&l, &o);
+    let first = twice.solve(&Termination::Iterations(12));
+    assert_eq!(first.stats.iterations, 12);
+    assert_eq!(first.stop, Stop::IterationBudget);
+    let b = twice.solve(&Termination::Iterations(30));
+    assert_eq!(a.stats, b.stats);
+    assert_eq!(a.plan.map(|p| p.to_ron()), b.plan.map(|p| p.to_ron()));
+}
+
+#[test]
+fn a_callers_condition_ends_the_run_and_the_plan_is_complete() {
+    let l = load("scenarios/atrv_test1.ron");
+    let mut planner = Planner::new(&l, &Overrides::default());
+    let until = Termination::Any(vec![
+        Termination::FirstSolution,
+        Termination::Condition(std::sync::Arc::new(|p: &Progress| p.iterations >= 1_000_000)),
+    ]);
+    let out = planner.solve(&until);
+    let p = out.plan.expect("atrv_test1 is solved before the condition holds");
+    assert_eq!(out.stop, Stop::Solved);
+    assert!(p.source.ends_with("scenarios/atrv_test1.ron"), "{}", p.source);
+    assert_eq!(p.seed, l.scenario.seed);
+    let mut planner = Planner::new(&l, &Overrides::default());
+    let stop_at_3 = Termination::Condition(std::sync::Arc::new(|p: &Progress| p.iterations >= 3));
+    let out = planner.solve(&stop_at_3);
+    assert_eq!((out.stop, out.stats.iterations), (Stop::Condition, 3));
+}
+
+#[test]
+fn golden_plans_of_the_per_stage_streams() {
+    // Pinned on 2026-12-15 when each stage got its own random stream (docs/PLANNER.md): a
+    // change here means every plan changed, which must be deliberate and documented.
+    let cases = [
+        ("scenarios/atrv_test3.ron", Algorithm::Prrt, GOLDEN_ATRV3_PRRT),
+        ("scenarios/default.ron", Algorithm::Prrt, GOLDEN_DEFAULT_PRRT),
+        ("scenarios/default.ron", Algorithm::Rrt, GOLDEN_DEFAULT_RRT),
+        ("scenarios/bench/six_discs.ron", Algorithm::Rrt, GOLDEN_SIX_DISCS),
+    ];
+    for (rel, alg, want) in cases {
+        let l = load(rel);
+        let p = plan_with(&l, Some(alg), 2).plan.expect("solved");
+        let got = format!(
+            "iterations {} nodes {} p_succ {:.6} length {:.6}",
+            p.stats.iterations, p.stats.nodes, p.p_succ, p.path_length
+        );
+        assert_eq!(got, want, "{rel} {alg:?}");
+    }
+}
+
+const GOLDEN_ATRV3_PRRT: &str = "iterations 5 nodes 6 p_succ 1.000000 length 9.460678";
+const GOLDEN_DEFAULT_PRRT: &str = "iterations 360 nodes 120 p_succ 0.073700 length 9.928833";
+const GOLDEN_DEFAULT_RRT: &str = "iterations 161 nodes 83 p_succ 1.000000 length 9.278516";
+const GOLDEN_SIX_DISCS: &str = "iterations 9166 nodes 7860 p_succ 1.000000 length 29.637636";

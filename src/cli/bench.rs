@@ -39,18 +39,12 @@ fn cpu_seconds() -> f64 {
     t(u.ru_utime) + t(u.ru_stime)
 }
 
-fn load(root: &Path, rel: &str) -> Result<Loaded, i32> {
-    load_scenario(&root.join(rel)).map_err(|d| super::report(&d))
+fn load(root: &Path, rel: &str) -> super::CliResult<Loaded> {
+    Ok(load_scenario(&root.join(rel))?)
 }
 
-pub fn run(a: Args) -> i32 {
-    let pool = match rayon::ThreadPoolBuilder::new().num_threads(a.threads).build() {
-        Ok(p) => p,
-        Err(e) => {
-            eprintln!("error: --threads: {e}");
-            return 2;
-        }
-    };
+pub fn run(a: Args) -> super::CliResult {
+    let pool = super::worker_pool(Some(a.threads))?;
     let single = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
@@ -67,10 +61,7 @@ pub fn run(a: Args) -> i32 {
         "scenario", "planner", "median (s)", "min (s)", "max (s)", "solved"
     );
     for name in ["atrv_test1", "atrv_test2", "atrv_test3"] {
-        let l = match load(&a.root, &format!("scenarios/{name}.ron")) {
-            Ok(l) => l,
-            Err(c) => return c,
-        };
+        let l = load(&a.root, &format!("scenarios/{name}.ron"))?;
         for alg in [Algorithm::Prrt, Algorithm::Rrt] {
             let mut times = Vec::new();
             let mut solved = 0;
@@ -100,10 +91,7 @@ pub fn run(a: Args) -> i32 {
         }
     }
     // six_discs: first solution, and growth with the goal disabled at a 1 s budget (one thread).
-    let l = match load(&a.root, "scenarios/bench/six_discs.ron") {
-        Ok(l) => l,
-        Err(c) => return c,
-    };
+    let l = load(&a.root, "scenarios/bench/six_discs.ron")?;
     let mut first = Vec::new();
     let mut growth = Vec::new();
     for seed in 1..=a.seeds {
@@ -155,5 +143,5 @@ pub fn run(a: Args) -> i32 {
         );
     }
     print!("{out}");
-    0
+    Ok(())
 }

@@ -9,44 +9,30 @@ use crate::vehicle::VehicleSpec;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
-pub fn run(file: Option<PathBuf>) -> i32 {
+pub fn run(file: Option<PathBuf>) -> super::CliResult {
     let path = file.unwrap_or_else(source::default_scenario);
     if source::read_text(&path).is_ok_and(|t| top_level_name(&t).as_deref() == Some("Robot")) {
-        return match super::robot::load_config(&Some(path.clone())) {
-            Ok((_, c)) => {
-                println!(
-                    "robot {}: ok
+        let (_, c) = super::robot::load_config(&Some(path.clone()))?;
+        println!(
+            "robot {}: ok
   drive {} `{}`, odometry {} `{}` at {} Hz; watchdog {} ms",
-                    path.display(),
-                    c.drive.name,
-                    c.drive.format,
-                    c.odometry.name,
-                    c.odometry.format,
-                    c.odometry_rate_hz,
-                    c.watchdog_ms
-                );
-                0
-            }
-            Err(code) => code,
-        };
+            path.display(),
+            c.drive.name,
+            c.drive.format,
+            c.odometry.name,
+            c.odometry.format,
+            c.odometry_rate_hz,
+            c.watchdog_ms
+        );
+        return Ok(());
     }
     if is_vehicle_file(&path) {
-        match load_vehicle(&path) {
-            Ok(v) => {
-                print!("vehicle {}: ok\n{}", path.display(), describe_vehicle(&v, PAPER_SPEED));
-                0
-            }
-            Err(d) => super::report(&d),
-        }
+        let v = load_vehicle(&path)?;
+        print!("vehicle {}: ok\n{}", path.display(), describe_vehicle(&v, PAPER_SPEED));
     } else {
-        match load_scenario(&path) {
-            Ok(l) => {
-                print!("{}", describe_scenario(&l));
-                0
-            }
-            Err(d) => super::report(&d),
-        }
+        print!("{}", describe_scenario(&load_scenario(&path)?));
     }
+    Ok(())
 }
 
 /// Human summary of a loaded scenario.

@@ -49,26 +49,23 @@ pub struct Args {
     pub record: crate::record::RecordArgs,
 }
 
-pub fn run(a: Args) -> i32 {
-    let (plan, loaded) = match super::load_plan(&a.plan, &a.scenario) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
+pub fn run(a: Args) -> super::CliResult {
+    let (plan, loaded) = super::load_plan(&a.plan, &a.scenario)?;
     if a.runs == 0 {
-        return super::bad_arg("--runs", "expected at least 1".into());
+        return Err(super::bad_arg("--runs", "expected at least 1"));
     }
     if let Some(mu) = a.friction
         && !(mu.is_finite() && mu >= 0.0)
     {
-        return super::bad_arg("--friction", format!("expected a friction >= 0, got {mu}"));
+        return Err(super::bad_arg(
+            "--friction",
+            format!("expected a friction >= 0, got {mu}"),
+        ));
     }
     let sc = &loaded.scenario;
     let ex = &sc.execution;
     let vehicle = match &a.vehicle {
-        Some(path) => match load_vehicle(path) {
-            Ok(v) => v,
-            Err(d) => return super::report(&d),
-        },
+        Some(path) => load_vehicle(path)?,
         None => loaded.vehicle.clone(),
     };
     let on_vehicle = Loaded {
@@ -82,19 +79,16 @@ pub fn run(a: Args) -> i32 {
     };
     let executor = match Executor::resolve(ex, &vehicle, overrides) {
         Ok(e) => e,
-        Err((field, why)) => return super::bad_arg(&field, why),
+        Err((field, why)) => return Err(super::bad_arg(&field, why)),
     };
     let model = Arc::new(SimModel::from_loaded(&on_vehicle));
     let mut r = rng::stream(sc.seed, &[rng::purpose::EXECUTE]);
     let nominal = a.friction.or(ex.friction).unwrap_or(sc.friction.nominal);
-    let rec = match super::open_recording(&a.record, &sc.name, &loaded.terrain) {
-        Ok(r) => r,
-        Err(code) => return code,
-    };
+    let rec = super::open_recording(&a.record, &sc.name, &loaded.terrain)?;
     if let Some(r) = &rec
         && let Err(e) = crate::record::log_plan(r, &plan, &loaded.terrain)
     {
-        return super::bad_arg("--rerun", e);
+        return Err(super::bad_arg("--rerun", e));
     }
     let mut rows = Vec::new();
     for i in 0..a.runs {
@@ -109,14 +103,12 @@ pub fn run(a: Args) -> i32 {
         if let Some(r) = &rec {
             let label = format!("run {i}, mu {mu:.3}, error {:.3} m", e.endpoint_error);
             if let Err(err) = crate::record::log_execution(r, i, &e.poses, &vehicle, &label) {
-                return super::bad_arg("--rerun", err);
+                return Err(super::bad_arg("--rerun", err));
             }
         }
         rows.push((i, mu, e, t0.elapsed().as_secs_f64()));
     }
-    if let Err(code) = super::close_recording(rec) {
-        return code;
-    }
+    super::close_recording(rec)?;
     print!("{}", report(&a, &plan, &vehicle.name, &rows));
     if let Some(csv) = &a.csv {
         let mut text = String::from(
@@ -126,9 +118,9 @@ pub fn run(a: Args) -> i32 {
             let _ = writeln!(
                 text,
                 "{i},{mu:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{:.3},{wall:.6}",
-                e.end.0,
-                e.end.1,
-                e.end.2,
+                e.end.x,
+                e.end.y,
+                e.end.yaw,
                 e.endpoint_error,
                 e.scaled_error,
                 e.success,
@@ -137,10 +129,20 @@ pub fn run(a: Args) -> i32 {
             );
         }
         if let Err(err) = write_atomic(csv, text.as_bytes()) {
-            return super::bad_arg("--csv", format!("cannot write {}: {err}", csv.display()));
+            return Err(super::bad_arg(
+                "--csv",
+                format!("cannot write {}: {err}", csv.display()),
+            ));
         }
     }
-    0
+    let missed = rows.iter().filter(|r| !r.2.success).count();
+    if missed > 0 {
+        return Err(super::CliError::unsuccessful(format!(
+            "{missed} of {} runs did not end inside the goal",
+            rows.len()
+        )));
+    }
+    Ok(())
 }
 
 fn report(a: &Args, plan: &Plan, vehicle: &str, rows: &[(usize, f64, Execution, f64)]) -> String {
@@ -152,8 +154,8 @@ fn report(a: &Args, plan: &Plan, vehicle: &str, rows: &[(usize, f64, Execution, 
         a.plan.display(),
         a.mode,
         a.plant,
-        end.0,
-        end.1
+        end.x,
+        end.y
     );
     let _ = writeln!(
         s,
@@ -164,8 +166,8 @@ fn report(a: &Args, plan: &Plan, vehicle: &str, rows: &[(usize, f64, Execution, 
         let _ = writeln!(
             s,
             "{i:>4} {mu:>8.4} {:>9.4} {:>9.4} {:>9.4} {:>8.4} {:>7} {:>13} {:>7.2} {wall:>8.4}",
-            e.end.0,
-            e.end.1,
+            e.end.x,
+            e.end.y,
             e.endpoint_error,
             e.scaled_error,
             e.success,

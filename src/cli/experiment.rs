@@ -73,8 +73,8 @@ struct Manifest {
     trials: usize,
 }
 
-/// Outcome of a campaign run, or the exit code of a failure before it ran.
-type Ran = Result<std::io::Result<Option<String>>, i32>;
+/// Outcome of a campaign run, or the error that stopped it before it ran.
+type Ran = super::CliResult<std::io::Result<Option<String>>>;
 
 /// Parse the shard, the config and its scenario, prepare the output folder, and run `go` in a
 /// worker pool.
@@ -83,27 +83,27 @@ fn campaign<C: serde::de::DeserializeOwned + Sync>(
     a: &CampaignArgs,
     scenario_of: impl Fn(&C) -> (&str, usize),
     go: impl Fn(&C, &Path, &crate::scenario::Loaded, Shard) -> Ran + Send + Sync,
-) -> i32 {
+) -> super::CliResult {
     let config = a
         .config
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("scenarios/experiments/{name}.ron")));
-    let shard = match a.shard.as_deref().map(Shard::parse).transpose() {
-        Ok(s) => s.unwrap_or(Shard::ALL),
-        Err(e) => return super::bad_arg("--shard", e),
-    };
-    let cfg = match parse_ron::<C>(&config) {
-        Ok((c, _, _)) => c,
-        Err(d) => return super::report(&d),
-    };
+    let shard = a
+        .shard
+        .as_deref()
+        .map(Shard::parse)
+        .transpose()
+        .map_err(|e| super::bad_arg("--shard", e))?
+        .unwrap_or(Shard::ALL);
+    let (cfg, _, _) = parse_ron::<C>(&config)?;
     let (rel, trials) = scenario_of(&cfg);
     if trials == 0 {
-        return super::bad_arg("--config", format!("{}: the campaign has no trials", config.display()));
+        return Err(super::bad_arg(
+            "--config",
+            format!("{}: the campaign has no trials", config.display()),
+        ));
     }
-    let loaded = match super::load_or_report(Some(crate::source::resolve(&config, rel))) {
-        Ok((_, l)) => l,
-        Err(code) => return code,
-    };
+    let (_, loaded) = super::load_or_report(Some(crate::source::resolve(&config, rel)))?;
     let manifest = Manifest {
         experiment: name.into(),
         config: config.display().to_string(),
@@ -115,19 +115,17 @@ fn campaign<C: serde::de::DeserializeOwned + Sync>(
             ron::ser::to_string(&manifest).unwrap_or_default().as_bytes(),
         )
     }) {
-        return super::bad_arg("--out", format!("cannot write {}: {e}", a.out.display()));
+        return Err(super::bad_arg(
+            "--out",
+            format!("cannot write {}: {e}", a.out.display()),
+        ));
     }
-    let pool = match super::worker_pool(a.threads) {
-        Ok(p) => p,
-        Err(code) => return code,
-    };
-    match pool.install(|| go(&cfg, &config, &loaded, shard)) {
-        Ok(r) => finish(r, &a.out),
-        Err(code) => code,
-    }
+    let pool = super::worker_pool(a.threads)?;
+    let r = pool.install(|| go(&cfg, &config, &loaded, shard))?;
+    finish(r, &a.out)
 }
 
-pub fn run(cmd: ExperimentCommand) -> i32 {
+pub fn run(cmd: ExperimentCommand) -> super::CliResult {
     match cmd {
         ExperimentCommand::Fig2(a) => campaign::<Fig2Config>(
             "fig2",
@@ -155,7 +153,7 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
                 )
             },
             |c, config, _, shard| {
-                let tests = atrv::load_tests(c, config).map_err(|d| super::report(&d))?;
+                let tests = atrv::load_tests(c, config)?;
                 Ok(atrv::run(c, &tests, &a.out, shard, a.recordings().as_ref()))
             },
         ),
@@ -164,7 +162,7 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
             &a,
             |c| (c.cases.first().map_or("", String::as_str), table3::trials(c)),
             |c, config, _, shard| {
-                let setup = table3::load(c, config).map_err(|d| super::report(&d))?;
+                let setup = table3::load(c, config)?;
                 Ok(table3::run(c, &setup, &a.out, shard, a.recordings().as_ref()))
             },
         ),
@@ -174,11 +172,16 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
                 .and_then(|t| ron::from_str(&t).map_err(|e| e.to_string()))
             {
                 Ok(m) => m,
-                Err(e) => return super::bad_arg("DIR", format!("{}: not a campaign folder ({e})", dirs[0].display())),
+                Err(e) => {
+                    return Err(super::bad_arg(
+                        "DIR",
+                        format!("{}: not a campaign folder ({e})", dirs[0].display()),
+                    ));
+                }
             };
             const KNOWN: [&str; 4] = ["fig2", "calibration", "atrv", "table3"];
             if !KNOWN.contains(&manifest.experiment.as_str()) {
-                return super::bad_arg(
+                return Err(super::bad_arg(
                     "DIR",
                     format!(
                         "{}: campaign.ron names experiment `{}`; expected one of {}",
@@ -186,16 +189,16 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
                         manifest.experiment,
                         KNOWN.join(", ")
                     ),
-                );
+                ));
             }
             if let Err(e) = campaign::merge_into(&dirs[0], &dirs[1..]) {
-                return super::bad_arg("DIR", format!("cannot merge: {e}"));
+                return Err(super::bad_arg("DIR", format!("cannot merge: {e}")));
             }
             let r = match manifest.experiment.as_str() {
-                "calibration" => match parse_ron::<CalibrationConfig>(Path::new(&manifest.config)) {
-                    Ok((c, _, _)) => calibration::finish(&dirs[0], manifest.trials, c.bins),
-                    Err(d) => return super::report(&d),
-                },
+                "calibration" => {
+                    let (c, _, _) = parse_ron::<CalibrationConfig>(Path::new(&manifest.config))?;
+                    calibration::finish(&dirs[0], manifest.trials, c.bins)
+                }
                 "atrv" => atrv::finish(&dirs[0], manifest.trials),
                 "table3" => table3::finish(&dirs[0], manifest.trials),
                 // fig2: the name was checked against KNOWN above.
@@ -206,23 +209,20 @@ pub fn run(cmd: ExperimentCommand) -> i32 {
     }
 }
 
-fn finish(r: std::io::Result<Option<String>>, dir: &Path) -> i32 {
+fn finish(r: std::io::Result<Option<String>>, dir: &Path) -> super::CliResult {
     match r {
         Ok(Some(summary)) => {
             print!("{summary}");
             println!("results in {}", dir.display());
-            0
+            Ok(())
         }
         Ok(None) => {
             println!(
                 "slice done; merge the slices with `prrt experiment merge {} OTHER...`",
                 dir.display()
             );
-            0
+            Ok(())
         }
-        Err(e) => {
-            eprintln!("error: {}: {e}", dir.display());
-            1
-        }
+        Err(e) => Err(super::CliError::unsuccessful(format!("error: {}: {e}", dir.display()))),
     }
 }

@@ -1,8 +1,9 @@
-//! The `prrt` command line. Each subcommand lives in its own file; this one parses arguments
-//! and maps outcomes to exit codes: 0 success, 1 a run that did not succeed, 2 bad input.
+//! The `prrt` command line. Each subcommand lives in its own file and returns a [`CliResult`];
+//! this one parses arguments, and `main` maps the result to an exit code ([`error`]).
 
 mod bench;
 mod check;
+pub mod error;
 mod execute;
 mod experiment;
 mod plan;
@@ -10,8 +11,11 @@ mod robot;
 mod simulate;
 mod terrain;
 
+pub use error::{CliError, CliResult, EXIT_BAD_INPUT, EXIT_UNSUCCESSFUL};
+
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -70,38 +74,23 @@ pub enum Command {
     Drive(robot::DriveArgs),
 }
 
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
-pub enum AlgorithmArg {
-    Prrt,
-    Rrt,
-}
-
-impl From<AlgorithmArg> for crate::scenario::Algorithm {
-    fn from(a: AlgorithmArg) -> Self {
-        match a {
-            AlgorithmArg::Prrt => crate::scenario::Algorithm::Prrt,
-            AlgorithmArg::Rrt => crate::scenario::Algorithm::Rrt,
-        }
-    }
-}
-
-/// Exit code for input the user must fix.
-pub const EXIT_BAD_INPUT: i32 = 2;
-
-/// Parse `std::env::args` and run; returns the process exit code.
-pub fn main() -> i32 {
+/// Parse `std::env::args`, run, print any error once and return its exit code.
+pub fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
             let code = if e.use_stderr() { EXIT_BAD_INPUT } else { 0 };
             let _ = e.print();
-            return code;
+            return ExitCode::from(code);
         }
     };
-    run(cli)
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => e.report(),
+    }
 }
 
-pub fn run(cli: Cli) -> i32 {
+pub fn run(cli: Cli) -> CliResult {
     match cli.command {
         Command::Check { file } => check::run(file),
         Command::Plan(a) => plan::run(a),
@@ -116,38 +105,24 @@ pub fn run(cli: Cli) -> i32 {
     }
 }
 
-/// Report a bad command-line argument (exit code 2).
-pub(crate) fn bad_arg(field: &str, message: String) -> i32 {
-    report(&crate::diag::Diagnostics::single(
-        std::path::Path::new("<command line>"),
-        None,
-        Some(field),
-        message,
-    ))
+/// A bad command-line argument (exit code 2).
+pub(crate) fn bad_arg(field: &str, message: impl Into<String>) -> CliError {
+    CliError::flag(field, message)
 }
 
 /// Load a scenario (`None` = the embedded default), or report why not.
-pub(crate) fn load_or_report(path: Option<PathBuf>) -> Result<(PathBuf, crate::scenario::Loaded), i32> {
+pub(crate) fn load_or_report(path: Option<PathBuf>) -> CliResult<(PathBuf, crate::scenario::Loaded)> {
     let path = path.unwrap_or_else(crate::source::default_scenario);
-    match crate::scenario::load_scenario(&path) {
-        Ok(l) => Ok((path, l)),
-        Err(d) => Err(report(&d)),
-    }
+    let l = crate::scenario::load_scenario(&path)?;
+    Ok((path, l))
 }
 
 /// A worker pool of `threads` threads (`None` = one per core), or report why not.
-pub(crate) fn worker_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, i32> {
+pub(crate) fn worker_pool(threads: Option<usize>) -> CliResult<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()
         .map_err(|e| bad_arg("--threads", e.to_string()))
-}
-
-/// Print diagnostics the way every command does, and return the bad-input exit code.
-pub(crate) fn report(d: &crate::diag::Diagnostics) -> i32 {
-    eprintln!("{d}");
-    eprintln!("{} problem{} found", d.len(), if d.len() == 1 { "" } else { "s" });
-    EXIT_BAD_INPUT
 }
 
 /// Open the recording a command asked for and log the terrain into it; a recording that cannot
@@ -156,7 +131,7 @@ fn open_recording(
     args: &crate::record::RecordArgs,
     name: &str,
     terrain: &crate::terrain::Terrain,
-) -> Result<Option<crate::record::Recorder>, i32> {
+) -> CliResult<Option<crate::record::Recorder>> {
     let Some(sink) = args.sink() else { return Ok(None) };
     let r = crate::record::Recorder::open(name, &sink).map_err(|e| bad_arg("--rerun", e))?;
     if let Some(r) = &r {
@@ -166,7 +141,7 @@ fn open_recording(
 }
 
 /// Finish a recording (writes the file's footer and gives it its final name).
-fn close_recording(r: Option<crate::record::Recorder>) -> Result<(), i32> {
+fn close_recording(r: Option<crate::record::Recorder>) -> CliResult {
     match r {
         Some(r) => r.finish().map_err(|e| bad_arg("--rerun", e)),
         None => Ok(()),
@@ -177,17 +152,12 @@ fn close_recording(r: Option<crate::record::Recorder>) -> Result<(), i32> {
 fn load_plan(
     plan: &std::path::Path,
     scenario: &Option<PathBuf>,
-) -> Result<(crate::planner::Plan, crate::scenario::Loaded), i32> {
-    let p = crate::planner::Plan::load(plan).map_err(|d| report(&d))?;
+) -> CliResult<(crate::planner::Plan, crate::scenario::Loaded)> {
+    let p = crate::planner::Plan::load(plan)?;
     let scenario = scenario
         .clone()
         .or_else(|| (!p.source.is_empty()).then(|| PathBuf::from(&p.source)))
-        .ok_or_else(|| {
-            bad_arg(
-                "--scenario",
-                "the plan records no scenario file; give --scenario".into(),
-            )
-        })?;
+        .ok_or_else(|| bad_arg("--scenario", "the plan records no scenario file; give --scenario"))?;
     let (_, loaded) = load_or_report(Some(scenario))?;
     Ok((p, loaded))
 }

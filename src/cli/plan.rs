@@ -1,6 +1,6 @@
 //! `prrt plan`: grow a pRRT (or RRT) tree on a scenario and write the plan.
 
-use crate::planner::{self, Overrides, Stop};
+use crate::planner::{self, Overrides, Planner, Stop};
 use crate::terrain::io::write_atomic;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -11,7 +11,7 @@ pub struct Args {
     pub scenario: Option<PathBuf>,
     /// Planner: prrt or rrt (default: the scenario's).
     #[arg(long = "planner", value_enum)]
-    pub algorithm: Option<super::AlgorithmArg>,
+    pub algorithm: Option<crate::scenario::Algorithm>,
     /// Seed (default: the scenario's).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -34,73 +34,65 @@ pub struct Args {
     pub record: crate::record::RecordArgs,
 }
 
-pub fn run(a: Args) -> i32 {
-    let (path, loaded) = match super::load_or_report(a.scenario) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
+pub fn run(a: Args) -> super::CliResult {
+    let (path, loaded) = super::load_or_report(a.scenario)?;
     let bad = super::bad_arg;
     if let Some(n) = a.particles
         && !(1..=1_000_000).contains(&n)
     {
-        return bad(
+        return Err(bad(
             "--particles",
             format!("expected 1..=1000000 particles (as the scenario field), got {n}"),
-        );
+        ));
     }
     if let Some(s) = a.seconds
         && !(s.is_finite() && s > 0.0)
     {
-        return bad("--seconds", format!("expected a time budget > 0 s, got {s}"));
+        return Err(bad("--seconds", format!("expected a time budget > 0 s, got {s}")));
     }
-    let pool = match super::worker_pool(a.threads) {
-        Ok(p) => p,
-        Err(code) => return code,
-    };
+    let pool = super::worker_pool(a.threads)?;
     let o = Overrides {
-        algorithm: a.algorithm.map(Into::into),
+        algorithm: a.algorithm,
         seed: a.seed,
         particles: a.particles,
-        disable_goal: false,
         budget_seconds: a.seconds,
+        ..Default::default()
     };
-    let rec = match super::open_recording(&a.record, &loaded.scenario.name, &loaded.terrain) {
-        Ok(r) => r,
-        Err(code) => return code,
-    };
-    let out = pool.install(|| planner::plan_recorded(&loaded, &o, rec.as_ref()));
+    let rec = super::open_recording(&a.record, &loaded.scenario.name, &loaded.terrain)?;
+    let mut planner = Planner::new(&loaded, &o);
+    if let Some(r) = &rec {
+        crate::record::observe_planner(&mut planner, r, &loaded.terrain);
+    }
+    let until = planner.default_termination();
+    let out = pool.install(|| planner.solve(&until));
     if let (Some(r), Some(p)) = (&rec, &out.plan)
         && let Err(e) = crate::record::log_plan(r, p, &loaded.terrain)
     {
-        return bad("--rerun", e);
+        return Err(bad("--rerun", e));
     }
-    if let Err(code) = super::close_recording(rec) {
-        return code;
-    }
+    super::close_recording(rec)?;
     print!("{}", summary(&path, &out));
     let Some(mut plan) = out.plan else {
         let s = &out.stats;
-        eprintln!(
+        return Err(super::CliError::unsuccessful(format!(
             "no solution: the {} ran out after {} iterations and {} nodes; the closest node came within {:.3} m of the goal (P_reach {:.3})",
             out.stop.label(),
             s.iterations,
             s.nodes,
             s.closest_distance,
             s.closest_p_reach
-        );
-        return 1;
+        )));
     };
     if a.timing {
         plan.timing = Some(out.timing.clone());
     }
-    plan.source = path.display().to_string();
     if let Some(file) = &a.out {
         if let Err(e) = write_atomic(file, plan.to_ron().as_bytes()) {
-            return bad("--out", format!("cannot write {}: {e}", file.display()));
+            return Err(bad("--out", format!("cannot write {}: {e}", file.display())));
         }
         println!("plan written to {}", file.display());
     }
-    0
+    Ok(())
 }
 
 fn summary(path: &Path, out: &planner::Outcome) -> String {
@@ -124,7 +116,7 @@ fn summary(path: &Path, out: &planner::Outcome) -> String {
             let _ = writeln!(
                 s,
                 "  planned end ({:.4}, {:.4}), goal ({}, {}) +- {}",
-                e.0, e.1, p.goal.0, p.goal.1, p.goal.2
+                e.x, e.y, p.goal.x, p.goal.y, p.goal.tolerance
             );
         }
         None => {

@@ -1,6 +1,7 @@
 //! `prrt ipc central`, `prrt robot-sim` and `prrt drive`: the ATRV-Jr bridge over CMU IPC.
 
 use crate::exec::{ExecOverrides, Executor};
+use crate::geom::Pose2;
 use crate::ipc::central::{Central, CentralConfig};
 use crate::planner::Plan;
 use crate::plant::Plant;
@@ -59,26 +60,21 @@ fn central_of(arg: &Option<String>) -> String {
 
 const DEFAULT_CONFIG: &str = "scenarios/robots/atrv_jr_ipc.ron";
 
-pub(super) fn load_config(path: &Option<PathBuf>) -> Result<(PathBuf, RobotConfig), i32> {
+pub(super) fn load_config(path: &Option<PathBuf>) -> super::CliResult<(PathBuf, RobotConfig)> {
     let path = path.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_CONFIG));
-    let (cfg, _, fields) = parse_ron::<RobotConfig>(&path).map_err(|d| super::report(&d))?;
+    let (cfg, _, fields) = parse_ron::<RobotConfig>(&path)?;
     let mut c = crate::diag::Checker::new(&path, &fields);
     for (field, why) in cfg.check() {
         c.error(&field, why);
     }
-    c.finish()
-        .into_result(cfg)
-        .map(|cfg| (path.clone(), cfg))
-        .map_err(|d| super::report(&d))
+    let cfg = c.finish().into_result(cfg)?;
+    Ok((path, cfg))
 }
 
-pub fn run_ipc(cmd: IpcCommand) -> i32 {
+pub fn run_ipc(cmd: IpcCommand) -> super::CliResult {
     match cmd {
         IpcCommand::Probe { central, config } => {
-            let (_, cfg) = match load_config(&config) {
-                Ok(x) => x,
-                Err(code) => return code,
-            };
+            let (_, cfg) = load_config(&config)?;
             let central = central_of(&central);
             let messages = [
                 (cfg.drive.name.as_str(), cfg.drive.format.as_str()),
@@ -88,12 +84,15 @@ pub fn run_ipc(cmd: IpcCommand) -> i32 {
             match crate::ipc::probe::probe(&central, &format!("{}_probe", cfg.module), &messages, timeout) {
                 Ok(p) => {
                     print!("{}", p.text);
-                    if p.ok { 0 } else { 1 }
+                    if p.ok {
+                        Ok(())
+                    } else {
+                        Err(super::CliError::unsuccessful(""))
+                    }
                 }
-                Err(e) => {
-                    eprintln!("error: probe of central {central}: {e}");
-                    1
-                }
+                Err(e) => Err(super::CliError::unsuccessful(format!(
+                    "error: probe of central {central}: {e}"
+                ))),
             }
         }
         IpcCommand::Central {
@@ -105,17 +104,17 @@ pub fn run_ipc(cmd: IpcCommand) -> i32 {
             handshake_timeout,
         } => {
             if max_connections == 0 {
-                return super::bad_arg("--max-connections", "expected at least 1".into());
+                return Err(super::bad_arg("--max-connections", "expected at least 1"));
             }
             if !(handshake_timeout.is_finite() && handshake_timeout > 0.0 && handshake_timeout <= 3600.0) {
-                return super::bad_arg(
+                return Err(super::bad_arg(
                     "--handshake-timeout",
                     format!("expected seconds in (0, 3600], got {handshake_timeout}"),
-                );
+                ));
             }
             let listener = match std::net::TcpListener::bind((bind.as_str(), port)) {
                 Ok(l) => l,
-                Err(e) => return super::bad_arg("--port", format!("cannot listen on {bind}:{port}: {e}")),
+                Err(e) => return Err(super::bad_arg("--port", format!("cannot listen on {bind}:{port}: {e}"))),
             };
             let addr = listener
                 .local_addr()
@@ -128,13 +127,9 @@ pub fn run_ipc(cmd: IpcCommand) -> i32 {
                 max_connections,
                 handshake_timeout: std::time::Duration::from_secs_f64(handshake_timeout),
             };
-            match Central::new(config).serve(listener) {
-                Ok(()) => 0,
-                Err(e) => {
-                    eprintln!("error: central: {e}");
-                    1
-                }
-            }
+            Central::new(config)
+                .serve(listener)
+                .map_err(|e| super::CliError::unsuccessful(format!("error: central: {e}")))
         }
     }
 }
@@ -165,45 +160,43 @@ pub struct SimArgs {
     pub duration: Option<f64>,
 }
 
-pub fn run_sim(a: SimArgs) -> i32 {
+pub fn run_sim(a: SimArgs) -> super::CliResult {
     catch_interrupts();
-    let (cfg_path, cfg) = match load_config(&a.config) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
+    let (cfg_path, cfg) = load_config(&a.config)?;
     if let Some(d) = a.duration
         && !(d.is_finite() && d > 0.0)
     {
-        return super::bad_arg("--duration", format!("expected a robot time > 0 s, got {d}"));
+        return Err(super::bad_arg(
+            "--duration",
+            format!("expected a robot time > 0 s, got {d}"),
+        ));
     }
     // The robot polls its link every 10 ms of robot time: slower than 1/1000 of real time or
     // faster than 1000x, the wall-clock step leaves the range a machine can keep.
     if !(a.speedup.is_finite() && (1e-3..=1e3).contains(&a.speedup)) {
-        return super::bad_arg(
+        return Err(super::bad_arg(
             "--speedup",
             format!("expected a factor in [0.001, 1000], got {:?}", a.speedup),
-        );
+        ));
     }
     if !(a.friction.is_finite() && a.friction >= 0.0) {
-        return super::bad_arg("--friction", format!("expected a friction >= 0, got {}", a.friction));
+        return Err(super::bad_arg(
+            "--friction",
+            format!("expected a friction >= 0, got {}", a.friction),
+        ));
     }
     let vpath = a
         .vehicle
         .clone()
         .unwrap_or_else(|| crate::source::resolve(&cfg_path, &cfg.vehicle));
-    let vehicle = match load_vehicle(&vpath) {
-        Ok(v) => v,
-        Err(d) => return super::report(&d),
-    };
+    let vehicle = load_vehicle(&vpath)?;
     let (terrain, keep_out, start) = match &a.scenario {
-        Some(p) => match crate::scenario::load_scenario(p) {
-            Ok(l) => {
-                let s = l.scenario.start;
-                (l.terrain, l.scenario.obstacles.keep_out, (s.x, s.y, s.yaw))
-            }
-            Err(d) => return super::report(&d),
-        },
-        None => (flat_ground(), vec![], (0.0, 0.0, 0.0)),
+        Some(p) => {
+            let l = crate::scenario::load_scenario(p)?;
+            let s = l.scenario.start;
+            (l.terrain, l.scenario.obstacles.keep_out, Pose2::new(s.x, s.y, s.yaw))
+        }
+        None => (flat_ground(), vec![], Pose2::default()),
     };
     let opts = SimOptions {
         central: central_of(&a.central),
@@ -216,13 +209,7 @@ pub fn run_sim(a: SimArgs) -> i32 {
         speedup: a.speedup,
         duration: a.duration,
     };
-    match run_robot_sim(opts) {
-        Ok(()) => 0,
-        Err(e) => {
-            eprintln!("error: robot-sim: {e}");
-            1
-        }
-    }
+    run_robot_sim(opts).map_err(|e| super::CliError::unsuccessful(format!("error: robot-sim: {e}")))
 }
 
 /// 60 m x 60 m of flat ground centred on the origin.
@@ -259,32 +246,19 @@ pub struct DriveArgs {
     pub out: Option<PathBuf>,
 }
 
-pub fn run_drive(a: DriveArgs) -> i32 {
+pub fn run_drive(a: DriveArgs) -> super::CliResult {
     catch_interrupts();
-    let (plan, loaded) = match super::load_plan(&a.plan, &a.scenario) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
-    let (_, cfg) = match load_config(&a.config) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
+    let (plan, loaded) = super::load_plan(&a.plan, &a.scenario)?;
+    let (_, cfg) = load_config(&a.config)?;
     let overrides = ExecOverrides {
         mode: Some(a.mode),
         ..Default::default()
     };
-    let executor = match Executor::resolve(&loaded.scenario.execution, &loaded.vehicle, overrides) {
-        Ok(e) => e,
-        Err((field, why)) => return super::bad_arg(&field, why),
-    };
+    let executor = Executor::resolve(&loaded.scenario.execution, &loaded.vehicle, overrides)
+        .map_err(|(field, why)| super::bad_arg(&field, why))?;
     let central = central_of(&a.central);
-    let mut plant = match RobotPlant::connect(&central, &cfg, loaded.vehicle.limits) {
-        Ok(p) => p,
-        Err(e) => {
-            eprintln!("error: drive: {e}");
-            return 1;
-        }
-    };
+    let mut plant = RobotPlant::connect(&central, &cfg, loaded.vehicle.limits)
+        .map_err(|e| super::CliError::unsuccessful(format!("error: drive: {e}")))?;
     let e = executor.run(&mut plant, &plan, 0.0);
     let failed = plant.error.clone();
     let stopped = plant.state().pose;
@@ -296,13 +270,19 @@ pub fn run_drive(a: DriveArgs) -> i32 {
     if let Some(out) = &a.out
         && let Err(err) = write_atomic(out, text.as_bytes())
     {
-        return super::bad_arg("--out", format!("cannot write {}: {err}", out.display()));
+        return Err(super::bad_arg(
+            "--out",
+            format!("cannot write {}: {err}", out.display()),
+        ));
     }
-    if failed.is_some() { 1 } else { 0 }
+    match failed {
+        Some(_) => Err(super::CliError::unsuccessful("")),
+        None => Ok(()),
+    }
 }
 
 /// The paper's §V table row for one drive.
-fn report(path: &Path, plan: &Plan, reached: (f64, f64, f64), error: f64, failed: Option<&str>) -> String {
+fn report(path: &Path, plan: &Plan, reached: Pose2, error: f64, failed: Option<&str>) -> String {
     let end = plan.end();
     let build = plan
         .timing
@@ -320,7 +300,7 @@ fn report(path: &Path, plan: &Plan, reached: (f64, f64, f64), error: f64, failed
     let _ = writeln!(
         s,
         "| {build} | {:.5} m | ({:.5}, {:.5}) | ({:.5}, {:.5}) | {error:.6} m |",
-        plan.path_length, end.0, end.1, reached.0, reached.1
+        plan.path_length, end.x, end.y, reached.x, reached.y
     );
     if let Some(why) = failed {
         let _ = writeln!(s, "\nThe run did not finish: {why}. The stop command was sent.");

@@ -51,22 +51,19 @@ pub struct Args {
     pub record: crate::record::RecordArgs,
 }
 
-pub fn run(a: Args) -> i32 {
-    let (path, loaded) = match super::load_or_report(a.scenario) {
-        Ok(x) => x,
-        Err(code) => return code,
-    };
+pub fn run(a: Args) -> super::CliResult {
+    let (path, loaded) = super::load_or_report(a.scenario)?;
     let bad = super::bad_arg;
     if a.actions.is_empty() {
-        return bad("--action", "give at least one --action v,curvature,seconds".into());
+        return Err(bad("--action", "give at least one --action v,curvature,seconds".into()));
     }
     if let Some(mu) = a.friction
         && !(mu.is_finite() && mu >= 0.0)
     {
-        return bad("--friction", format!("expected a friction >= 0, got {mu}"));
+        return Err(bad("--friction", format!("expected a friction >= 0, got {mu}")));
     }
     if a.particles == Some(0) {
-        return bad("--particles", "expected at least 1".into());
+        return Err(bad("--particles", "expected at least 1".into()));
     }
     let sc = &loaded.scenario;
     let frictions: Vec<f64> = match (a.friction, a.particles) {
@@ -80,16 +77,10 @@ pub fn run(a: Args) -> i32 {
     let model = Arc::new(SimModel::from_loaded(&loaded));
     let start = BodyState::at_rest(&model, sc.start.x, sc.start.y, sc.start.yaw);
     let mut states = vec![start; frictions.len()];
-    let pool = match super::worker_pool(a.threads) {
-        Ok(p) => p,
-        Err(code) => return code,
-    };
+    let pool = super::worker_pool(a.threads)?;
     let mut runner = BatchRunner::new(model.clone());
     let mut steps = 0;
-    let rec = match super::open_recording(&a.record, &sc.name, &loaded.terrain) {
-        Ok(r) => r,
-        Err(code) => return code,
-    };
+    let rec = super::open_recording(&a.record, &sc.name, &loaded.terrain)?;
     let record = (a.csv.is_some() || rec.is_some()).then_some(1);
     // Per body: the pose after every step.
     let mut tracks: Vec<Vec<[f64; 6]>> = vec![Vec::new(); frictions.len()];
@@ -132,12 +123,10 @@ pub fn run(a: Args) -> i32 {
             })
             .collect();
         if let Err(e) = crate::record::log_trajectories(r, &bodies, &loaded.vehicle) {
-            return bad("--rerun", e);
+            return Err(bad("--rerun", e));
         }
     }
-    if let Err(code) = super::close_recording(rec) {
-        return code;
-    }
+    super::close_recording(rec)?;
     if let Some(csv) = &a.csv {
         let mut text = String::from("t,body,x,y,z,yaw,pitch,roll\n");
         for k in 0..steps as usize {
@@ -153,11 +142,11 @@ pub fn run(a: Args) -> i32 {
             }
         }
         if let Err(e) = write_atomic(csv, text.as_bytes()) {
-            return bad("--csv", format!("cannot write {}: {e}", csv.display()));
+            return Err(bad("--csv", format!("cannot write {}: {e}", csv.display())));
         }
         println!("trajectory written to {}", csv.display());
     }
-    0
+    Ok(())
 }
 
 fn report(vehicle: &str, path: &Path, states: &[BodyState], frictions: &[f64], steps: u64, dt: f64) -> String {

@@ -79,7 +79,7 @@ impl Preset {
     }
 }
 
-pub fn run(cmd: TerrainCommand) -> i32 {
+pub fn run(cmd: TerrainCommand) -> super::CliResult {
     let TerrainCommand::Generate {
         preset,
         spec,
@@ -95,24 +95,25 @@ pub fn run(cmd: TerrainCommand) -> i32 {
         Some(p) => match parse_ron::<TerrainSource>(&p) {
             Ok((src, _, fields)) => {
                 let Some(g) = src.generated() else {
-                    return super::report(&arg(
+                    return Err(arg(
                         "--spec",
                         format!("{}: expected Generated(...), not a terrain file", p.display()),
-                    ));
+                    )
+                    .into());
                 };
                 if let Err(d) = check_spec(&p, &g, &fields) {
-                    return super::report(&d);
+                    return Err(d.into());
                 }
                 g
             }
-            Err(d) => return super::report(&d),
+            Err(d) => return Err(d.into()),
         },
         None => {
             let Some(size) = parse_pair(&size, 'x') else {
-                return super::report(&arg("--size", format!("expected WIDTHxDEPTH in metres, got `{size}`")));
+                return Err(arg("--size", format!("expected WIDTHxDEPTH in metres, got `{size}`")).into());
             };
             let Some(origin) = parse_pair(&origin, ',') else {
-                return super::report(&arg("--origin", format!("expected X,Y in metres, got `{origin}`")));
+                return Err(arg("--origin", format!("expected X,Y in metres, got `{origin}`")).into());
             };
             let g = GeneratedTerrain {
                 size,
@@ -122,16 +123,17 @@ pub fn run(cmd: TerrainCommand) -> i32 {
                 layers: preset.layers(angle),
             };
             if let Err(d) = check_spec(Path::new("<command line>"), &g, &FieldMap::default()) {
-                return super::report(&d);
+                return Err(d.into());
             }
             g
         }
     };
     let Some(format) = Format::from_path(&out) else {
-        return super::report(&arg(
+        return Err(arg(
             "--out",
             format!("{}: extension must be .asc, .png, .tif or .tiff", out.display()),
-        ));
+        )
+        .into());
     };
     let map = generate(&spec, seed);
     let bytes = match format {
@@ -148,12 +150,14 @@ pub fn run(cmd: TerrainCommand) -> i32 {
     let bytes = match bytes {
         Ok(b) => b,
         Err(e) => {
-            eprintln!("error: encoding {}: {e}", out.display());
-            return 1;
+            return Err(super::CliError::unsuccessful(format!(
+                "error: encoding {}: {e}",
+                out.display()
+            )));
         }
     };
     if let Err(e) = write_atomic(&out, &bytes) {
-        return super::report(&arg("--out", format!("cannot write {}: {e}", out.display())));
+        return Err(arg("--out", format!("cannot write {}: {e}", out.display())).into());
     }
     let (lo, hi) = map.height_range();
     println!(
@@ -163,7 +167,7 @@ pub fn run(cmd: TerrainCommand) -> i32 {
         map.ny,
         map.resolution
     );
-    0
+    Ok(())
 }
 
 fn check_spec(path: &Path, g: &GeneratedTerrain, fields: &FieldMap) -> Result<(), Diagnostics> {

@@ -7,6 +7,7 @@ mod pursuit;
 pub use pursuit::{Pursuit, pursuit_curvature};
 
 use crate::control::DriveCommand;
+use crate::geom::Pose2;
 use crate::planner::Plan;
 use crate::plant::{InternalPlant, Plant};
 use crate::scenario::{ExecMode, ExecutionConfig};
@@ -17,8 +18,8 @@ use std::sync::Arc;
 /// How an execution ended.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Execution {
-    /// Final (x, y, yaw).
-    pub end: (f64, f64, f64),
+    /// Final pose.
+    pub end: Pose2,
     /// Distance from the plan's final mean position, m.
     pub endpoint_error: f64,
     /// `endpoint_error` / start-goal distance.
@@ -43,7 +44,7 @@ struct Trace {
 
 impl Trace {
     fn push(&mut self, s: &crate::plant::PlantState) {
-        self.trajectory.push((s.t, s.pose.0, s.pose.1, s.pose.2));
+        self.trajectory.push((s.t, s.pose.x, s.pose.y, s.pose.yaw));
         self.poses.push((s.t, s.body.0, s.body.1));
     }
 }
@@ -51,9 +52,9 @@ impl Trace {
 fn finish(plan: &Plan, plant: &dyn Plant, trace: Trace) -> Execution {
     let s = plant.state();
     let planned = plan.end();
-    let endpoint_error = ((s.pose.0 - planned.0).powi(2) + (s.pose.1 - planned.1).powi(2)).sqrt();
-    let distance = ((plan.goal.0 - plan.start.0).powi(2) + (plan.goal.1 - plan.start.1).powi(2)).sqrt();
-    let success = ((s.pose.0 - plan.goal.0).powi(2) + (s.pose.1 - plan.goal.1).powi(2)).sqrt() < plan.goal.2;
+    let endpoint_error = s.pose.distance(&planned);
+    let distance = plan.start.distance_to(plan.goal.x, plan.goal.y);
+    let success = s.pose.distance_to(plan.goal.x, plan.goal.y) < plan.goal.tolerance;
     Execution {
         end: s.pose,
         endpoint_error,

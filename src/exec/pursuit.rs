@@ -1,10 +1,12 @@
 //! Pure pursuit (Coulter 1992) as pure functions: the goal point one lookahead ahead of the
 //! closest path point, and the curvature of the arc through it.
 
+use crate::geom::Pose2;
+
 /// `kappa = 2 y / (x^2 + y^2)` for a goal point (x, y) in the vehicle frame, clipped.
-pub fn pursuit_curvature(pose: (f64, f64, f64), goal: (f64, f64), max_curvature: f64) -> f64 {
-    let (s, c) = pose.2.sin_cos();
-    let (dx, dy) = (goal.0 - pose.0, goal.1 - pose.1);
+pub fn pursuit_curvature(pose: Pose2, goal: (f64, f64), max_curvature: f64) -> f64 {
+    let (s, c) = pose.yaw.sin_cos();
+    let (dx, dy) = (goal.0 - pose.x, goal.1 - pose.y);
     let (x, y) = (c * dx + s * dy, -s * dx + c * dy);
     let d2 = x * x + y * y;
     if d2 < 1e-12 {
@@ -24,8 +26,8 @@ pub struct Pursuit {
 }
 
 impl Pursuit {
-    pub fn new(path: &[(f64, f64, f64)], lookahead: f64) -> Pursuit {
-        let pts: Vec<(f64, f64)> = path.iter().map(|p| (p.0, p.1)).collect();
+    pub fn new(path: &[Pose2], lookahead: f64) -> Pursuit {
+        let pts: Vec<(f64, f64)> = path.iter().map(|p| (p.x, p.y)).collect();
         let mut s = vec![0.0; pts.len()];
         for i in 1..pts.len() {
             s[i] = s[i - 1] + ((pts[i].0 - pts[i - 1].0).powi(2) + (pts[i].1 - pts[i - 1].1).powi(2)).sqrt();
@@ -39,12 +41,12 @@ impl Pursuit {
     }
 
     /// The curvature to command at `pose`, or `None` once the path end is reached.
-    pub fn curvature(&mut self, pose: (f64, f64, f64), max_curvature: f64) -> Option<f64> {
+    pub fn curvature(&mut self, pose: Pose2, max_curvature: f64) -> Option<f64> {
         let n = self.path.len();
         if n == 0 {
             return None;
         }
-        let d = |i: usize| (self.path[i].0 - pose.0).powi(2) + (self.path[i].1 - pose.1).powi(2);
+        let d = |i: usize| (self.path[i].0 - pose.x).powi(2) + (self.path[i].1 - pose.y).powi(2);
         // Search forward within a window of one lookahead past the current closest point.
         let mut best = self.closest;
         let mut i = self.closest;
@@ -57,8 +59,8 @@ impl Pursuit {
         self.closest = best;
         let (end_x, end_y) = self.path[n - 1];
         // Done when the end lies behind the vehicle and within reach of the lookahead.
-        let (s, c) = pose.2.sin_cos();
-        let ahead = c * (end_x - pose.0) + s * (end_y - pose.1);
+        let (s, c) = pose.yaw.sin_cos();
+        let ahead = c * (end_x - pose.x) + s * (end_y - pose.y);
         if best == n - 1 || (self.s[n - 1] - self.s[best] < self.lookahead && ahead <= 0.0) {
             return None;
         }
@@ -75,16 +77,16 @@ mod tests {
     #[test]
     fn curvature_of_the_arc_through_the_goal_point() {
         // Goal 1 m ahead and 1 m left: the arc of radius 1 (k = 1).
-        assert!((pursuit_curvature((0.0, 0.0, 0.0), (1.0, 1.0), 5.0) - 1.0).abs() < 1e-12);
-        assert_eq!(pursuit_curvature((0.0, 0.0, 0.0), (1.0, 1.0), 0.2), 0.2);
-        assert_eq!(pursuit_curvature((2.0, 0.0, 0.0), (3.0, 0.0), 0.2), 0.0);
-        let path: Vec<(f64, f64, f64)> = (0..=100).map(|i| (i as f64 * 0.1, 0.5, 0.0)).collect();
+        assert!((pursuit_curvature(Pose2::new(0.0, 0.0, 0.0), (1.0, 1.0), 5.0) - 1.0).abs() < 1e-12);
+        assert_eq!(pursuit_curvature(Pose2::new(0.0, 0.0, 0.0), (1.0, 1.0), 0.2), 0.2);
+        assert_eq!(pursuit_curvature(Pose2::new(2.0, 0.0, 0.0), (3.0, 0.0), 0.2), 0.0);
+        let path: Vec<Pose2> = (0..=100).map(|i| Pose2::new(i as f64 * 0.1, 0.5, 0.0)).collect();
         let mut p = Pursuit::new(&path, 1.0);
-        assert!(p.curvature((0.0, 0.0, 0.0), 1.0).unwrap() > 0.0);
+        assert!(p.curvature(Pose2::new(0.0, 0.0, 0.0), 1.0).unwrap() > 0.0);
         // Driving along, it keeps steering until the end of the path is passed.
         let stop = (0..120)
             .map(|i| i as f64 * 0.1)
-            .find(|&x| p.curvature((x, 0.5, 0.0), 1.0).is_none());
+            .find(|&x| p.curvature(Pose2::new(x, 0.5, 0.0), 1.0).is_none());
         assert!(stop.is_some_and(|x| (10.0..10.3).contains(&x)), "{stop:?}");
     }
 }

@@ -78,7 +78,7 @@ pub fn trial(
         return rows;
     };
     let (lo, hi, n) = cfg.frictions;
-    let dist = ((p.goal.0 - p.start.0).powi(2) + (p.goal.1 - p.start.1).powi(2)).sqrt();
+    let dist = p.start.distance_to(p.goal.x, p.goal.y);
     // One plant for all executions: `start` resets it, and a physics plant's heightfield is
     // built once.
     let mut plant = crate::plant::build(cfg.plant, l, &l.vehicle, model);

@@ -10,7 +10,7 @@ mod svg;
 pub mod table3;
 
 use crate::exec::Execution;
-use crate::planner::{Outcome, Overrides, plan, plan_recorded};
+use crate::planner::{Outcome, Overrides, Planner};
 use crate::record::{self, Recorder};
 use crate::scenario::{Algorithm, Loaded, PlantKind};
 use crate::vehicle::VehicleSpec;
@@ -35,10 +35,13 @@ pub fn plan_for(
         particles,
         ..Default::default()
     };
-    let Some(r) = rec else { return plan(l, &o) };
-    let _ = record::log_terrain(r, &l.terrain);
-    let out = plan_recorded(l, &o, Some(r));
-    if let Some(p) = &out.plan {
+    let mut planner = Planner::new(l, &o);
+    if let Some(r) = rec {
+        let _ = record::log_terrain(r, &l.terrain);
+        record::observe_planner(&mut planner, r, &l.terrain);
+    }
+    let out = planner.solve(&planner.default_termination());
+    if let (Some(r), Some(p)) = (rec, &out.plan) {
         let _ = record::log_plan(r, p, &l.terrain);
     }
     out

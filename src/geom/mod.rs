@@ -83,6 +83,44 @@ fn segment_distance(a: (f64, f64), b: (f64, f64), p: (f64, f64)) -> f64 {
     (cx * cx + cy * cy).sqrt()
 }
 
+/// A planar pose: position (m) and heading (rad, counter-clockwise from +x). Files store it as
+/// the tuple `(x, y, yaw)`, as they did before the type existed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "(f64, f64, f64)", into = "(f64, f64, f64)")]
+pub struct Pose2 {
+    pub x: f64,
+    pub y: f64,
+    pub yaw: f64,
+}
+
+impl Pose2 {
+    pub const fn new(x: f64, y: f64, yaw: f64) -> Pose2 {
+        Pose2 { x, y, yaw }
+    }
+
+    /// Planar distance to another pose, m (headings ignored).
+    pub fn distance(&self, o: &Pose2) -> f64 {
+        self.distance_to(o.x, o.y)
+    }
+
+    /// Planar distance to a point, m.
+    pub fn distance_to(&self, x: f64, y: f64) -> f64 {
+        ((self.x - x).powi(2) + (self.y - y).powi(2)).sqrt()
+    }
+}
+
+impl From<(f64, f64, f64)> for Pose2 {
+    fn from((x, y, yaw): (f64, f64, f64)) -> Pose2 {
+        Pose2 { x, y, yaw }
+    }
+}
+
+impl From<Pose2> for (f64, f64, f64) {
+    fn from(p: Pose2) -> (f64, f64, f64) {
+        (p.x, p.y, p.yaw)
+    }
+}
+
 /// Wrap an angle into [-pi, pi).
 pub fn wrap_angle(a: f64) -> f64 {
     let two_pi = std::f64::consts::TAU;
@@ -111,6 +149,15 @@ mod tests {
         assert!(sq.overlaps_disc(2.4, 1.0, 0.5));
         assert!(!sq.overlaps_disc(2.6, 1.0, 0.5));
         assert_eq!(sq.bounds(), (0.0, 0.0, 2.0, 2.0));
+    }
+
+    #[test]
+    fn pose_is_stored_as_a_tuple() {
+        let p = Pose2::new(1.0, -2.5, 0.25);
+        let text = ron::to_string(&p).unwrap();
+        assert_eq!(text, "(1.0,-2.5,0.25)");
+        assert_eq!(ron::from_str::<Pose2>(&text).unwrap(), p);
+        assert_eq!(Pose2::new(0.0, 0.0, 1.0).distance(&Pose2::new(3.0, 4.0, -1.0)), 5.0);
     }
 
     #[test]

@@ -9,7 +9,7 @@ mod rover;
 pub use rover::steers;
 
 use crate::control::{DriveCommand, wheel_commands};
-use crate::geom::Shape;
+use crate::geom::{Pose2, Shape};
 use crate::plant::{Plant, PlantState};
 use crate::scenario::{Loaded, SimulatorConfig};
 use crate::sim::Failure;
@@ -254,7 +254,7 @@ impl PhysicsPlant {
 }
 
 impl Plant for PhysicsPlant {
-    fn start(&mut self, pose: (f64, f64, f64), friction: f64) {
+    fn start(&mut self, pose: Pose2, friction: f64) {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -crate::sim::physics::GRAVITY as f32);
         world.integration_parameters.dt = STEP as f32;
@@ -263,19 +263,19 @@ impl Plant for PhysicsPlant {
         let patched = !self.terrain.friction.is_uniform();
         let ground = ground::insert(&mut world, &self.ground.0, self.ground.1, mu, patched);
         // Level, at the yaw asked for, the lowest wheel just clear of the ground.
-        let (s, c) = pose.2.sin_cos();
+        let (s, c) = pose.yaw.sin_cos();
         let r = self.spec.wheel.radius;
         let top = self
             .spec
             .wheels
             .iter()
             .map(|w| {
-                let (x, y) = (pose.0 + c * w.x - s * w.y, pose.1 + s * w.x + c * w.y);
+                let (x, y) = (pose.x + c * w.x - s * w.y, pose.y + s * w.x + c * w.y);
                 self.terrain.map.height(x, y)
             })
             .fold(f64::NEG_INFINITY, f64::max);
-        let origin = Vector::new(pose.0 as f32, pose.1 as f32, (top + r + DROP_GAP) as f32);
-        let rotation = Rotation::from_rotation_z(pose.2 as f32);
+        let origin = Vector::new(pose.x as f32, pose.y as f32, (top + r + DROP_GAP) as f32);
+        let rotation = Rotation::from_rotation_z(pose.yaw as f32);
         let rover = rover::build(&mut world, &self.spec, origin, rotation, mu);
         let hook = ground::FrictionHook {
             field: Arc::new(self.terrain.friction.clone()),
@@ -288,7 +288,7 @@ impl Plant for PhysicsPlant {
             hook,
             t: -SETTLE_SECONDS,
             failure: None,
-            window: StuckWindow::new(DVec2::new(pose.0, pose.1), 0.0),
+            window: StuckWindow::new(DVec2::new(pose.x, pose.y), 0.0),
             cmd: DriveCommand { v: 0.0, curvature: 0.0 },
         });
         let settle = (SETTLE_SECONDS / STEP).round() as u64;
@@ -324,7 +324,7 @@ impl Plant for PhysicsPlant {
         let Some(run) = &self.run else {
             return PlantState {
                 t: 0.0,
-                pose: (0.0, 0.0, 0.0),
+                pose: Pose2::default(),
                 speed: 0.0,
                 failure: None,
                 body: ([0.0; 3], [0.0, 0.0, 0.0, 1.0]),
@@ -335,7 +335,7 @@ impl Plant for PhysicsPlant {
         let (v, p, q) = (b.linvel(), b.translation(), b.rotation());
         PlantState {
             t: run.t,
-            pose: (xy.x, xy.y, yaw),
+            pose: Pose2::new(xy.x, xy.y, yaw),
             speed: ((v.x * v.x + v.y * v.y) as f64).sqrt(),
             failure: run.failure,
             body: (

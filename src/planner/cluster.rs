@@ -3,10 +3,11 @@
 //! (x, y, yaw) distance. What separates "climbed the rock" from "slid off it".
 
 use super::index::{Target, distance};
+use crate::geom::Pose2;
 
 /// Cluster `points` (x, y, yaw); returns the clusters as lists of indices, each sorted, in
 /// order of their smallest index. Clusters smaller than `min_size` are dropped.
-pub fn single_linkage(points: &[(f64, f64, f64)], eps: f64, w_yaw: f64, min_size: usize) -> Vec<Vec<usize>> {
+pub fn single_linkage(points: &[Pose2], eps: f64, w_yaw: f64, min_size: usize) -> Vec<Vec<usize>> {
     let n = points.len();
     let mut parent: Vec<usize> = (0..n).collect();
     fn find(p: &mut [usize], mut i: usize) -> usize {
@@ -18,9 +19,9 @@ pub fn single_linkage(points: &[(f64, f64, f64)], eps: f64, w_yaw: f64, min_size
     }
     for i in 0..n {
         let t = Target {
-            x: points[i].0,
-            y: points[i].1,
-            yaw: Some(points[i].2),
+            x: points[i].x,
+            y: points[i].y,
+            yaw: Some(points[i].yaw),
         };
         for (j, pj) in points.iter().enumerate().skip(i + 1) {
             if distance(*pj, &t, w_yaw) < eps {
@@ -46,25 +47,25 @@ pub fn single_linkage(points: &[(f64, f64, f64)], eps: f64, w_yaw: f64, min_size
 }
 
 /// Weighted mean of poses with a circular mean of the heading.
-pub fn mean_pose(points: &[(f64, f64, f64)], weights: &[f64]) -> (f64, f64, f64) {
+pub fn mean_pose(points: &[Pose2], weights: &[f64]) -> Pose2 {
     if let ([p], [wt]) = (points, weights)
         && *wt > 0.0
     {
         // One pose is its own mean (RRT's single particle, a lone survivor): no trigonometry.
-        return (p.0, p.1, principal_angle(p.2));
+        return Pose2::new(p.x, p.y, principal_angle(p.yaw));
     }
     let (mut x, mut y, mut s, mut c, mut w) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for (p, &wt) in points.iter().zip(weights) {
-        x += wt * p.0;
-        y += wt * p.1;
-        s += wt * p.2.sin();
-        c += wt * p.2.cos();
+        x += wt * p.x;
+        y += wt * p.y;
+        s += wt * p.yaw.sin();
+        c += wt * p.yaw.cos();
         w += wt;
     }
     if w <= 0.0 {
-        return (f64::NAN, f64::NAN, f64::NAN);
+        return Pose2::new(f64::NAN, f64::NAN, f64::NAN);
     }
-    (x / w, y / w, s.atan2(c))
+    Pose2::new(x / w, y / w, s.atan2(c))
 }
 
 /// The angle in [-pi, pi], as the circular mean's atan2 would give it.
@@ -78,14 +79,14 @@ fn principal_angle(a: f64) -> f64 {
 }
 
 /// Weighted covariance of (x, y, yaw) about `mean` (heading deviations wrapped).
-pub fn covariance(points: &[(f64, f64, f64)], weights: &[f64], mean: (f64, f64, f64)) -> [[f64; 3]; 3] {
+pub fn covariance(points: &[Pose2], weights: &[f64], mean: Pose2) -> [[f64; 3]; 3] {
     let mut m = [[0.0; 3]; 3];
     let w: f64 = weights.iter().sum();
     if w <= 0.0 {
         return m;
     }
     for (p, &wt) in points.iter().zip(weights) {
-        let d = [p.0 - mean.0, p.1 - mean.1, crate::geom::wrap_angle(p.2 - mean.2)];
+        let d = [p.x - mean.x, p.y - mean.y, crate::geom::wrap_angle(p.yaw - mean.yaw)];
         for (i, row) in m.iter_mut().enumerate() {
             for (j, v) in row.iter_mut().enumerate() {
                 *v += wt * d[i] * d[j];
@@ -105,10 +106,10 @@ mod tests {
     use super::*;
     use rand::{RngExt, SeedableRng};
 
-    fn blob(rng: &mut impl rand::Rng, c: (f64, f64), n: usize) -> Vec<(f64, f64, f64)> {
+    fn blob(rng: &mut impl rand::Rng, c: (f64, f64), n: usize) -> Vec<Pose2> {
         (0..n)
             .map(|_| {
-                (
+                Pose2::new(
                     c.0 + rng.random_range(-0.1..0.1),
                     c.1 + rng.random_range(-0.1..0.1),
                     rng.random_range(-0.05..0.05),
@@ -132,20 +133,22 @@ mod tests {
     fn one_blob_makes_one_cluster_and_stragglers_drop() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(2);
         let mut pts = blob(&mut rng, (1.0, 1.0), 31);
-        pts.push((5.0, 5.0, 0.0));
+        pts.push(Pose2::new(5.0, 5.0, 0.0));
         let c = single_linkage(&pts, 0.285, 0.5, 2);
         assert_eq!(c.len(), 1);
         assert_eq!(c[0].len(), 31);
         // Heading alone separates states too.
-        let turned = vec![(0.0, 0.0, 0.0), (0.0, 0.0, 0.02), (0.0, 0.0, 2.0), (0.0, 0.0, 2.01)];
+        let turned: Vec<Pose2> = [(0.0, 0.0, 0.0), (0.0, 0.0, 0.02), (0.0, 0.0, 2.0), (0.0, 0.0, 2.01)]
+            .map(Pose2::from)
+            .to_vec();
         assert_eq!(single_linkage(&turned, 0.285, 0.5, 1).len(), 2);
     }
 
     #[test]
     fn circular_mean_and_covariance() {
-        let pts = [(0.0, 0.0, 3.1), (2.0, 0.0, -3.1)];
+        let pts = [Pose2::new(0.0, 0.0, 3.1), Pose2::new(2.0, 0.0, -3.1)];
         let m = mean_pose(&pts, &[1.0, 1.0]);
-        assert!((m.0 - 1.0).abs() < 1e-12 && (m.2.abs() - std::f64::consts::PI).abs() < 1e-9);
+        assert!((m.x - 1.0).abs() < 1e-12 && (m.yaw.abs() - std::f64::consts::PI).abs() < 1e-9);
         let c = covariance(&pts, &[1.0, 1.0], m);
         assert!((c[0][0] - 1.0).abs() < 1e-12 && c[1][1].abs() < 1e-12);
         assert!(c[2][2] < 0.01, "wrapped heading spread {}", c[2][2]);

@@ -1,14 +1,13 @@
-//! The tree world: nodes and particles are entities; configuration, the nearest-node index,
-//! seeds, the per-iteration scratch and the statistics are resources.
+//! The tree world. Nodes and particles are entities. Each stage of an iteration hands its
+//! result to the next through a resource of its own (the target, the chosen node, the
+//! extension, the propagated batch, the clusters, the new nodes), so a system takes exactly
+//! what it reads and writes, and an observer reads the same resources after the iteration.
 
 use super::index::{NodeIndex, Target};
 use super::propagate::Propagation;
 use super::steer::Action;
-use crate::prior::Prior;
-use crate::scenario::{Algorithm, Budget, FrictionMode, Mode, Selection};
+use crate::geom::Pose2;
 use bevy_ecs::prelude::*;
-use rand::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
 /// A node of the tree: an empirical distribution of rover states (its particles).
@@ -16,8 +15,8 @@ use serde::{Deserialize, Serialize};
 pub struct TreeNode {
     /// Index in the nearest-node index (insertion order; the root is 0).
     pub id: u32,
-    /// Mean (x, y, yaw), circular mean for the heading.
-    pub mean: (f64, f64, f64),
+    /// Mean pose, circular mean for the heading.
+    pub mean: Pose2,
     /// Covariance of (x, y, yaw).
     pub cov: [[f64; 3]; 3],
     /// ln P_reach.
@@ -41,17 +40,23 @@ pub struct NodeParent(pub Entity);
 #[relationship_target(relationship = NodeParent)]
 pub struct NodeChildren(Vec<Entity>);
 
-/// Mean path from the parent to this node, (x, y, yaw), for pure pursuit.
+/// Mean path from the parent to this node, for pure pursuit.
 #[derive(Component, Clone, Debug, Default, PartialEq)]
-pub struct Segment(pub Vec<(f64, f64, f64)>);
+pub struct Segment(pub Vec<Pose2>);
 
-/// One simulated rover state of a node, with the friction that produced it.
+/// One simulated rover outcome of a node: where it is, the friction that produced it, its
+/// weight. Kept apart from the propagator's full state ([`ParticleState`]) so that observers
+/// and tools read particles without knowing the propagator.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
-pub struct Particle<S: Send + Sync + 'static> {
-    pub state: S,
+pub struct Particle {
+    pub pose: Pose2,
     pub friction: f64,
     pub weight: f64,
 }
+
+/// The propagator's state of a particle (a full body state for the simulator).
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct ParticleState<S: Send + Sync + 'static>(pub S);
 
 /// The particle's node.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
@@ -62,60 +67,6 @@ pub struct ParticleOf(pub Entity);
 #[derive(Component, Debug, Default, PartialEq, Eq)]
 #[relationship_target(relationship = ParticleOf, linked_spawn)]
 pub struct NodeParticles(Vec<Entity>);
-
-/// The goal region.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GoalRegion {
-    pub x: f64,
-    pub y: f64,
-    pub tolerance: f64,
-    pub heading: Option<f64>,
-    pub heading_tolerance: f64,
-}
-
-impl GoalRegion {
-    /// Strictly inside the tolerance disc (and the heading window when there is one).
-    pub fn contains(&self, (x, y, yaw): (f64, f64, f64)) -> bool {
-        let inside = (x - self.x).powi(2) + (y - self.y).powi(2) < self.tolerance * self.tolerance;
-        inside
-            && self
-                .heading
-                .is_none_or(|h| crate::geom::wrap_angle(yaw - h).abs() <= self.heading_tolerance)
-    }
-}
-
-/// The planner's configuration, resolved from the scenario (defaults filled in).
-#[derive(Resource, Clone, Debug)]
-pub struct Params {
-    pub algorithm: Algorithm,
-    pub particles: usize,
-    pub goal_bias: f64,
-    pub w_yaw: f64,
-    pub friction_mode: FrictionMode,
-    pub nominal_friction: f64,
-    pub prior: Prior,
-    pub cluster_eps: f64,
-    pub min_cluster: usize,
-    pub p_prune: f64,
-    pub goal_fraction: f64,
-    pub selection: Selection,
-    pub q_floor: f64,
-    pub lambda: f64,
-    pub mode: Mode,
-    pub budget: Budget,
-    pub sample_heading: bool,
-    /// Sampling area (min_x, min_y, max_x, max_y).
-    pub bounds: (f64, f64, f64, f64),
-    pub goal: GoalRegion,
-    /// Skip the goal test (tree-growth benchmarks).
-    pub goal_disabled: bool,
-}
-
-impl Params {
-    pub fn is_rrt(&self) -> bool {
-        self.algorithm == Algorithm::Rrt
-    }
-}
 
 /// The propagator, as a resource.
 #[derive(Resource)]
@@ -148,6 +99,8 @@ pub enum Stop {
     IterationBudget,
     NodeBudget,
     TimeBudget,
+    /// A caller's own termination condition ([`super::Termination::Condition`]).
+    Condition,
 }
 
 impl Stop {
@@ -157,6 +110,7 @@ impl Stop {
             Stop::IterationBudget => "iteration budget",
             Stop::NodeBudget => "node budget",
             Stop::TimeBudget => "time budget",
+            Stop::Condition => "termination condition",
         }
     }
 }
@@ -185,15 +139,51 @@ pub struct Stats {
     pub closest_p_reach: f64,
 }
 
-/// Wall time per stage (not deterministic, so kept apart from [`Stats`]).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct StageTimes {
-    pub seconds: [f64; 7],
-    pub started: Option<std::time::Instant>,
+/// Sample's output: where the tree grows towards this iteration.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sampled(pub Option<Target>);
+
+/// Select's output: the node that passed the probability bias, and those it turned down.
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct Selected {
+    pub node: Option<u32>,
+    pub rejected: Vec<u32>,
 }
 
-/// Names of the stages, in schedule order.
-pub const STAGES: [&str; 7] = ["sample", "select", "steer", "propagate", "cluster", "insert", "goal"];
+/// Steer's output: the node to extend and the action (the selected node, or a near neighbour
+/// when the selected node already had that action).
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Extension {
+    pub node: Option<u32>,
+    pub action: Option<Action>,
+}
+
+/// Propagate's output: every particle's outcome and the friction it drove on.
+#[derive(Resource)]
+pub struct Batch<S: Send + Sync + 'static> {
+    pub node: Option<u32>,
+    pub frictions: Vec<f64>,
+    pub out: Option<Propagation<S>>,
+}
+
+impl<S: Send + Sync + 'static> Default for Batch<S> {
+    fn default() -> Self {
+        Batch {
+            node: None,
+            frictions: Vec::new(),
+            out: None,
+        }
+    }
+}
+
+/// Cluster's output: the pose of every particle of the batch, which failed, and the clusters
+/// of survivors as index lists into the batch.
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct Clusters {
+    pub poses: Vec<Pose2>,
+    pub failed: Vec<bool>,
+    pub members: Vec<Vec<usize>>,
+}
 
 /// A node created this iteration, for the goal test.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -202,54 +192,47 @@ pub struct NewNode {
     pub ln_p: f64,
     pub goal_fraction: f64,
     pub path_length: f64,
-    pub mean: (f64, f64, f64),
+    pub mean: Pose2,
 }
 
-/// What one iteration passes from stage to stage.
-#[derive(Resource)]
-pub struct Work<S: Send + Sync + 'static> {
-    pub rng: Xoshiro256PlusPlus,
-    pub target: Option<Target>,
-    pub selected: Option<u32>,
-    /// Nodes that passed selection, in order (the first is tried first).
-    pub candidates: Vec<u32>,
-    /// Nodes the bias turned down this iteration.
-    pub rejected: Vec<u32>,
-    pub action: Option<Action>,
-    pub frictions: Vec<f64>,
-    pub outcome: Option<Propagation<S>>,
-    pub clusters: Vec<Vec<usize>>,
-    pub new_nodes: Vec<NewNode>,
-    /// Stage times, kept here rather than in a resource of their own: every system already
-    /// holds `Work`, and each further system parameter costs a lookup per iteration.
-    pub times: StageTimes,
-    /// Whether this iteration's stages are timed (one in a few: reading the clock costs).
-    pub timed: bool,
+/// Insert's output: the nodes this iteration added.
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct NewNodes(pub Vec<NewNode>);
+
+/// The best goal node so far.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Solution {
+    pub node: u32,
+    pub p_succ: f64,
+    pub path_length: f64,
 }
 
-impl<S: Send + Sync + 'static> Default for Work<S> {
-    fn default() -> Self {
-        Work {
-            rng: Xoshiro256PlusPlus::seed_from_u64(0),
-            target: None,
-            selected: None,
-            candidates: Vec::new(),
-            rejected: Vec::new(),
-            action: None,
-            frictions: Vec::new(),
-            outcome: None,
-            clusters: Vec::new(),
-            new_nodes: Vec::new(),
-            times: StageTimes::default(),
-            timed: false,
-        }
+impl Solution {
+    /// Higher P_succ wins; at equal P_succ the shorter mean path.
+    pub fn beats(&self, other: Option<&Solution>) -> bool {
+        other.is_none_or(|o| self.p_succ > o.p_succ || (self.p_succ == o.p_succ && self.path_length < o.path_length))
     }
 }
 
-/// The best goal node so far and whether planning is over.
-#[derive(Resource, Clone, Debug, Default, PartialEq)]
-pub struct Outcome {
-    /// (node id, P_succ, path length).
-    pub best: Option<(u32, f64, f64)>,
-    pub stop: Option<Stop>,
+/// GoalCheck's output: the best solution so far.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Best(pub Option<Solution>);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_solution_beats_by_probability_then_by_length() {
+        let s = |p_succ, path_length| Solution {
+            node: 1,
+            p_succ,
+            path_length,
+        };
+        assert!(s(0.1, 9.0).beats(None));
+        assert!(s(0.6, 9.0).beats(Some(&s(0.5, 1.0))));
+        assert!(!s(0.5, 9.0).beats(Some(&s(0.6, 1.0))));
+        assert!(s(0.5, 2.0).beats(Some(&s(0.5, 3.0))));
+        assert!(!s(0.5, 3.0).beats(Some(&s(0.5, 3.0))), "a tie keeps the older node");
+    }
 }

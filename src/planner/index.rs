@@ -10,7 +10,7 @@
 //! the target, and about its image when the seam is within `B`, collect every node that could
 //! beat it. Without heading, `d` is the planar distance itself.
 
-use crate::geom::wrap_angle;
+use crate::geom::{Pose2, wrap_angle};
 use kiddo::{Eytzinger, KdTree, SquaredEuclidean, VecOfArrays};
 use std::f64::consts::TAU;
 
@@ -30,10 +30,10 @@ pub struct Target {
 
 /// The distance of ALGORITHM.md §2 between a node mean and a target.
 #[inline]
-pub fn distance(mean: (f64, f64, f64), t: &Target, w_yaw: f64) -> f64 {
-    let dxy = ((mean.0 - t.x).powi(2) + (mean.1 - t.y).powi(2)).sqrt();
+pub fn distance(mean: Pose2, t: &Target, w_yaw: f64) -> f64 {
+    let dxy = mean.distance_to(t.x, t.y);
     match t.yaw {
-        Some(yaw) if w_yaw > 0.0 => dxy + w_yaw * heading_gap(mean.2, yaw),
+        Some(yaw) if w_yaw > 0.0 => dxy + w_yaw * heading_gap(mean.yaw, yaw),
         _ => dxy,
     }
 }
@@ -107,7 +107,7 @@ pub struct NodeIndex {
     /// linearly; stays tiny in practice.
     overflow: Vec<u32>,
     overflow3: Vec<u32>,
-    means: Vec<(f64, f64, f64)>,
+    means: Vec<Pose2>,
     w_yaw: f64,
 }
 
@@ -132,14 +132,14 @@ impl NodeIndex {
     }
 
     /// Add a node mean; returns its id.
-    pub fn add(&mut self, mean: (f64, f64, f64)) -> u32 {
+    pub fn add(&mut self, mean: Pose2) -> u32 {
         let id = self.means.len() as u32;
-        if self.tree.add(&[mean.0, mean.1], id).is_err() {
+        if self.tree.add(&[mean.x, mean.y], id).is_err() {
             self.overflow.push(id);
         }
         if self
             .tree3
-            .add(&[mean.0, mean.1, self.w_yaw * wrap_angle(mean.2)], id)
+            .add(&[mean.x, mean.y, self.w_yaw * wrap_angle(mean.yaw)], id)
             .is_err()
         {
             self.overflow3.push(id);
@@ -148,7 +148,7 @@ impl NodeIndex {
         id
     }
 
-    pub fn mean(&self, id: u32) -> (f64, f64, f64) {
+    pub fn mean(&self, id: u32) -> Pose2 {
         self.means[id as usize]
     }
 
@@ -293,7 +293,7 @@ impl NodeIndex {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
         let mut idx = NodeIndex::new(0.5);
         for _ in 0..n {
-            idx.add((
+            idx.add(Pose2::new(
                 rng.random_range(0.0..extent),
                 rng.random_range(0.0..extent),
                 rng.random_range(-pi..pi),
@@ -328,7 +328,7 @@ mod tests {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
         let mut idx = NodeIndex::new(0.5);
         for _ in 0..10_000 {
-            idx.add((
+            idx.add(Pose2::new(
                 rng.random_range(0.0..50.0),
                 rng.random_range(0.0..50.0),
                 rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
@@ -368,12 +368,16 @@ mod tests {
             } else {
                 (pi - rng.random_range(0.0..0.3)) * if i % 2 == 0 { 1.0 } else { -1.0 }
             };
-            idx.add((rng.random_range(0.0..10.0), rng.random_range(0.0..10.0), yaw));
+            idx.add(Pose2::new(
+                rng.random_range(0.0..10.0),
+                rng.random_range(0.0..10.0),
+                yaw,
+            ));
         }
         // A sparse tree, so that most targets are far from every node.
         let mut sparse = NodeIndex::new(0.5);
         for _ in 0..20 {
-            sparse.add((
+            sparse.add(Pose2::new(
                 rng.random_range(0.0..10.0),
                 rng.random_range(0.0..10.0),
                 rng.random_range(-pi..pi),
@@ -407,9 +411,9 @@ mod tests {
     fn many_equal_points_still_index() {
         let mut idx = NodeIndex::new(0.5);
         for i in 0..200 {
-            idx.add((1.0, 1.0, i as f64 * 0.01));
+            idx.add(Pose2::new(1.0, 1.0, i as f64 * 0.01));
         }
-        idx.add((5.0, 5.0, 0.0));
+        idx.add(Pose2::new(5.0, 5.0, 0.0));
         let t = Target {
             x: 4.0,
             y: 4.0,
@@ -436,8 +440,8 @@ mod tests {
     #[test]
     fn heading_term_changes_the_answer() {
         let mut idx = NodeIndex::new(0.5);
-        idx.add((0.0, 0.0, 0.0));
-        idx.add((0.3, 0.0, 3.0));
+        idx.add(Pose2::new(0.0, 0.0, 0.0));
+        idx.add(Pose2::new(0.3, 0.0, 3.0));
         let t = Target {
             x: 0.3,
             y: 0.0,

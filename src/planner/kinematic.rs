@@ -6,6 +6,7 @@
 use super::index::Target;
 use super::propagate::{Propagation, Propagator};
 use super::steer::Action;
+use crate::geom::Pose2;
 use crate::scenario::KinematicCar;
 use rand::RngExt;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -65,16 +66,16 @@ impl Kinematic {
 impl Propagator for Kinematic {
     type State = CarState;
 
-    fn root(&self, x: f64, y: f64, yaw: f64) -> CarState {
-        (x, y, yaw)
+    fn root(&self, at: Pose2) -> CarState {
+        at.into()
     }
 
-    fn pose(&self, s: &CarState) -> (f64, f64, f64) {
-        *s
+    fn pose(&self, s: &CarState) -> Pose2 {
+        Pose2::from(*s)
     }
 
     /// A random control (not steered): v, curvature and duration uniform in their ranges.
-    fn choose(&self, _from: (f64, f64, f64), _target: &Target, rng: &mut Xoshiro256PlusPlus) -> Option<Action> {
+    fn choose(&self, _from: Pose2, _target: &Target, rng: &mut Xoshiro256PlusPlus) -> Option<Action> {
         let c = &self.car;
         let v = rng.random_range(c.speed.0..=c.speed.1);
         let k = rng.random_range(c.curvature.0..=c.curvature.1);
@@ -99,7 +100,7 @@ impl Propagator for Kinematic {
                     break;
                 }
                 cur = next;
-                path.push(cur);
+                path.push(Pose2::from(cur));
                 valid += 1;
             }
             applied = applied.min(valid);

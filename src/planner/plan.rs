@@ -5,6 +5,7 @@
 use super::components::{Stats, Stop};
 use super::steer::Action;
 use crate::diag::Diagnostics;
+use crate::geom::Pose2;
 use crate::scenario::{Algorithm, parse_ron};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -13,7 +14,7 @@ use std::path::Path;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlanNode {
-    pub mean: (f64, f64, f64),
+    pub mean: Pose2,
     pub p_reach: f64,
     pub goal_fraction: f64,
 }
@@ -27,11 +28,22 @@ pub struct Timing {
     pub stages: Vec<(String, f64)>,
 }
 
+/// The goal region a plan was made for.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Goal")]
+pub struct PlanGoal {
+    pub x: f64,
+    pub y: f64,
+    /// Radius of the goal disc, m.
+    pub tolerance: f64,
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, rename = "Plan")]
 pub struct Plan {
     pub scenario: String,
-    /// The scenario file the plan was made from, as given to `prrt plan` (empty when unknown).
+    /// The scenario file the plan was made from, as it was given when loaded (empty when
+    /// unknown).
     #[serde(default)]
     pub source: String,
     pub algorithm: Algorithm,
@@ -44,15 +56,14 @@ pub struct Plan {
     pub path_length: f64,
     /// Seconds per action step.
     pub step_seconds: f64,
-    pub start: (f64, f64, f64),
-    /// Goal (x, y, tolerance).
-    pub goal: (f64, f64, f64),
+    pub start: Pose2,
+    pub goal: PlanGoal,
     /// From the root to the goal node, for open-loop replay.
     pub actions: Vec<Action>,
     /// Root first, goal node last.
     pub nodes: Vec<PlanNode>,
-    /// Densified mean path from the start, (x, y, yaw), for pure pursuit.
-    pub mean_path: Vec<(f64, f64, f64)>,
+    /// Densified mean path from the start, for pure pursuit.
+    pub mean_path: Vec<Pose2>,
     pub stats: Stats,
     #[serde(default)]
     pub timing: Option<Timing>,
@@ -70,7 +81,7 @@ impl Plan {
     }
 
     /// Where the plan ends: the goal node's mean.
-    pub fn end(&self) -> (f64, f64, f64) {
+    pub fn end(&self) -> Pose2 {
         self.nodes.last().map_or(self.start, |n| n.mean)
     }
 

@@ -6,6 +6,7 @@
 use super::index::Target;
 use super::steer::{Action, arc_to};
 use crate::control::DriveCommand;
+use crate::geom::Pose2;
 use crate::sim::{BatchRunner, BodyState, SimModel};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::sync::Arc;
@@ -16,8 +17,8 @@ pub struct Propagation<S> {
     pub ends: Vec<S>,
     /// Per particle: failed (tip-over, stuck, out of map, collision, invalid).
     pub failed: Vec<bool>,
-    /// Per particle: (x, y, yaw) along the way, ending at the end state.
-    pub paths: Vec<Vec<(f64, f64, f64)>>,
+    /// Per particle: poses along the way, ending at the end state.
+    pub paths: Vec<Vec<Pose2>>,
     /// The action actually applied (a kinematic edge may be cut short).
     pub action: Action,
     /// Simulator steps run, summed over particles.
@@ -29,11 +30,11 @@ pub trait Propagator: Send + Sync + 'static {
     type State: Copy + Send + Sync + std::fmt::Debug + PartialEq + 'static;
 
     /// A state at rest at the given pose.
-    fn root(&self, x: f64, y: f64, yaw: f64) -> Self::State;
-    /// (x, y, yaw) of a state.
-    fn pose(&self, s: &Self::State) -> (f64, f64, f64);
+    fn root(&self, at: Pose2) -> Self::State;
+    /// The planar pose of a state.
+    fn pose(&self, s: &Self::State) -> Pose2;
     /// The action to try from `from` towards `target`; `None` when there is nothing to do.
-    fn choose(&self, from: (f64, f64, f64), target: &Target, rng: &mut Xoshiro256PlusPlus) -> Option<Action>;
+    fn choose(&self, from: Pose2, target: &Target, rng: &mut Xoshiro256PlusPlus) -> Option<Action>;
     /// Simulate every start with its friction under `action`.
     fn propagate(&mut self, starts: &[Self::State], frictions: &[f64], action: &Action) -> Propagation<Self::State>;
     /// Seconds per action step.
@@ -73,16 +74,16 @@ const MIN_EXTENSION: f64 = 0.05;
 impl Propagator for Dynamic {
     type State = BodyState;
 
-    fn root(&self, x: f64, y: f64, yaw: f64) -> BodyState {
-        BodyState::at_rest(self.runner.model(), x, y, yaw)
+    fn root(&self, at: Pose2) -> BodyState {
+        BodyState::at_rest(self.runner.model(), at.x, at.y, at.yaw)
     }
 
-    fn pose(&self, s: &BodyState) -> (f64, f64, f64) {
+    fn pose(&self, s: &BodyState) -> Pose2 {
         let p = s.pose();
-        (p[0], p[1], p[3])
+        Pose2::new(p[0], p[1], p[3])
     }
 
-    fn choose(&self, from: (f64, f64, f64), target: &Target, _rng: &mut Xoshiro256PlusPlus) -> Option<Action> {
+    fn choose(&self, from: Pose2, target: &Target, _rng: &mut Xoshiro256PlusPlus) -> Option<Action> {
         let (k, len) = arc_to(from, target, self.max_curvature, self.extend_length, self.offset);
         if len < MIN_EXTENSION {
             return None;
@@ -108,7 +109,7 @@ impl Propagator for Dynamic {
         let paths = out
             .paths
             .iter()
-            .map(|p| p.iter().map(|q| (q[0], q[1], q[3])).collect())
+            .map(|p| p.iter().map(|q| Pose2::new(q[0], q[1], q[3])).collect())
             .collect();
         Propagation {
             sim_steps: action.steps * starts.len() as u64,

@@ -1,6 +1,7 @@
 //! Steering (ALGORITHM.md §2.3) and the probability bias (§4), as pure functions.
 
 use super::index::Target;
+use crate::geom::Pose2;
 
 /// A drive action: speed, curvature and a whole number of simulator steps.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -20,9 +21,9 @@ pub struct Action {
 /// `(-offset, 1/kappa)` in the body frame, which passes through the target (x_l, y_l) for
 /// `kappa = 2 y_l / (x_l^2 + y_l^2 + 2 offset x_l)`: ALGORITHM.md's `2 y_l / (x_l^2 + y_l^2)`
 /// at `offset = 0`.
-pub fn arc_to(from: (f64, f64, f64), to: &Target, max_curvature: f64, extend_length: f64, offset: f64) -> (f64, f64) {
-    let (dx, dy) = (to.x - from.0, to.y - from.1);
-    let (s, c) = from.2.sin_cos();
+pub fn arc_to(from: Pose2, to: &Target, max_curvature: f64, extend_length: f64, offset: f64) -> (f64, f64) {
+    let (dx, dy) = (to.x - from.x, to.y - from.y);
+    let (s, c) = from.yaw.sin_cos();
     let (xl, yl) = (c * dx + s * dy, -s * dx + c * dy);
     let d2 = xl * xl + yl * yl;
     if d2 < 1e-18 {
@@ -84,11 +85,14 @@ mod tests {
     fn arcs() {
         let t = |x: f64, y: f64| Target { x, y, yaw: None };
         // Straight ahead.
-        assert_eq!(arc_to((0.0, 0.0, 0.0), &t(0.6, 0.0), 0.2, 1.0, 0.0), (0.0, 0.6));
+        assert_eq!(
+            arc_to(Pose2::new(0.0, 0.0, 0.0), &t(0.6, 0.0), 0.2, 1.0, 0.0),
+            (0.0, 0.6)
+        );
         // A point on the left circle of radius 10 (k = 0.1): (10 sin a, 10 (1 - cos a)).
         let a: f64 = 0.05;
         let (k, l) = arc_to(
-            (0.0, 0.0, 0.0),
+            Pose2::new(0.0, 0.0, 0.0),
             &t(10.0 * a.sin(), 10.0 * (1.0 - a.cos())),
             0.2,
             5.0,
@@ -99,13 +103,16 @@ mod tests {
         // the centre after the rear axle turns by a lies at (-h, 10) + R(a) (h, -10).
         let h = 0.285;
         let (x, y) = (-h + h * a.cos() + 10.0 * a.sin(), 10.0 + h * a.sin() - 10.0 * a.cos());
-        let (k, l) = arc_to((0.0, 0.0, 0.0), &t(x, y), 0.2, 5.0, h);
+        let (k, l) = arc_to(Pose2::new(0.0, 0.0, 0.0), &t(x, y), 0.2, 5.0, h);
         assert!((k - 0.1).abs() < 1e-9 && (l - 0.5).abs() < 1e-9, "{k} {l}");
         // Clipped to the vehicle's limit, full extension length.
-        assert_eq!(arc_to((1.0, 1.0, 1.0), &t(0.0, 5.0), 0.2, 1.0, 0.0), (0.2, 1.0));
+        assert_eq!(
+            arc_to(Pose2::new(1.0, 1.0, 1.0), &t(0.0, 5.0), 0.2, 1.0, 0.0),
+            (0.2, 1.0)
+        );
         // Mirror.
-        let (k2, _) = arc_to((0.0, 0.0, 0.0), &t(1.0, -0.3), 0.2, 1.0, h);
-        let (k3, _) = arc_to((0.0, 0.0, 0.0), &t(1.0, 0.3), 0.2, 1.0, h);
+        let (k2, _) = arc_to(Pose2::new(0.0, 0.0, 0.0), &t(1.0, -0.3), 0.2, 1.0, h);
+        let (k3, _) = arc_to(Pose2::new(0.0, 0.0, 0.0), &t(1.0, 0.3), 0.2, 1.0, h);
         assert_eq!(k2, -k3);
     }
 

@@ -3,6 +3,7 @@
 //! rapier3d physics plant in `crate::physics`, and a robot over IPC in `crate::robot`.
 
 use crate::control::DriveCommand;
+use crate::geom::Pose2;
 use crate::scenario::{Loaded, PlantKind};
 use crate::sim::{BodyState, Failure, SimModel, SimWorld};
 use crate::vehicle::VehicleSpec;
@@ -23,8 +24,8 @@ pub fn build(kind: PlantKind, l: &Loaded, vehicle: &VehicleSpec, model: &Arc<Sim
 pub struct PlantState {
     /// Plant time since start, s.
     pub t: f64,
-    /// (x, y, yaw) of the body centre.
-    pub pose: (f64, f64, f64),
+    /// Pose of the body centre.
+    pub pose: Pose2,
     /// Ground speed, m/s.
     pub speed: f64,
     pub failure: Option<Failure>,
@@ -35,7 +36,7 @@ pub struct PlantState {
 /// A vehicle that takes drive commands.
 pub trait Plant {
     /// Put the vehicle at rest at `pose` on ground of friction `friction`.
-    fn start(&mut self, pose: (f64, f64, f64), friction: f64);
+    fn start(&mut self, pose: Pose2, friction: f64);
     /// Set the drive command (held until the next one).
     fn command(&mut self, cmd: DriveCommand);
     /// Advance by `seconds` (rounded to the plant's own step) and report.
@@ -61,8 +62,8 @@ impl InternalPlant {
 }
 
 impl Plant for InternalPlant {
-    fn start(&mut self, pose: (f64, f64, f64), friction: f64) {
-        let s = BodyState::at_rest(self.world.model(), pose.0, pose.1, pose.2);
+    fn start(&mut self, pose: Pose2, friction: f64) {
+        let s = BodyState::at_rest(self.world.model(), pose.x, pose.y, pose.yaw);
         self.world
             .load(&[s], &[friction], DriveCommand { v: 0.0, curvature: 0.0 });
         self.t = 0.0;
@@ -91,7 +92,7 @@ impl Plant for InternalPlant {
         let p = s.pose();
         PlantState {
             t: self.t,
-            pose: (p[0], p[1], p[3]),
+            pose: Pose2::new(p[0], p[1], p[3]),
             speed: s.rigid.v.truncate().length(),
             failure: s.health.failure,
             body: (s.rigid.p.to_array(), s.rigid.q.to_array()),

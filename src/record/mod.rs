@@ -14,14 +14,21 @@ pub mod tree;
 
 #[cfg(feature = "rerun")]
 pub use scene::{Pose3, log_execution, log_plan, log_terrain, log_trajectories};
+#[cfg(feature = "rerun")]
+pub use tree::attach as observe_planner;
 
 /// Without the feature no [`Recorder`] can exist, so these are never reached; they keep the
 /// callers free of `cfg`.
 #[cfg(not(feature = "rerun"))]
 mod off {
     use super::Recorder;
-    use crate::{planner::Plan, terrain::Terrain, vehicle::VehicleSpec};
+    use crate::{
+        planner::{Plan, Planner},
+        terrain::Terrain,
+        vehicle::VehicleSpec,
+    };
     pub type Pose3 = (f64, [f64; 3], [f64; 4]);
+    pub fn observe_planner(_: &mut Planner, _: &Recorder, _: &Terrain) {}
     pub fn log_terrain(_: &Recorder, _: &Terrain) -> Result<(), String> {
         Ok(())
     }

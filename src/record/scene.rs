@@ -87,7 +87,7 @@ pub fn log_plan(r: &Recorder, plan: &Plan, t: &Terrain) -> Result<(), String> {
     let path: Vec<[f32; 3]> = plan
         .mean_path
         .iter()
-        .map(|p| on_ground(t, p.0, p.1, 2.0 * LIFT))
+        .map(|p| on_ground(t, p.x, p.y, 2.0 * LIFT))
         .collect();
     let label = format!("{:?} plan, P_succ {:.3}", plan.algorithm, plan.p_succ);
     ok(r.rec.log(
@@ -100,7 +100,7 @@ pub fn log_plan(r: &Recorder, plan: &Plan, t: &Terrain) -> Result<(), String> {
     let nodes: Vec<[f32; 3]> = plan
         .nodes
         .iter()
-        .map(|n| on_ground(t, n.mean.0, n.mean.1, 2.0 * LIFT))
+        .map(|n| on_ground(t, n.mean.x, n.mean.y, 2.0 * LIFT))
         .collect();
     let colours: Vec<[u8; 4]> = plan.nodes.iter().map(|n| colour::ramp(n.p_reach)).collect();
     ok(r.rec.log(

@@ -6,6 +6,7 @@
 
 use super::{Odometry, RobotConfig, drive_value, interrupted};
 use crate::control::{DriveCommand, clamp_command};
+use crate::geom::Pose2;
 use crate::ipc::client::{Client, Event};
 use crate::plant::{Plant, PlantState};
 use crate::sim::Failure;
@@ -18,7 +19,7 @@ pub struct RobotPlant {
     limits: Limits,
     latest: Option<Odometry>,
     /// Odometry pose at start and the plan pose it stands for.
-    origin: ((f64, f64, f64), (f64, f64, f64)),
+    origin: ((f64, f64, f64), Pose2),
     t0: f64,
     /// Plant time asked for so far, s.
     t: f64,
@@ -45,7 +46,7 @@ impl RobotPlant {
             cfg: cfg.clone(),
             limits,
             latest: None,
-            origin: ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)),
+            origin: ((0.0, 0.0, 0.0), Pose2::default()),
             t0: 0.0,
             t: 0.0,
             cmd: DriveCommand { v: 0.0, curvature: 0.0 },
@@ -107,7 +108,7 @@ impl RobotPlant {
 }
 
 impl Plant for RobotPlant {
-    fn start(&mut self, pose: (f64, f64, f64), _friction: f64) {
+    fn start(&mut self, pose: Pose2, _friction: f64) {
         match self.wait_odometry(Duration::from_millis(self.cfg.connect_timeout_ms)) {
             Ok(o) => {
                 self.origin = ((o.x, o.y, o.theta), pose);
@@ -157,7 +158,14 @@ impl Plant for RobotPlant {
     }
 
     fn state(&self) -> PlantState {
-        let ((x0, y0, th0), (px, py, pyaw)) = self.origin;
+        let (
+            (x0, y0, th0),
+            Pose2 {
+                x: px,
+                y: py,
+                yaw: pyaw,
+            },
+        ) = self.origin;
         let o = self.latest.unwrap_or(Odometry {
             x: x0,
             y: y0,
@@ -177,7 +185,7 @@ impl Plant for RobotPlant {
         let q = glam::DQuat::from_rotation_z(yaw);
         PlantState {
             t: self.robot_time(),
-            pose: (x, y, yaw),
+            pose: Pose2::new(x, y, yaw),
             speed: o.tv.abs(),
             failure: self.error.as_ref().map(|_| Failure::LinkLost),
             body: ([x, y, 0.0], q.to_array()),

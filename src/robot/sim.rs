@@ -5,7 +5,7 @@
 
 use super::{Odometry, RobotConfig, interrupted, parse_drive};
 use crate::control::DriveCommand;
-use crate::geom::Shape;
+use crate::geom::{Pose2, Shape};
 use crate::ipc::DISCONNECT_NOTIFY;
 use crate::ipc::client::{Client, Event};
 use crate::physics::PhysicsPlant;
@@ -22,7 +22,7 @@ pub struct SimOptions {
     pub vehicle: VehicleSpec,
     pub terrain: Arc<Terrain>,
     pub keep_out: Arc<Vec<Shape>>,
-    pub start: (f64, f64, f64),
+    pub start: Pose2,
     pub friction: f64,
     pub speedup: f64,
     /// Stop after this much robot time, s (tests); `None` = until interrupted.
@@ -71,12 +71,12 @@ pub fn run_robot_sim(o: SimOptions) -> Result<(), String> {
             let tv = plant.wheel_speed();
             let (rv, acc) = prev.map_or((0.0, 0.0), |p| {
                 let dt = (t - p.timestamp).max(1e-9);
-                (crate::geom::wrap_angle(s.pose.2 - p.theta) / dt, (tv - p.tv) / dt)
+                (crate::geom::wrap_angle(s.pose.yaw - p.theta) / dt, (tv - p.tv) / dt)
             });
             let odo = Odometry {
-                x: s.pose.0,
-                y: s.pose.1,
-                theta: s.pose.2,
+                x: s.pose.x,
+                y: s.pose.y,
+                theta: s.pose.yaw,
                 tv,
                 rv,
                 acceleration: acc,

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 /// 5 km/h, the paper's speed between nodes (§IV-D).
 pub const PAPER_SPEED: f64 = 5.0 / 3.6;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 pub enum Algorithm {
     /// Particle RRT.
     Prrt,

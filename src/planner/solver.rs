@@ -1,0 +1,330 @@
+//! The planner as a library object: built once from a loaded scenario and overrides, observed
+//! through systems the caller attaches, run against a termination condition, returning a
+//! complete plan. After rapier's `PhysicsPipeline` and OMPL's `solve(ptc)`: the tree stays in
+//! the planner, so `solve` may be called again to grow it further (anytime use).
+
+use super::components::*;
+use super::config::{Overrides, Params};
+use super::kinematic::Kinematic;
+use super::plan::{Plan, PlanGoal, PlanNode, Timing};
+use super::propagate::{Dynamic, Propagator};
+use super::systems::{self, stream};
+use super::termination::{Progress, Termination};
+use super::timing::{PlanSet, STRIDE, StageTimes, add_laps};
+use crate::geom::Shape;
+use crate::scenario::{Loaded, PropagatorKind};
+use crate::sim::SimModel;
+use bevy_ecs::prelude::*;
+use bevy_ecs::schedule::{ScheduleLabel, SingleThreadedExecutor};
+use bevy_ecs::system::ScheduleSystem;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// The result of a planning run.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// The plan to the best goal node, if any.
+    pub plan: Option<Plan>,
+    pub stop: Stop,
+    pub stats: Stats,
+    pub timing: Timing,
+}
+
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+struct Iteration;
+
+/// What a plan says about where it came from, fixed when the planner is built.
+#[derive(Clone, Debug)]
+struct Origin {
+    scenario: String,
+    source: String,
+    start: crate::geom::Pose2,
+    goal: PlanGoal,
+    step_seconds: f64,
+    termination: Termination,
+}
+
+/// A pRRT (or RRT) planner over one scenario.
+pub struct Planner {
+    world: World,
+    /// The iteration, and the same with lap systems for the sampled timed iterations.
+    plain: Schedule,
+    timed: Schedule,
+    origin: Origin,
+    build_seconds: f64,
+}
+
+impl Planner {
+    /// Build the planner on a loaded scenario: the propagator it names, the root node with its
+    /// particles, the stage schedule.
+    pub fn new(l: &Loaded, o: &Overrides) -> Planner {
+        let params = Params::resolve(l, o);
+        match l.scenario.planner.propagator {
+            PropagatorKind::Simulator => {
+                let model = Arc::new(SimModel::from_loaded(l));
+                let prop = Dynamic::new(model, params.speed, params.extend_length);
+                Planner::with_propagator(l, params, prop)
+            }
+            PropagatorKind::KinematicCar(car) => {
+                let discs = l
+                    .scenario
+                    .obstacles
+                    .keep_out
+                    .iter()
+                    .filter_map(|s| match s {
+                        Shape::Disc { center, radius } => Some((center.0, center.1, *radius)),
+                        _ => None,
+                    })
+                    .collect();
+                let prop = Kinematic {
+                    car,
+                    bounds: l.terrain.map.bounds(),
+                    discs,
+                };
+                Planner::with_propagator(l, params, prop)
+            }
+        }
+    }
+
+    /// Build the planner on any propagator (a new vehicle model, a learned one).
+    pub fn with_propagator<P: Propagator>(l: &Loaded, params: Params, prop: P) -> Planner {
+        let started = Instant::now();
+        let sc = &l.scenario;
+        let mut world = World::new();
+        let start = crate::geom::Pose2::new(sc.start.x, sc.start.y, sc.start.yaw);
+        let root_state = prop.root(start);
+        let root_pose = prop.pose(&root_state);
+        let seeds = Seeds { seed: params.seed };
+        let mut rng = seeds.stream(stream::ROOT, 0);
+        let goal_fraction = if params.goal.contains(root_pose) { 1.0 } else { 0.0 };
+        let particles: Vec<(Particle, ParticleState<P::State>)> = (0..params.particles)
+            .map(|_| {
+                let p = Particle {
+                    pose: root_pose,
+                    friction: params.friction.at_root(&mut rng),
+                    weight: 1.0,
+                };
+                (p, ParticleState(root_state))
+            })
+            .collect();
+        let root = world
+            .spawn((
+                TreeNode {
+                    id: 0,
+                    mean: root_pose,
+                    cov: [[0.0; 3]; 3],
+                    ln_p: 0.0,
+                    depth: 0,
+                    path_length: 0.0,
+                    action: None,
+                    goal_fraction,
+                },
+                Segment(vec![root_pose]),
+            ))
+            .id();
+        for p in particles {
+            world.spawn((p, ParticleOf(root)));
+        }
+        let mut index = super::index::NodeIndex::new(params.w_yaw);
+        index.add(root_pose);
+        world.insert_resource(Tree {
+            index,
+            entities: vec![root],
+            costs: vec![0.0],
+            c_max: 0.0,
+            tried: Default::default(),
+        });
+        world.insert_resource(Stats {
+            nodes: 1,
+            closest_distance: params.goal.distance(root_pose),
+            closest_p_reach: 1.0,
+            ..Default::default()
+        });
+        // A plan that starts inside the goal needs no iteration.
+        let at_goal = goal_fraction >= params.goal_fraction && !params.goal_disabled;
+        world.insert_resource(Best(at_goal.then_some(Solution {
+            node: 0,
+            p_succ: 1.0,
+            path_length: 0.0,
+        })));
+        world.insert_resource(seeds);
+        world.init_resource::<Sampled>();
+        world.init_resource::<Selected>();
+        world.init_resource::<Extension>();
+        world.init_resource::<Batch<P::State>>();
+        world.init_resource::<Clusters>();
+        world.init_resource::<NewNodes>();
+        world.init_resource::<StageTimes>();
+        let origin = Origin {
+            scenario: sc.name.clone(),
+            source: l.path.display().to_string(),
+            start,
+            goal: PlanGoal {
+                x: sc.goal.x,
+                y: sc.goal.y,
+                tolerance: sc.goal.tolerance,
+            },
+            step_seconds: prop.step_seconds(),
+            termination: Termination::from_budget(params.mode, &params.budget),
+        };
+        world.insert_resource(params);
+        world.insert_resource(Prop(prop));
+        let mut plain = iteration_schedule::<P>();
+        let mut timed = iteration_schedule::<P>();
+        add_laps(&mut timed);
+        // Build the schedules' graphs now, not on the first iteration.
+        plain.initialize(&mut world).expect("the planner's schedule is valid");
+        timed.initialize(&mut world).expect("the planner's schedule is valid");
+        Planner {
+            world,
+            plain,
+            timed,
+            origin,
+            build_seconds: started.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// The resolved configuration.
+    pub fn params(&self) -> &Params {
+        self.world.resource::<Params>()
+    }
+
+    /// The scenario's mode and budget (with the overrides) as a termination condition.
+    pub fn default_termination(&self) -> Termination {
+        self.origin.termination.clone()
+    }
+
+    /// The tree world, for observers to add their resources and for tools to inspect.
+    pub fn world_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// Add observer systems: they run after every iteration ([`PlanSet::Observe`]) and read
+    /// the stage resources, never inside a stage, so the plan does not depend on them.
+    pub fn observe<M>(&mut self, systems: impl IntoScheduleConfigs<ScheduleSystem, M> + Clone) {
+        self.plain.add_systems(systems.clone().in_set(PlanSet::Observe));
+        self.timed.add_systems(systems.in_set(PlanSet::Observe));
+    }
+
+    /// Grow the tree until `until` holds (checked before every iteration) and return the best
+    /// plan so far.
+    pub fn solve(&mut self, until: &Termination) -> Outcome {
+        let started = Instant::now();
+        let clocked = until.timed();
+        let stop = loop {
+            let progress = Progress {
+                iterations: self.world.resource::<Stats>().iterations,
+                nodes: self.world.resource::<Tree>().index.len() as u64,
+                solved: self.world.resource::<Best>().0.is_some(),
+                elapsed: if clocked { started.elapsed().as_secs_f64() } else { 0.0 },
+            };
+            if let Some(stop) = until.check(&progress) {
+                break stop;
+            }
+            if progress.iterations.is_multiple_of(STRIDE) {
+                self.timed.run(&mut self.world);
+            } else {
+                self.plain.run(&mut self.world);
+            }
+        };
+        self.build_seconds += started.elapsed().as_secs_f64();
+        let stats = self.world.resource::<Stats>().clone();
+        let timing = Timing {
+            build_seconds: self.build_seconds,
+            stages: self.world.resource::<StageTimes>().named(),
+        };
+        let best = self.world.resource::<Best>().0;
+        let plan = best.map(|s| self.extract(s, &stats, stop));
+        Outcome {
+            plan,
+            stop,
+            stats,
+            timing,
+        }
+    }
+
+    /// The plan along the tree from the root to the solution's node.
+    fn extract(&mut self, s: Solution, stats: &Stats, stop: Stop) -> Plan {
+        let mut chain = Vec::new();
+        let mut e = Some(self.world.resource::<Tree>().entities[s.node as usize]);
+        while let Some(entity) = e {
+            chain.push(entity);
+            e = self.world.get::<NodeParent>(entity).map(|p| p.0);
+        }
+        chain.reverse();
+        let (mut actions, mut nodes, mut mean_path) = (Vec::new(), Vec::new(), Vec::new());
+        for entity in chain {
+            let node = self.world.get::<TreeNode>(entity).expect("a tree node");
+            actions.extend(node.action);
+            nodes.push(PlanNode {
+                mean: node.mean,
+                p_reach: node.ln_p.exp(),
+                goal_fraction: node.goal_fraction,
+            });
+            if let Some(seg) = self.world.get::<Segment>(entity) {
+                mean_path.extend_from_slice(&seg.0);
+            }
+        }
+        let p = self.params();
+        let o = &self.origin;
+        Plan {
+            scenario: o.scenario.clone(),
+            source: o.source.clone(),
+            algorithm: p.algorithm,
+            seed: p.seed,
+            particles: p.particles,
+            stop,
+            p_succ: s.p_succ,
+            path_length: s.path_length,
+            step_seconds: o.step_seconds,
+            start: o.start,
+            goal: o.goal,
+            actions,
+            nodes,
+            mean_path,
+            stats: stats.clone(),
+            timing: None,
+        }
+    }
+}
+
+/// One iteration: the stage systems in their chained sets.
+fn iteration_schedule<P: Propagator>() -> Schedule {
+    let mut schedule = Schedule::new(Iteration);
+    schedule.set_executor(SingleThreadedExecutor::new());
+    schedule.configure_sets(
+        (
+            PlanSet::Sample,
+            PlanSet::Select,
+            PlanSet::Steer,
+            PlanSet::Propagate,
+            PlanSet::Cluster,
+            PlanSet::Insert,
+            PlanSet::GoalCheck,
+            PlanSet::Observe,
+        )
+            .chain(),
+    );
+    schedule.add_systems((
+        systems::sample.in_set(PlanSet::Sample),
+        systems::select.in_set(PlanSet::Select),
+        systems::steer::<P>.in_set(PlanSet::Steer),
+        systems::propagate::<P>.in_set(PlanSet::Propagate),
+        systems::cluster::<P>.in_set(PlanSet::Cluster),
+        systems::insert::<P>.in_set(PlanSet::Insert),
+        systems::goal_check.in_set(PlanSet::GoalCheck),
+    ));
+    schedule
+}
+
+/// Plan on a loaded scenario until its own budget, in the current rayon pool (the plan does
+/// not depend on the pool's size).
+pub fn plan(l: &Loaded, o: &Overrides) -> Outcome {
+    let mut planner = Planner::new(l, o);
+    let until = planner.default_termination();
+    planner.solve(&until)
+}
