@@ -108,8 +108,8 @@ fn pure_pursuit_tracks_straight_and_arc_paths_within_5_cm() {
         .collect();
     for (name, path) in [("straight", straight), ("arc", arc)] {
         let p = path_plan(path.clone());
-        let mut plant = InternalPlant::new(model.clone());
-        let e = run_pure_pursuit(&mut plant, &p, 1.0, 0.855, 20.0, 0.2);
+        let mut plant = InternalPlant::on(model.clone(), 1.0);
+        let e = run_pure_pursuit(&mut plant, &p, 0.855, 20.0, 0.2).expect("a simulated plant does not break off");
         let xt = max_cross_track(&e.trajectory, &path, 0.5);
         eprintln!(
             "{name}: max cross-track {xt:.4} m, end {:.4} m from the planned end",

@@ -5,7 +5,7 @@
 use prrt::control::DriveCommand;
 use prrt::geom::Pose2;
 use prrt::physics::PhysicsPlant;
-use prrt::plant::Plant;
+use prrt::plant::{Plant, Simulated};
 use prrt::scenario::{SimulatorConfig, load_vehicle};
 use prrt::sim::Failure;
 use prrt::terrain::Terrain;
@@ -52,10 +52,11 @@ fn settles_statically_on_its_springs() {
     for name in ALL {
         let v = vehicle(name);
         let mut p = plant(&v, flat());
-        p.start(Pose2::new(0.0, 0.0, 0.0), 0.8);
+        p.set_friction(0.8);
+        p.start(Pose2::new(0.0, 0.0, 0.0)).unwrap();
         let before = p.chassis_position().unwrap();
-        p.command(DriveCommand { v: 0.0, curvature: 0.0 });
-        let s = p.advance(2.0);
+        p.command(DriveCommand { v: 0.0, curvature: 0.0 }).unwrap();
+        let s = p.advance(2.0).unwrap();
         let after = p.chassis_position().unwrap();
         assert!(s.speed < 1e-3, "{name}: still moving at {} m/s", s.speed);
         let drift = (0..3).map(|i| (after[i] - before[i]).abs()).fold(0.0, f64::max);
@@ -82,10 +83,11 @@ fn drives_straight_at_v_times_t() {
     for name in ["4wb.ron", "fido_like.ron", "atrv_jr.ron"] {
         let v = vehicle(name);
         let mut p = plant(&v, flat());
-        p.start(Pose2::new(0.0, 0.0, 0.0), 0.8);
+        p.set_friction(0.8);
+        p.start(Pose2::new(0.0, 0.0, 0.0)).unwrap();
         let Pose2 { x: x0, y: y0, .. } = p.state().pose;
-        p.command(DriveCommand { v: 1.0, curvature: 0.0 });
-        let s = p.advance(6.0);
+        p.command(DriveCommand { v: 1.0, curvature: 0.0 }).unwrap();
+        let s = p.advance(6.0).unwrap();
         assert_eq!(s.failure, None, "{name}");
         let d = s.pose.x - x0;
         assert!((d - 6.0).abs() / 6.0 < 0.05, "{name}: covered {d:.4} m of 6 m");
@@ -100,11 +102,12 @@ fn turns_on_the_commanded_circle() {
     // FIDO-like turns about its middle axle: the body centre is on the 5 m circle around (0, 5).
     let v = vehicle("fido_like.ron");
     let mut p = plant(&v, flat());
-    p.start(Pose2::new(0.0, 0.0, 0.0), 0.8);
-    p.command(DriveCommand { v: 1.0, curvature: k });
+    p.set_friction(0.8);
+    p.start(Pose2::new(0.0, 0.0, 0.0)).unwrap();
+    p.command(DriveCommand { v: 1.0, curvature: k }).unwrap();
     let mut radii = Vec::new();
     for _ in 0..40 {
-        let s = p.advance(0.25);
+        let s = p.advance(0.25).unwrap();
         radii.push((s.pose.x.powi(2) + (s.pose.y - 5.0).powi(2)).sqrt());
     }
     let worst = radii.iter().map(|r| (r - 5.0).abs() / 5.0).fold(0.0, f64::max);
@@ -132,10 +135,11 @@ fn slides_back_on_a_slope_it_cannot_hold() {
     let mut last = f64::INFINITY;
     for mu in [1.0, 0.5, 0.2, 0.1] {
         let mut p = plant(&v, t.clone());
-        p.start(Pose2::new(0.0, 0.0, 0.0), mu);
+        p.set_friction(mu);
+        p.start(Pose2::new(0.0, 0.0, 0.0)).unwrap();
         let x0 = p.state().pose.x;
-        p.command(DriveCommand { v: 1.0, curvature: 0.0 });
-        let progress = p.advance(4.0).pose.x - x0;
+        p.command(DriveCommand { v: 1.0, curvature: 0.0 }).unwrap();
+        let progress = p.advance(4.0).unwrap().pose.x - x0;
         assert!(progress < last, "mu {mu}: progress {progress} not below {last}");
         if mu < tan {
             assert!(
@@ -163,11 +167,12 @@ fn rocker_bogie_keeps_six_wheels_down_over_rough_ground() {
     );
     let v = vehicle("fido_like.ron");
     let mut p = plant(&v, t);
-    p.start(Pose2::new(0.0, 0.0, 0.0), 0.8);
-    p.command(DriveCommand { v: 0.8, curvature: 0.0 });
+    p.set_friction(0.8);
+    p.start(Pose2::new(0.0, 0.0, 0.0)).unwrap();
+    p.command(DriveCommand { v: 0.8, curvature: 0.0 }).unwrap();
     let (mut all_down, mut samples, mut max_rocker) = (0, 0, 0.0f64);
     for _ in 0..100 {
-        let s = p.advance(0.08);
+        let s = p.advance(0.08).unwrap();
         assert_eq!(s.failure, None);
         samples += 1;
         all_down += p.wheels_in_contact().iter().all(|&c| c) as usize;
@@ -187,12 +192,14 @@ fn rocker_bogie_keeps_six_wheels_down_over_rough_ground() {
 fn same_start_same_run() {
     let run = || {
         let mut p = plant(&vehicle("fido_like.ron"), flat());
-        p.start(Pose2::new(1.0, 0.5, 0.3), 0.6);
+        p.set_friction(0.6);
+        p.start(Pose2::new(1.0, 0.5, 0.3)).unwrap();
         p.command(DriveCommand {
             v: 1.2,
             curvature: -0.1,
-        });
-        p.advance(3.0)
+        })
+        .unwrap();
+        p.advance(3.0).unwrap()
     };
     assert_eq!(run(), run());
 }
@@ -200,7 +207,8 @@ fn same_start_same_run() {
 #[test]
 fn leaving_the_map_is_a_failure() {
     let mut p = plant(&vehicle("4wb.ron"), terrain(vec![], (4.0, 4.0), (-2.0, -2.0)));
-    p.start(Pose2::new(0.0, 0.0, 0.0), 0.8);
-    p.command(DriveCommand { v: 1.5, curvature: 0.0 });
-    assert_eq!(p.advance(3.0).failure, Some(Failure::OutOfMap));
+    p.set_friction(0.8);
+    p.start(Pose2::new(0.0, 0.0, 0.0)).unwrap();
+    p.command(DriveCommand { v: 1.5, curvature: 0.0 }).unwrap();
+    assert_eq!(p.advance(3.0).unwrap().failure, Some(Failure::OutOfMap));
 }

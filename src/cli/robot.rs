@@ -6,9 +6,8 @@ use crate::ipc::central::{Central, CentralConfig};
 use crate::planner::Plan;
 use crate::plant::Plant;
 use crate::robot::{RobotConfig, RobotPlant, SimOptions, catch_interrupts, run_robot_sim};
-use crate::scenario::{load_vehicle, parse_ron};
+use crate::scenario::load_vehicle;
 use crate::terrain::io::write_atomic;
-use crate::terrain::{Terrain, generate::GeneratedTerrain};
 use clap::Subcommand;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -58,16 +57,11 @@ fn central_of(arg: &Option<String>) -> String {
         .unwrap_or_else(|| "localhost".into())
 }
 
-const DEFAULT_CONFIG: &str = "scenarios/robots/atrv_jr_ipc.ron";
-
 pub(super) fn load_config(path: &Option<PathBuf>) -> super::CliResult<(PathBuf, RobotConfig)> {
-    let path = path.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_CONFIG));
-    let (cfg, _, fields) = parse_ron::<RobotConfig>(&path)?;
-    let mut c = crate::diag::Checker::new(&path, &fields);
-    for (field, why) in cfg.check() {
-        c.error(&field, why);
-    }
-    let cfg = c.finish().into_result(cfg)?;
+    let path = path
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(crate::robot::DEFAULT_CONFIG));
+    let cfg = RobotConfig::load(&path)?;
     Ok((path, cfg))
 }
 
@@ -196,7 +190,7 @@ pub fn run_sim(a: SimArgs) -> super::CliResult {
             let s = l.scenario.start;
             (l.terrain, l.scenario.obstacles.keep_out, Pose2::new(s.x, s.y, s.yaw))
         }
-        None => (flat_ground(), vec![], Pose2::default()),
+        None => (crate::robot::flat_ground(), vec![], Pose2::default()),
     };
     let opts = SimOptions {
         central: central_of(&a.central),
@@ -210,18 +204,6 @@ pub fn run_sim(a: SimArgs) -> super::CliResult {
         duration: a.duration,
     };
     run_robot_sim(opts).map_err(|e| super::CliError::unsuccessful(format!("error: robot-sim: {e}")))
-}
-
-/// 60 m x 60 m of flat ground centred on the origin.
-fn flat_ground() -> Terrain {
-    let g = GeneratedTerrain {
-        size: (60.0, 60.0),
-        resolution: 0.1,
-        origin: (-30.0, -30.0),
-        seed: None,
-        layers: vec![],
-    };
-    Terrain::new(crate::terrain::generate::generate(&g, 1))
 }
 
 #[derive(clap::Args, Debug)]
@@ -259,8 +241,10 @@ pub fn run_drive(a: DriveArgs) -> super::CliResult {
     let central = central_of(&a.central);
     let mut plant = RobotPlant::connect(&central, &cfg, loaded.vehicle.limits)
         .map_err(|e| super::CliError::unsuccessful(format!("error: drive: {e}")))?;
-    let e = executor.run(&mut plant, &plan, 0.0);
-    let failed = plant.error.clone();
+    let (e, failed) = match executor.run(&mut plant, &plan) {
+        Ok(e) => (e, None),
+        Err(a) => (a.partial, Some(a.error.to_string())),
+    };
     let stopped = plant.state().pose;
     if let Err(err) = plant.stop() {
         eprintln!("error: drive: could not send the stop command: {err}");
@@ -276,7 +260,7 @@ pub fn run_drive(a: DriveArgs) -> super::CliResult {
         ));
     }
     match failed {
-        Some(_) => Err(super::CliError::unsuccessful("")),
+        Some(why) => Err(super::CliError::unsuccessful(format!("error: drive: {why}"))),
         None => Ok(()),
     }
 }

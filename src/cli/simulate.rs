@@ -1,8 +1,8 @@
 //! `prrt simulate`: drive a scenario's vehicle with fixed actions on the internal simulator.
 
 use crate::control::DriveCommand;
-use crate::rng;
-use crate::sim::{BatchRunner, BodyState, SimModel};
+use crate::sim::script::{ScriptRun, ScriptStep, batch_frictions, run_script};
+use crate::sim::{BodyState, SimModel};
 use crate::terrain::io::write_atomic;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -66,37 +66,24 @@ pub fn run(a: Args) -> super::CliResult {
         return Err(bad("--particles", "expected at least 1".into()));
     }
     let sc = &loaded.scenario;
-    let frictions: Vec<f64> = match (a.friction, a.particles) {
-        (Some(mu), n) => vec![mu; n.unwrap_or(1)],
-        (None, Some(n)) => {
-            let mut r = rng::stream(sc.seed, &[rng::purpose::SIMULATE]);
-            (0..n).map(|_| sc.friction.prior.sample(&mut r)).collect()
-        }
-        (None, None) => vec![sc.friction.nominal],
-    };
+    let frictions = batch_frictions(&loaded, a.friction, a.particles);
     let model = Arc::new(SimModel::from_loaded(&loaded));
     let start = BodyState::at_rest(&model, sc.start.x, sc.start.y, sc.start.yaw);
-    let mut states = vec![start; frictions.len()];
     let pool = super::worker_pool(a.threads)?;
-    let mut runner = BatchRunner::new(model.clone());
-    let mut steps = 0;
     let rec = super::open_recording(&a.record, &sc.name, &loaded.terrain)?;
-    let record = (a.csv.is_some() || rec.is_some()).then_some(1);
-    // Per body: the pose after every step.
-    let mut tracks: Vec<Vec<[f64; 6]>> = vec![Vec::new(); frictions.len()];
-    for act in &a.actions {
-        let n = model.steps_for(act.seconds);
-        let cmd = DriveCommand {
-            v: act.v,
-            curvature: act.curvature,
-        };
-        let out = pool.install(|| runner.run(&states, &frictions, cmd, n, record));
-        for (track, path) in tracks.iter_mut().zip(&out.paths) {
-            track.extend_from_slice(path);
-        }
-        states = out.states;
-        steps += n;
-    }
+    let script: Vec<ScriptStep> = a
+        .actions
+        .iter()
+        .map(|act| ScriptStep {
+            cmd: DriveCommand {
+                v: act.v,
+                curvature: act.curvature,
+            },
+            seconds: act.seconds,
+        })
+        .collect();
+    let tracked = a.csv.is_some() || rec.is_some();
+    let ScriptRun { states, tracks, steps } = pool.install(|| run_script(&model, start, &frictions, &script, tracked));
     print!(
         "{}",
         report(

@@ -9,7 +9,7 @@ pub use pursuit::{Pursuit, pursuit_curvature};
 use crate::control::DriveCommand;
 use crate::geom::Pose2;
 use crate::planner::Plan;
-use crate::plant::{InternalPlant, Plant};
+use crate::plant::{InternalPlant, Plant, PlantError};
 use crate::scenario::{ExecMode, ExecutionConfig};
 use crate::sim::{Failure, SimModel};
 use crate::vehicle::VehicleSpec;
@@ -35,6 +35,18 @@ pub struct Execution {
     pub sim_seconds: f64,
 }
 
+/// A run the plant broke off (a robot's link lost, an interrupt): why, and the execution up
+/// to that moment (never a success).
+#[derive(Debug)]
+pub struct Aborted {
+    pub error: PlantError,
+    pub partial: Execution,
+}
+
+/// An execution, or the plant's error and the execution up to it (boxed: an error carries a
+/// whole trace).
+pub type ExecResult = Result<Execution, Box<Aborted>>;
+
 /// What a run records after each step or control cycle.
 #[derive(Default)]
 struct Trace {
@@ -49,7 +61,7 @@ impl Trace {
     }
 }
 
-fn finish(plan: &Plan, plant: &dyn Plant, trace: Trace) -> Execution {
+fn finish(plan: &Plan, plant: &dyn Plant, trace: Trace, broke: Option<&PlantError>) -> Execution {
     let s = plant.state();
     let planned = plan.end();
     let endpoint_error = s.pose.distance(&planned);
@@ -59,7 +71,7 @@ fn finish(plan: &Plan, plant: &dyn Plant, trace: Trace) -> Execution {
         end: s.pose,
         endpoint_error,
         scaled_error: endpoint_error / distance.max(1e-9),
-        success: success && s.failure.is_none(),
+        success: success && s.failure.is_none() && broke.is_none(),
         failure: s.failure,
         trajectory: trace.trajectory,
         poses: trace.poses,
@@ -67,23 +79,38 @@ fn finish(plan: &Plan, plant: &dyn Plant, trace: Trace) -> Execution {
     }
 }
 
-/// Replay `plan`'s actions on `plant` from the plan's start with true friction `mu`.
-pub fn run_open_loop(plant: &mut dyn Plant, plan: &Plan, mu: f64) -> Execution {
-    plant.start(plan.start, mu);
-    let mut trace = Trace::default();
-    trace.push(&plant.state());
-    for a in &plan.actions {
-        plant.command(DriveCommand {
-            v: a.v,
-            curvature: a.curvature,
-        });
-        for _ in 0..a.steps {
-            let s = plant.advance(plan.step_seconds);
-            trace.push(&s);
+/// End a run: the execution, or the plant's error with the execution up to it.
+fn conclude(plan: &Plan, plant: &mut dyn Plant, trace: Trace, r: Result<(), PlantError>) -> ExecResult {
+    // Stop the vehicle whatever happened; a second error changes nothing about the first.
+    let stopped = plant.command(DriveCommand { v: 0.0, curvature: 0.0 });
+    match r.and(stopped) {
+        Ok(()) => Ok(finish(plan, plant, trace, None)),
+        Err(error) => {
+            let partial = finish(plan, plant, trace, Some(&error));
+            Err(Box::new(Aborted { error, partial }))
         }
     }
-    plant.command(DriveCommand { v: 0.0, curvature: 0.0 });
-    finish(plan, plant, trace)
+}
+
+/// Replay `plan`'s actions on `plant` (set up by the caller) from the plan's start.
+pub fn run_open_loop(plant: &mut dyn Plant, plan: &Plan) -> ExecResult {
+    let mut trace = Trace::default();
+    let r = (|| {
+        plant.start(plan.start)?;
+        trace.push(&plant.state());
+        for a in &plan.actions {
+            plant.command(DriveCommand {
+                v: a.v,
+                curvature: a.curvature,
+            })?;
+            for _ in 0..a.steps {
+                let s = plant.advance(plan.step_seconds)?;
+                trace.push(&s);
+            }
+        }
+        Ok(())
+    })();
+    conclude(plan, plant, trace, r)
 }
 
 /// Track `plan`'s mean path with pure pursuit at `rate_hz`, lookahead `lookahead` (m), the
@@ -91,34 +118,36 @@ pub fn run_open_loop(plant: &mut dyn Plant, plan: &Plan, mu: f64) -> Execution {
 pub fn run_pure_pursuit(
     plant: &mut dyn Plant,
     plan: &Plan,
-    mu: f64,
     lookahead: f64,
     rate_hz: f64,
     max_curvature: f64,
-) -> Execution {
-    plant.start(plan.start, mu);
+) -> ExecResult {
     let speed = plan.actions.first().map_or(0.0, |a| a.v);
     let mut pursuit = Pursuit::new(&plan.mean_path, lookahead);
     let period = 1.0 / rate_hz;
     let limit = 2.0 * plan.duration() + 5.0;
     let mut trace = Trace::default();
-    let mut s = plant.state();
-    trace.push(&s);
-    while s.t < limit && s.failure.is_none() {
-        let Some(k) = pursuit.curvature(s.pose, max_curvature) else {
-            break;
-        };
-        plant.command(DriveCommand { v: speed, curvature: k });
-        s = plant.advance(period);
+    let r = (|| {
+        plant.start(plan.start)?;
+        let mut s = plant.state();
         trace.push(&s);
-    }
-    plant.command(DriveCommand { v: 0.0, curvature: 0.0 });
-    finish(plan, plant, trace)
+        while s.t < limit && s.failure.is_none() {
+            let Some(k) = pursuit.curvature(s.pose, max_curvature) else {
+                break;
+            };
+            plant.command(DriveCommand { v: speed, curvature: k })?;
+            s = plant.advance(period)?;
+            trace.push(&s);
+        }
+        Ok(())
+    })();
+    conclude(plan, plant, trace, r)
 }
 
-/// Open-loop replay on the internal simulator (the planner's own model).
+/// Open-loop replay on the internal simulator (the planner's own model) at friction `mu`.
 pub fn open_loop(model: &Arc<SimModel>, plan: &Plan, mu: f64) -> Execution {
-    run_open_loop(&mut InternalPlant::new(model.clone()), plan, mu)
+    // The internal simulator cannot lose a link: an abort would still be a failed run.
+    run_open_loop(&mut InternalPlant::on(model.clone(), mu), plan).unwrap_or_else(|a| a.partial)
 }
 
 /// How a plan is executed, resolved once from the scenario's `execution` section, the vehicle
@@ -204,14 +233,19 @@ impl Executor {
         Executor { mode, ..self }
     }
 
-    /// Execute `plan` on `plant` at true friction `mu`.
-    pub fn run(&self, plant: &mut dyn Plant, plan: &Plan, mu: f64) -> Execution {
+    /// Execute `plan` on `plant`, set up by the caller.
+    pub fn run(&self, plant: &mut dyn Plant, plan: &Plan) -> ExecResult {
         match self.mode {
-            ExecMode::OpenLoop => run_open_loop(plant, plan, mu),
-            ExecMode::PurePursuit => {
-                run_pure_pursuit(plant, plan, mu, self.lookahead, self.rate_hz, self.max_curvature)
-            }
+            ExecMode::OpenLoop => run_open_loop(plant, plan),
+            ExecMode::PurePursuit => run_pure_pursuit(plant, plan, self.lookahead, self.rate_hz, self.max_curvature),
         }
+    }
+
+    /// Execute `plan` on a simulated plant at friction `mu`; a run the plant broke off counts
+    /// as a failed one.
+    pub fn run_simulated(&self, plant: &mut dyn crate::plant::Simulated, plan: &Plan, mu: f64) -> Execution {
+        plant.set_friction(mu);
+        self.run(plant, plan).unwrap_or_else(|a| a.partial)
     }
 }
 

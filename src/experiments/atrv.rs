@@ -83,7 +83,9 @@ pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize, rec:
         .friction
         .prior
         .sample(&mut rng::stream(seed, &[rng::purpose::EXECUTE]));
-    let e = run_open_loop(crate::plant::build(cfg.plant, l, &l.vehicle, model).as_mut(), &p, mu);
+    let mut plant = crate::plant::build(cfg.plant, l, &l.vehicle, model);
+    plant.set_friction(mu);
+    let e = run_open_loop(plant.as_mut(), &p).unwrap_or_else(|a| a.partial);
     super::record_run(
         rec,
         0,

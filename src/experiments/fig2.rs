@@ -89,7 +89,7 @@ pub fn trial(
             lo
         };
         for mode in [ExecMode::OpenLoop, ExecMode::PurePursuit] {
-            let e = executor.with_mode(mode).run(plant.as_mut(), &p, mu);
+            let e = executor.with_mode(mode).run_simulated(plant.as_mut(), &p, mu);
             let mode = if mode == ExecMode::OpenLoop {
                 "open-loop"
             } else {

@@ -127,7 +127,7 @@ pub fn trial(cfg: &Table3Config, s: &Setup, t: usize, rec: Option<&Recorder>) ->
     };
     let mut plant = PhysicsPlant::new(&s.executor, l);
     let t0 = std::time::Instant::now();
-    let e = s.executors[c].with_mode(cfg.mode).run(&mut plant, &p, mu);
+    let e = s.executors[c].with_mode(cfg.mode).run_simulated(&mut plant, &p, mu);
     super::record_run(
         rec,
         0,

@@ -10,7 +10,7 @@ pub use rover::steers;
 
 use crate::control::{DriveCommand, wheel_commands};
 use crate::geom::{Pose2, Shape};
-use crate::plant::{Plant, PlantState};
+use crate::plant::{Plant, PlantError, PlantState, Simulated};
 use crate::scenario::{Loaded, SimulatorConfig};
 use crate::sim::Failure;
 use crate::sim::stuck::StuckWindow;
@@ -43,6 +43,8 @@ pub struct PhysicsPlant {
     ground: (SharedShape, Pose),
     /// tan of the roll limit and sin of the pitch limit (checked every step).
     tip: (f64, f64),
+    /// The true friction of the next runs ([`Simulated::set_friction`]).
+    friction: Option<f64>,
     run: Option<Run>,
 }
 
@@ -87,6 +89,7 @@ impl PhysicsPlant {
                 vehicle.tip_over.max_roll_deg.to_radians().tan(),
                 vehicle.tip_over.max_pitch_deg.to_radians().sin(),
             ),
+            friction: None,
             run: None,
         }
     }
@@ -253,8 +256,15 @@ impl PhysicsPlant {
     }
 }
 
+impl Simulated for PhysicsPlant {
+    fn set_friction(&mut self, mu: f64) {
+        self.friction = Some(mu);
+    }
+}
+
 impl Plant for PhysicsPlant {
-    fn start(&mut self, pose: Pose2, friction: f64) {
+    fn start(&mut self, pose: Pose2) -> Result<(), PlantError> {
+        let friction = self.friction.ok_or(PlantError::NotSetUp("friction"))?;
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -crate::sim::physics::GRAVITY as f32);
         world.integration_parameters.dt = STEP as f32;
@@ -300,20 +310,22 @@ impl Plant for PhysicsPlant {
             let (xy, _, _) = Self::pose_of(run);
             run.window = StuckWindow::new(xy, 0.0);
         }
+        Ok(())
     }
 
-    fn command(&mut self, cmd: DriveCommand) {
+    fn command(&mut self, cmd: DriveCommand) -> Result<(), PlantError> {
         if let Some(run) = &mut self.run {
             run.cmd = cmd;
         }
+        Ok(())
     }
 
-    fn advance(&mut self, seconds: f64) -> PlantState {
+    fn advance(&mut self, seconds: f64) -> Result<PlantState, PlantError> {
         let steps = (seconds / STEP).round() as u64;
         for _ in 0..steps {
             self.step_once();
         }
-        self.state()
+        Ok(self.state())
     }
 
     fn step_seconds(&self) -> f64 {

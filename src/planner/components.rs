@@ -85,12 +85,6 @@ pub struct Tree {
     pub tried: rustc_hash::FxHashSet<(u32, [u64; 3])>,
 }
 
-/// Master seed of every planner stream.
-#[derive(Resource, Clone, Copy, Debug)]
-pub struct Seeds {
-    pub seed: u64,
-}
-
 /// Why planning stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Stop {

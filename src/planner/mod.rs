@@ -28,4 +28,4 @@ pub use propagate::{Dynamic, Propagation, Propagator};
 pub use solver::{Outcome, Planner, plan};
 pub use steer::Action;
 pub use termination::{Progress, Termination};
-pub use timing::{PlanSet, StageTimes};
+pub use timing::{PlanSet, StageClock, StageTimes};

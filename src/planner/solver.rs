@@ -8,9 +8,9 @@ use super::config::{Overrides, Params};
 use super::kinematic::Kinematic;
 use super::plan::{Plan, PlanGoal, PlanNode, Timing};
 use super::propagate::{Dynamic, Propagator};
-use super::systems::{self, stream};
+use super::systems::{self, stage_stream, stream};
 use super::termination::{Progress, Termination};
-use super::timing::{PlanSet, STRIDE, StageTimes, add_laps};
+use super::timing::{PlanSet, StageClock};
 use crate::geom::Shape;
 use crate::scenario::{Loaded, PropagatorKind};
 use crate::sim::SimModel;
@@ -47,9 +47,8 @@ struct Origin {
 /// A pRRT (or RRT) planner over one scenario.
 pub struct Planner {
     world: World,
-    /// The iteration, and the same with lap systems for the sampled timed iterations.
-    plain: Schedule,
-    timed: Schedule,
+    /// One iteration.
+    schedule: Schedule,
     origin: Origin,
     build_seconds: f64,
 }
@@ -94,8 +93,7 @@ impl Planner {
         let start = crate::geom::Pose2::new(sc.start.x, sc.start.y, sc.start.yaw);
         let root_state = prop.root(start);
         let root_pose = prop.pose(&root_state);
-        let seeds = Seeds { seed: params.seed };
-        let mut rng = seeds.stream(stream::ROOT, 0);
+        let mut rng = stage_stream(params.seed, stream::ROOT, 0);
         let goal_fraction = if params.goal.contains(root_pose) { 1.0 } else { 0.0 };
         let particles: Vec<(Particle, ParticleState<P::State>)> = (0..params.particles)
             .map(|_| {
@@ -147,14 +145,13 @@ impl Planner {
             p_succ: 1.0,
             path_length: 0.0,
         })));
-        world.insert_resource(seeds);
         world.init_resource::<Sampled>();
         world.init_resource::<Selected>();
         world.init_resource::<Extension>();
         world.init_resource::<Batch<P::State>>();
         world.init_resource::<Clusters>();
         world.init_resource::<NewNodes>();
-        world.init_resource::<StageTimes>();
+        world.init_resource::<StageClock>();
         let origin = Origin {
             scenario: sc.name.clone(),
             source: l.path.display().to_string(),
@@ -169,16 +166,9 @@ impl Planner {
         };
         world.insert_resource(params);
         world.insert_resource(Prop(prop));
-        let mut plain = iteration_schedule::<P>();
-        let mut timed = iteration_schedule::<P>();
-        add_laps(&mut timed);
-        // Build the schedules' graphs now, not on the first iteration.
-        plain.initialize(&mut world).expect("the planner's schedule is valid");
-        timed.initialize(&mut world).expect("the planner's schedule is valid");
         Planner {
             world,
-            plain,
-            timed,
+            schedule: iteration_schedule::<P>(),
             origin,
             build_seconds: started.elapsed().as_secs_f64(),
         }
@@ -205,9 +195,8 @@ impl Planner {
 
     /// Add observer systems: they run after every iteration ([`PlanSet::Observe`]) and read
     /// the stage resources, never inside a stage, so the plan does not depend on them.
-    pub fn observe<M>(&mut self, systems: impl IntoScheduleConfigs<ScheduleSystem, M> + Clone) {
-        self.plain.add_systems(systems.clone().in_set(PlanSet::Observe));
-        self.timed.add_systems(systems.in_set(PlanSet::Observe));
+    pub fn observe<M>(&mut self, systems: impl IntoScheduleConfigs<ScheduleSystem, M>) {
+        self.schedule.add_systems(systems.in_set(PlanSet::Observe));
     }
 
     /// Grow the tree until `until` holds (checked before every iteration) and return the best
@@ -225,17 +214,13 @@ impl Planner {
             if let Some(stop) = until.check(&progress) {
                 break stop;
             }
-            if progress.iterations.is_multiple_of(STRIDE) {
-                self.timed.run(&mut self.world);
-            } else {
-                self.plain.run(&mut self.world);
-            }
+            self.schedule.run(&mut self.world);
         };
         self.build_seconds += started.elapsed().as_secs_f64();
         let stats = self.world.resource::<Stats>().clone();
         let timing = Timing {
             build_seconds: self.build_seconds,
-            stages: self.world.resource::<StageTimes>().named(),
+            stages: self.world.resource::<StageClock>().times().named(),
         };
         let best = self.world.resource::<Best>().0;
         let plan = best.map(|s| self.extract(s, &stats, stop));

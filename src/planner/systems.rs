@@ -18,8 +18,7 @@ use bevy_ecs::spawn::{SpawnIter, SpawnRelated};
 use rand::RngExt;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-#[cfg(doc)]
-use super::timing::PlanSet;
+use super::timing::{ClockHandle, Lap, PlanSet};
 
 /// Stream tags inside the planner's purpose, one per stage that draws.
 pub(crate) mod stream {
@@ -30,16 +29,16 @@ pub(crate) mod stream {
     pub const PROPAGATE: u64 = 5;
 }
 
-impl Seeds {
-    /// The stream of `stage` in iteration `iteration`.
-    pub fn stream(&self, stage: u64, iteration: u64) -> Xoshiro256PlusPlus {
-        rng::stream(self.seed, &[rng::purpose::PLANNER, stage, iteration])
-    }
+/// The stream of `stage` in iteration `iteration` of the planner seeded `seed`.
+pub fn stage_stream(seed: u64, stage: u64, iteration: u64) -> Xoshiro256PlusPlus {
+    rng::stream(seed, &[rng::purpose::PLANNER, stage, iteration])
 }
 
 /// Sample a target: the goal with probability `goal_bias`, else uniform over the bounds.
-pub fn sample(params: Res<Params>, seeds: Res<Seeds>, stats: Res<Stats>, mut out: ResMut<Sampled>) {
-    let mut rng = seeds.stream(stream::SAMPLE, stats.iterations);
+pub fn sample(params: Res<Params>, stats: Res<Stats>, mut out: ResMut<Sampled>, clock: Local<ClockHandle>) {
+    clock.0.begin(stats.iterations);
+    let _lap = Lap::new(&clock.0, PlanSet::Sample);
+    let mut rng = stage_stream(params.seed, stream::SAMPLE, stats.iterations);
     let heading = params.goal.heading.is_some() || params.sample_heading;
     out.0 = Some(sample_target(
         &mut rng,
@@ -70,16 +69,17 @@ fn passes(bias: Bias, tree: &Tree, id: u32, rng: &mut Xoshiro256PlusPlus) -> boo
 /// own draw.
 pub fn select(
     params: Res<Params>,
-    seeds: Res<Seeds>,
     tree: Res<Tree>,
     sampled: Res<Sampled>,
     mut stats: ResMut<Stats>,
     mut out: ResMut<Selected>,
+    clock: Local<ClockHandle>,
 ) {
+    let _lap = Lap::new(&clock.0, PlanSet::Select);
     out.node = None;
     out.rejected.clear();
     let Some(target) = sampled.0 else { return };
-    let mut rng = seeds.stream(stream::SELECT, stats.iterations);
+    let mut rng = stage_stream(params.seed, stream::SELECT, stats.iterations);
     // The nearest alone needs no vector (the planner's usual case).
     let nearest;
     let mut k_nearest;
@@ -116,19 +116,20 @@ pub fn select(
 #[allow(clippy::too_many_arguments)]
 pub fn steer<P: Propagator>(
     params: Res<Params>,
-    seeds: Res<Seeds>,
     prop: Res<Prop<P>>,
     sampled: Res<Sampled>,
     selected: Res<Selected>,
     mut tree: ResMut<Tree>,
     mut stats: ResMut<Stats>,
     mut out: ResMut<Extension>,
+    clock: Local<ClockHandle>,
 ) {
+    let _lap = Lap::new(&clock.0, PlanSet::Steer);
     *out = Extension::default();
     let (Some(first), Some(target)) = (selected.node, sampled.0) else {
         return;
     };
-    let mut rng = seeds.stream(stream::STEER, stats.iterations);
+    let mut rng = stage_stream(params.seed, stream::STEER, stats.iterations);
     let mut try_node = |id: u32, rng: &mut Xoshiro256PlusPlus, tree: &mut Tree, out: &mut Extension| -> bool {
         let Some(a) = prop.0.choose(tree.index.mean(id), &target, rng) else {
             return false;
@@ -155,7 +156,6 @@ pub fn steer<P: Propagator>(
 #[allow(clippy::too_many_arguments)]
 pub fn propagate<P: Propagator>(
     params: Res<Params>,
-    seeds: Res<Seeds>,
     mut prop: ResMut<Prop<P>>,
     tree: Res<Tree>,
     ext: Res<Extension>,
@@ -164,7 +164,9 @@ pub fn propagate<P: Propagator>(
     mut stats: ResMut<Stats>,
     mut out: ResMut<Batch<P::State>>,
     mut starts: Local<Vec<P::State>>,
+    clock: Local<ClockHandle>,
 ) {
+    let _lap = Lap::new(&clock.0, PlanSet::Propagate);
     out.node = None;
     out.out = None;
     out.frictions.clear();
@@ -179,7 +181,7 @@ pub fn propagate<P: Propagator>(
         return;
     }
     let n = params.particles;
-    let mut rng = seeds.stream(stream::PROPAGATE, stats.iterations);
+    let mut rng = stage_stream(params.seed, stream::PROPAGATE, stats.iterations);
     let weights: Vec<f64> = pool.iter().map(|p| p.0.weight).collect();
     let u0 = rng.random::<f64>() / n as f64;
     starts.clear();
@@ -202,7 +204,9 @@ pub fn cluster<P: Propagator>(
     prop: Res<Prop<P>>,
     batch: Res<Batch<P::State>>,
     mut out: ResMut<Clusters>,
+    clock: Local<ClockHandle>,
 ) {
+    let _lap = Lap::new(&clock.0, PlanSet::Cluster);
     out.poses.clear();
     out.failed.clear();
     out.members.clear();
@@ -240,7 +244,9 @@ pub fn insert<P: Propagator>(
     nodes: Query<&TreeNode>,
     mut stats: ResMut<Stats>,
     mut out: ResMut<NewNodes>,
+    clock: Local<ClockHandle>,
 ) {
+    let _lap = Lap::new(&clock.0, PlanSet::Insert);
     out.0.clear();
     let (Some(id), Some(res)) = (batch.node, &batch.out) else {
         return;
@@ -320,7 +326,14 @@ pub fn insert<P: Propagator>(
 }
 
 /// Goal test of the new nodes and the best solution so far; counts the iteration.
-pub fn goal_check(params: Res<Params>, new: Res<NewNodes>, mut stats: ResMut<Stats>, mut best: ResMut<Best>) {
+pub fn goal_check(
+    params: Res<Params>,
+    new: Res<NewNodes>,
+    mut stats: ResMut<Stats>,
+    mut best: ResMut<Best>,
+    clock: Local<ClockHandle>,
+) {
+    let _lap = Lap::new(&clock.0, PlanSet::GoalCheck);
     let g = &params.goal;
     for node in &new.0 {
         let d = g.distance(node.mean);

@@ -1,9 +1,15 @@
-//! Wall time per stage. The stages carry no timing code: a sampled iteration (one in
-//! [`STRIDE`]) runs a copy of the schedule with a lap system after each stage set, and its
-//! times are scaled up. Reading the clock on every iteration cost 5 % of a kinematic-car
-//! iteration; untimed iterations read it not at all.
+//! Wall time per stage, measured on one iteration in [`STRIDE`] and scaled up: reading the
+//! clock on every stage of every iteration cost 5 % of a kinematic-car iteration. Each stage
+//! holds a [`Lap`] guard, so a stage that returns early is still charged; one clock read per
+//! stage of a sampled iteration, none otherwise.
+//!
+//! The stages reach the clock through a `Local` holding a shared handle ([`ClockHandle`]), not
+//! through a resource: every resource parameter is a world lookup per system per iteration, and
+//! seven of them cost 5 % more instructions on a kinematic-car iteration (callgrind).
 
 use bevy_ecs::prelude::*;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// The stages of one iteration, in order.
@@ -50,18 +56,14 @@ impl PlanSet {
 pub const STRIDE: u64 = 16;
 
 /// Seconds per stage (estimated from the sampled iterations), keyed by stage set.
-#[derive(Resource, Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct StageTimes {
     seconds: [f64; PlanSet::STAGES.len()],
-    lap: Option<Instant>,
 }
 
 impl StageTimes {
     pub fn get(&self, set: PlanSet) -> f64 {
-        PlanSet::STAGES
-            .iter()
-            .position(|s| *s == set)
-            .map_or(0.0, |i| self.seconds[i])
+        index(set).map_or(0.0, |i| self.seconds[i])
     }
 
     /// (stage name, seconds) in schedule order.
@@ -74,30 +76,115 @@ impl StageTimes {
     }
 }
 
-/// Start the clock of a sampled iteration.
-fn start(mut t: ResMut<StageTimes>) {
-    t.lap = Some(Instant::now());
+fn index(set: PlanSet) -> Option<usize> {
+    PlanSet::STAGES.iter().position(|s| *s == set)
 }
 
-/// Charge the time since the last lap to stage `I`.
-fn lap<const I: usize>(mut t: ResMut<StageTimes>) {
-    let now = Instant::now();
-    if let Some(last) = t.lap.replace(now) {
-        t.seconds[I] += STRIDE as f64 * (now - last).as_secs_f64();
+/// Nothing timed: the lap value of an unsampled iteration.
+const UNTIMED: u64 = u64::MAX;
+
+struct Clock {
+    base: Instant,
+    /// Nanoseconds per stage, summed over the sampled iterations.
+    nanos: [AtomicU64; PlanSet::STAGES.len()],
+    /// When the last stage of a sampled iteration ended, ns after `base`; [`UNTIMED`] otherwise.
+    lap: AtomicU64,
+}
+
+/// The planner's stage clock, shared by its stages (one planner: one clock).
+#[derive(Resource, Clone)]
+pub struct StageClock(Arc<Clock>);
+
+impl Default for StageClock {
+    fn default() -> Self {
+        StageClock(Arc::new(Clock {
+            base: Instant::now(),
+            nanos: Default::default(),
+            lap: AtomicU64::new(UNTIMED),
+        }))
     }
 }
 
-/// Add the lap systems to a schedule whose stage sets are chained.
-pub fn add_laps(schedule: &mut Schedule) {
-    use PlanSet::*;
-    schedule.add_systems((
-        start.before(Sample),
-        lap::<0>.after(Sample).before(Select),
-        lap::<1>.after(Select).before(Steer),
-        lap::<2>.after(Steer).before(Propagate),
-        lap::<3>.after(Propagate).before(Cluster),
-        lap::<4>.after(Cluster).before(Insert),
-        lap::<5>.after(Insert).before(GoalCheck),
-        lap::<6>.after(GoalCheck).before(Observe),
-    ));
+impl StageClock {
+    fn now(&self) -> u64 {
+        self.0.base.elapsed().as_nanos() as u64
+    }
+
+    /// Start iteration `iteration` (the first stage calls this): sampled or not.
+    pub fn begin(&self, iteration: u64) {
+        let lap = if iteration.is_multiple_of(STRIDE) {
+            self.now()
+        } else {
+            UNTIMED
+        };
+        self.0.lap.store(lap, Ordering::Relaxed);
+    }
+
+    /// The estimate so far.
+    pub fn times(&self) -> StageTimes {
+        let mut t = StageTimes::default();
+        for (s, n) in t.seconds.iter_mut().zip(&self.0.nanos) {
+            *s = STRIDE as f64 * n.load(Ordering::Relaxed) as f64 * 1e-9;
+        }
+        t
+    }
+}
+
+/// A stage's handle on its planner's [`StageClock`], for `Local`.
+pub struct ClockHandle(pub StageClock);
+
+impl FromWorld for ClockHandle {
+    fn from_world(world: &mut World) -> Self {
+        ClockHandle(world.get_resource_or_init::<StageClock>().clone())
+    }
+}
+
+/// Charges the time since the previous stage ended to `set` when dropped (sampled
+/// iterations only).
+pub struct Lap<'a> {
+    clock: &'a StageClock,
+    set: PlanSet,
+}
+
+impl<'a> Lap<'a> {
+    pub fn new(clock: &'a StageClock, set: PlanSet) -> Lap<'a> {
+        Lap { clock, set }
+    }
+}
+
+impl Drop for Lap<'_> {
+    fn drop(&mut self) {
+        let c = &self.clock.0;
+        let last = c.lap.load(Ordering::Relaxed);
+        if last == UNTIMED {
+            return;
+        }
+        if let Some(i) = index(self.set) {
+            let now = self.clock.now();
+            c.nanos[i].fetch_add(now.saturating_sub(last), Ordering::Relaxed);
+            c.lap.store(now, Ordering::Relaxed);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sampled_iterations_are_charged_per_stage_and_scaled() {
+        let c = StageClock::default();
+        c.begin(1);
+        drop(Lap::new(&c, PlanSet::Sample));
+        assert_eq!(c.times().get(PlanSet::Sample), 0.0, "iteration 1 is not sampled");
+        c.begin(STRIDE);
+        std::thread::sleep(std::time::Duration::from_millis(2));
+        drop(Lap::new(&c, PlanSet::Propagate));
+        drop(Lap::new(&c, PlanSet::Cluster));
+        let t = c.times();
+        let p = t.get(PlanSet::Propagate);
+        assert!(p >= STRIDE as f64 * 0.002, "{p}");
+        assert!(t.get(PlanSet::Cluster) < p / 10.0);
+        assert_eq!(t.named()[3].0, "propagate");
+    }
 }

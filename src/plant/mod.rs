@@ -1,6 +1,11 @@
 //! The seam to the world (ARCHITECTURE.md): anything a plan can be executed on. Executors and
 //! experiments drive a [`Plant`] and never know which one: the internal simulator here, the
 //! rapier3d physics plant in `crate::physics`, and a robot over IPC in `crate::robot`.
+//!
+//! A plant sets itself up: a simulated one ([`Simulated`]) is told the true friction of its
+//! world before a run; a robot has no world to set and anchors its odometry at the start pose.
+//! Talking to a plant can fail ([`PlantError`]); a simulated vehicle that tips over or sticks
+//! is not an error but the run's outcome ([`PlantState::failure`]).
 
 use crate::control::DriveCommand;
 use crate::geom::Pose2;
@@ -9,10 +14,35 @@ use crate::sim::{BodyState, Failure, SimModel, SimWorld};
 use crate::vehicle::VehicleSpec;
 use std::sync::Arc;
 
-/// Build the plant of `kind`: the internal simulator runs `model` (the planner's own model, or
-/// one made for another vehicle); the physics plant builds `vehicle` on `l`'s terrain. The one
-/// place a plant kind becomes a plant.
-pub fn build(kind: PlantKind, l: &Loaded, vehicle: &VehicleSpec, model: &Arc<SimModel>) -> Box<dyn Plant> {
+/// Why a plant could not be driven.
+#[derive(Debug, thiserror::Error)]
+pub enum PlantError {
+    /// The robot's central could not be reached.
+    #[error("connect to central {central}: {source}")]
+    Connect {
+        central: String,
+        source: crate::ipc::IpcError,
+    },
+    /// The link to a robot failed (protocol, a peer's formats, a message that does not decode).
+    #[error("robot link: {0}")]
+    Link(#[from] crate::ipc::IpcError),
+    /// The robot sent no odometry for this long, ms.
+    #[error("no odometry from the robot for {0} ms")]
+    Silent(u128),
+    #[error("malformed odometry message")]
+    MalformedOdometry,
+    /// The user interrupted the run (SIGINT).
+    #[error("interrupted")]
+    Interrupted,
+    /// `start` before the plant was set up (a simulated plant needs its friction).
+    #[error("the plant was started before its {0} was set")]
+    NotSetUp(&'static str),
+}
+
+/// Build the simulated plant of `kind` (its friction set per run): the internal simulator
+/// runs `model` (the planner's own model, or one made for another vehicle); the physics plant
+/// builds `vehicle` on `l`'s terrain. The one place a plant kind becomes a plant.
+pub fn build(kind: PlantKind, l: &Loaded, vehicle: &VehicleSpec, model: &Arc<SimModel>) -> Box<dyn Simulated> {
     match kind {
         PlantKind::Internal => Box::new(InternalPlant::new(model.clone())),
         PlantKind::Physics => Box::new(crate::physics::PhysicsPlant::new(vehicle, l)),
@@ -35,20 +65,28 @@ pub struct PlantState {
 
 /// A vehicle that takes drive commands.
 pub trait Plant {
-    /// Put the vehicle at rest at `pose` on ground of friction `friction`.
-    fn start(&mut self, pose: Pose2, friction: f64);
+    /// Begin a run with the vehicle at rest at `pose`: a simulated vehicle is put there; a
+    /// robot's odometry at this moment is taken to stand for it.
+    fn start(&mut self, pose: Pose2) -> Result<(), PlantError>;
     /// Set the drive command (held until the next one).
-    fn command(&mut self, cmd: DriveCommand);
+    fn command(&mut self, cmd: DriveCommand) -> Result<(), PlantError>;
     /// Advance by `seconds` (rounded to the plant's own step) and report.
-    fn advance(&mut self, seconds: f64) -> PlantState;
+    fn advance(&mut self, seconds: f64) -> Result<PlantState, PlantError>;
     /// The plant's step, s (0 for a plant that runs in real time).
     fn step_seconds(&self) -> f64;
     fn state(&self) -> PlantState;
 }
 
+/// A plant whose world the caller sets up: the simulators.
+pub trait Simulated: Plant {
+    /// The true friction of the next runs.
+    fn set_friction(&mut self, mu: f64);
+}
+
 /// The internal simulator as a plant (one body).
 pub struct InternalPlant {
     world: SimWorld,
+    friction: Option<f64>,
     t: f64,
 }
 
@@ -56,31 +94,48 @@ impl InternalPlant {
     pub fn new(model: Arc<SimModel>) -> InternalPlant {
         InternalPlant {
             world: SimWorld::new(model),
+            friction: None,
             t: 0.0,
         }
+    }
+
+    /// The plant on friction `mu`.
+    pub fn on(model: Arc<SimModel>, mu: f64) -> InternalPlant {
+        let mut p = InternalPlant::new(model);
+        p.set_friction(mu);
+        p
+    }
+}
+
+impl Simulated for InternalPlant {
+    fn set_friction(&mut self, mu: f64) {
+        self.friction = Some(mu);
     }
 }
 
 impl Plant for InternalPlant {
-    fn start(&mut self, pose: Pose2, friction: f64) {
+    fn start(&mut self, pose: Pose2) -> Result<(), PlantError> {
+        let friction = self.friction.ok_or(PlantError::NotSetUp("friction"))?;
         let s = BodyState::at_rest(self.world.model(), pose.x, pose.y, pose.yaw);
         self.world
             .load(&[s], &[friction], DriveCommand { v: 0.0, curvature: 0.0 });
         self.t = 0.0;
+        Ok(())
     }
 
-    fn command(&mut self, cmd: DriveCommand) {
+    fn command(&mut self, cmd: DriveCommand) -> Result<(), PlantError> {
         self.world.command(cmd);
+        Ok(())
     }
 
-    fn advance(&mut self, seconds: f64) -> PlantState {
+    fn advance(&mut self, seconds: f64) -> Result<PlantState, PlantError> {
         let dt = self.world.model().config.step;
         let steps = (seconds / dt).round() as u64;
         for _ in 0..steps {
             self.world.step();
         }
         self.t += steps as f64 * dt;
-        self.state()
+        Ok(self.state())
     }
 
     fn step_seconds(&self) -> f64 {

@@ -6,6 +6,18 @@ mod plant;
 mod sim;
 
 pub use plant::RobotPlant;
+
+/// Where robot-sim drives without a scenario: 60 m x 60 m of flat ground centred on the origin.
+pub fn flat_ground() -> crate::terrain::Terrain {
+    let g = crate::terrain::generate::GeneratedTerrain {
+        size: (60.0, 60.0),
+        resolution: 0.1,
+        origin: (-30.0, -30.0),
+        seed: None,
+        layers: vec![],
+    };
+    crate::terrain::Terrain::new(crate::terrain::generate::generate(&g, 1))
+}
 pub use sim::{SimOptions, run_robot_sim};
 
 use crate::ipc::{Format, Value};
@@ -36,7 +48,20 @@ pub struct RobotConfig {
     pub vehicle: String,
 }
 
+/// The shipped robot config, relative to the repository root.
+pub const DEFAULT_CONFIG: &str = "scenarios/robots/atrv_jr_ipc.ron";
+
 impl RobotConfig {
+    /// Read and validate a robot config: every problem with its line:column and field.
+    pub fn load(path: &std::path::Path) -> Result<RobotConfig, crate::diag::Diagnostics> {
+        let (cfg, _, fields) = crate::scenario::parse_ron::<RobotConfig>(path)?;
+        let mut c = crate::diag::Checker::new(path, &fields);
+        for (field, why) in cfg.check() {
+            c.error(&field, why);
+        }
+        c.finish().into_result(cfg)
+    }
+
     /// Problems with the config, each naming its field.
     pub fn check(&self) -> Vec<(String, String)> {
         let mut out = Vec::new();

@@ -1,15 +1,14 @@
 //! A robot over IPC as a [`Plant`]: commands go out as drive messages (clamped to the
 //! vehicle's limits), the state comes from odometry, and plant time is the robot's odometry
 //! time, so the same executors drive a real robot, a simulated one, or a faster-than-real-time
-//! simulation. Any loss of the link fails the run with `LinkLost`; the caller then sends the
+//! simulation. A lost link is a [`PlantError`] that ends the run; the caller then sends the
 //! stop command ([`RobotPlant::stop`]).
 
 use super::{Odometry, RobotConfig, drive_value, interrupted};
 use crate::control::{DriveCommand, clamp_command};
 use crate::geom::Pose2;
 use crate::ipc::client::{Client, Event};
-use crate::plant::{Plant, PlantState};
-use crate::sim::Failure;
+use crate::plant::{Plant, PlantError, PlantState};
 use crate::vehicle::Limits;
 use std::time::{Duration, Instant};
 
@@ -26,21 +25,24 @@ pub struct RobotPlant {
     cmd: DriveCommand,
     /// Last command sent and the robot time it was sent at.
     sent: Option<(DriveCommand, f64)>,
-    /// Why the run failed, if it did.
-    pub error: Option<String>,
 }
 
 impl RobotPlant {
     /// Connect as a driver: define both messages (refusing formats that differ from a peer's)
     /// and subscribe to odometry.
-    pub fn connect(central: &str, cfg: &RobotConfig, limits: Limits) -> Result<RobotPlant, String> {
+    pub fn connect(central: &str, cfg: &RobotConfig, limits: Limits) -> Result<RobotPlant, PlantError> {
         let module = format!("{}_drive", cfg.module);
-        let mut client = Client::connect(central, &module, Duration::from_millis(cfg.connect_timeout_ms))
-            .map_err(|e| format!("connect to central {central}: {e}"))?;
+        let mut client =
+            Client::connect(central, &module, Duration::from_millis(cfg.connect_timeout_ms)).map_err(|source| {
+                PlantError::Connect {
+                    central: central.into(),
+                    source,
+                }
+            })?;
         for m in [&cfg.drive, &cfg.odometry] {
-            client.define(&m.name, &m.format).map_err(|e| e.to_string())?;
+            client.define(&m.name, &m.format)?;
         }
-        client.subscribe(&cfg.odometry.name).map_err(|e| e.to_string())?;
+        client.subscribe(&cfg.odometry.name)?;
         Ok(RobotPlant {
             client,
             cfg: cfg.clone(),
@@ -51,7 +53,6 @@ impl RobotPlant {
             t: 0.0,
             cmd: DriveCommand { v: 0.0, curvature: 0.0 },
             sent: None,
-            error: None,
         })
     }
 
@@ -60,23 +61,23 @@ impl RobotPlant {
     }
 
     /// Wait up to `timeout` for the next odometry message.
-    fn wait_odometry(&mut self, timeout: Duration) -> Result<Odometry, String> {
+    fn wait_odometry(&mut self, timeout: Duration) -> Result<Odometry, PlantError> {
         let deadline = Instant::now() + timeout;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
-            match self.client.next_event(left).map_err(|e| e.to_string())? {
+            match self.client.next_event(left)? {
                 Some(Event::Message { name, value }) if name == self.cfg.odometry.name => {
-                    let o = Odometry::from_value(&value).ok_or("malformed odometry")?;
+                    let o = Odometry::from_value(&value).ok_or(PlantError::MalformedOdometry)?;
                     self.latest = Some(o);
                     return Ok(o);
                 }
                 Some(_) => {}
-                None => return Err(format!("odometry silent for {} ms", timeout.as_millis())),
+                None => return Err(PlantError::Silent(timeout.as_millis())),
             }
         }
     }
 
-    fn publish(&mut self, cmd: DriveCommand) -> Result<(), String> {
+    fn publish(&mut self, cmd: DriveCommand) -> Result<(), PlantError> {
         let c = clamp_command(cmd, &self.limits);
         let t = self.robot_time();
         let v = drive_value(
@@ -85,22 +86,13 @@ impl RobotPlant {
             self.latest.map_or(0.0, |o| o.timestamp),
             &self.client.module,
         );
-        self.client
-            .publish(&self.cfg.drive.name, &v)
-            .map_err(|e| e.to_string())?;
+        self.client.publish(&self.cfg.drive.name, &v)?;
         self.sent = Some((cmd, t));
         Ok(())
     }
 
-    fn fail(&mut self, why: String) {
-        if self.error.is_none() {
-            eprintln!("drive: {why}");
-            self.error = Some(why);
-        }
-    }
-
     /// Send the stop command (tv = rv = 0) and close the connection.
-    pub fn stop(mut self) -> Result<(), String> {
+    pub fn stop(mut self) -> Result<(), PlantError> {
         let r = self.publish(DriveCommand { v: 0.0, curvature: 0.0 });
         let _ = self.client.close();
         r
@@ -108,49 +100,36 @@ impl RobotPlant {
 }
 
 impl Plant for RobotPlant {
-    fn start(&mut self, pose: Pose2, _friction: f64) {
-        match self.wait_odometry(Duration::from_millis(self.cfg.connect_timeout_ms)) {
-            Ok(o) => {
-                self.origin = ((o.x, o.y, o.theta), pose);
-                self.t0 = o.timestamp;
-            }
-            Err(e) => self.fail(format!("no odometry from the robot: {e}")),
-        }
+    fn start(&mut self, pose: Pose2) -> Result<(), PlantError> {
+        let o = self.wait_odometry(Duration::from_millis(self.cfg.connect_timeout_ms))?;
+        self.origin = ((o.x, o.y, o.theta), pose);
+        self.t0 = o.timestamp;
         self.t = 0.0;
+        Ok(())
     }
 
     /// Every control tick sends its command, changed or not: that is what feeds the robot's
     /// watchdog at the command rate.
-    fn command(&mut self, cmd: DriveCommand) {
+    fn command(&mut self, cmd: DriveCommand) -> Result<(), PlantError> {
         self.cmd = cmd;
-        if self.error.is_none()
-            && let Err(e) = self.publish(cmd)
-        {
-            self.fail(e);
-        }
+        self.publish(cmd)
     }
 
-    fn advance(&mut self, seconds: f64) -> PlantState {
+    fn advance(&mut self, seconds: f64) -> Result<PlantState, PlantError> {
         self.t += seconds;
         let half = 0.5 / self.cfg.odometry_rate_hz;
         let silent = Duration::from_millis(self.cfg.odometry_timeout_ms);
-        while self.error.is_none() && self.robot_time() < self.t - half {
+        let keepalive = self.cfg.keepalive_ms as f64 / 1000.0;
+        while self.robot_time() < self.t - half {
             if interrupted() {
-                self.fail("interrupted".into());
-                break;
+                return Err(PlantError::Interrupted);
             }
-            let keepalive = self.cfg.keepalive_ms as f64 / 1000.0;
-            if self.sent.is_some_and(|(_, at)| self.robot_time() - at >= keepalive)
-                && let Err(e) = self.publish(self.cmd)
-            {
-                self.fail(e);
-                break;
+            if self.sent.is_some_and(|(_, at)| self.robot_time() - at >= keepalive) {
+                self.publish(self.cmd)?;
             }
-            if let Err(e) = self.wait_odometry(silent) {
-                self.fail(e);
-            }
+            self.wait_odometry(silent)?;
         }
-        self.state()
+        Ok(self.state())
     }
 
     fn step_seconds(&self) -> f64 {
@@ -187,7 +166,7 @@ impl Plant for RobotPlant {
             t: self.robot_time(),
             pose: Pose2::new(x, y, yaw),
             speed: o.tv.abs(),
-            failure: self.error.as_ref().map(|_| Failure::LinkLost),
+            failure: None,
             body: ([x, y, 0.0], q.to_array()),
         }
     }

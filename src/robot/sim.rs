@@ -9,7 +9,7 @@ use crate::geom::{Pose2, Shape};
 use crate::ipc::DISCONNECT_NOTIFY;
 use crate::ipc::client::{Client, Event};
 use crate::physics::PhysicsPlant;
-use crate::plant::Plant;
+use crate::plant::{Plant, Simulated};
 use crate::scenario::SimulatorConfig;
 use crate::terrain::Terrain;
 use crate::vehicle::VehicleSpec;
@@ -50,7 +50,8 @@ pub fn run_robot_sim(o: SimOptions) -> Result<(), String> {
         o.keep_out.clone(),
         SimulatorConfig::default(),
     );
-    plant.start(o.start, o.friction);
+    plant.set_friction(o.friction);
+    plant.start(o.start).map_err(|e| e.to_string())?;
     let period = 1.0 / cfg.odometry_rate_hz;
     let watchdog = cfg.watchdog_ms as f64 / 1000.0;
     let (mut t, mut next_odometry, mut last_cmd) = (0.0f64, 0.0f64, f64::NEG_INFINITY);
@@ -102,8 +103,8 @@ pub fn run_robot_sim(o: SimOptions) -> Result<(), String> {
                 Ok(e) => e,
                 Err(e) => {
                     // No central, no driver: stop where we are and say why.
-                    plant.command(STOP);
-                    plant.advance(POLL);
+                    plant.command(STOP).map_err(|e| e.to_string())?;
+                    plant.advance(POLL).map_err(|e| e.to_string())?;
                     return Err(format!("lost central ({e}); the robot is stopped"));
                 }
             };
@@ -138,8 +139,8 @@ pub fn run_robot_sim(o: SimOptions) -> Result<(), String> {
             );
             cmd = STOP;
         }
-        plant.command(cmd);
-        plant.advance(POLL);
+        plant.command(cmd).map_err(|e| e.to_string())?;
+        plant.advance(POLL).map_err(|e| e.to_string())?;
         t += POLL;
     }
     let _ = c.close();

@@ -24,8 +24,6 @@ pub enum Failure {
     KeepOut,
     /// The state became non-finite (never leaves a step).
     NonFinite,
-    /// A real or remote vehicle stopped answering (robot over IPC), or the run was interrupted.
-    LinkLost,
 }
 
 impl Failure {
@@ -37,7 +35,6 @@ impl Failure {
             Failure::RockCollision => "rock-collision",
             Failure::KeepOut => "keep-out",
             Failure::NonFinite => "non-finite",
-            Failure::LinkLost => "link-lost",
         }
     }
 }

@@ -6,6 +6,7 @@
 pub mod components;
 pub mod model;
 pub mod physics;
+pub mod script;
 pub mod stuck;
 mod systems;
 mod world;
