@@ -466,3 +466,40 @@ fn out_of_range_flags_are_refused_before_any_work() {
         assert!(err.contains(&format!("field `{flag}`")), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn campaigns_refuse_an_empty_config_and_a_folder_of_an_unknown_experiment() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("empty.ron");
+    let small =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fig2_small.ron")).unwrap();
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let text = small
+        .replace("repetitions: ", "repetitions: 0, // was ")
+        .replace("scenario: \"", &format!("scenario: \"{}/", scenario.display()));
+    std::fs::write(&cfg, text).unwrap();
+    let out = tmp.path().join("out");
+    let (code, _, err) = prrt(&[
+        "experiment",
+        "fig2",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("empty.ron") && err.contains("no trials"), "{err}");
+    let dir = tmp.path().join("other");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("campaign.ron"),
+        "Campaign(experiment: \"fig3\", config: \"x.ron\", trials: 1)",
+    )
+    .unwrap();
+    let (code, _, err) = prrt(&["experiment", "merge", dir.to_str().unwrap(), out.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("campaign.ron") && err.contains("`fig3`") && err.contains("fig2, calibration"),
+        "{err}"
+    );
+}

@@ -1,16 +1,15 @@
 //! `prrt experiment NAME [--config FILE] --out DIR [--shard K/N]` and
-//! `prrt experiment merge DIR...`.
+//! `prrt experiment merge DIR...`: arguments in, [`experiment::run`] or [`experiment::merge`]
+//! out.
 
-use crate::experiments::atrv::{self, AtrvConfig};
-use crate::experiments::calibration::{self, CalibrationConfig};
+use crate::experiments::atrv::Atrv;
+use crate::experiments::calibration::Calibration;
 use crate::experiments::campaign::{self, Shard};
-use crate::experiments::fig2::{self, Fig2Config};
-use crate::experiments::table3::{self, Table3Config};
-use crate::scenario::parse_ron;
-use crate::terrain::io::write_atomic;
+use crate::experiments::experiment::{self, CampaignError, Experiment};
+use crate::experiments::fig2::Fig2;
+use crate::experiments::table3::Table3;
 use clap::Subcommand;
-use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// What every campaign command takes.
 #[derive(clap::Args, Debug)]
@@ -64,30 +63,19 @@ pub enum ExperimentCommand {
     },
 }
 
-/// What a campaign folder holds, so `merge` can finish it.
-#[derive(Debug, Serialize, Deserialize)]
-#[serde(rename = "Campaign")]
-struct Manifest {
-    experiment: String,
-    config: String,
-    trials: usize,
+impl From<CampaignError> for super::CliError {
+    fn from(e: CampaignError) -> super::CliError {
+        match e {
+            CampaignError::BadInput(d) => super::CliError::BadInput(d),
+            CampaignError::Output { .. } => super::bad_arg("--out", e.to_string()),
+            CampaignError::Trials { .. } => super::CliError::unsuccessful(format!("error: {e}")),
+        }
+    }
 }
 
-/// Outcome of a campaign run, or the error that stopped it before it ran.
-type Ran = super::CliResult<std::io::Result<Option<String>>>;
-
-/// Parse the shard, the config and its scenario, prepare the output folder, and run `go` in a
-/// worker pool.
-fn campaign<C: serde::de::DeserializeOwned + Sync>(
-    name: &str,
-    a: &CampaignArgs,
-    scenario_of: impl Fn(&C) -> (&str, usize),
-    go: impl Fn(&C, &Path, &crate::scenario::Loaded, Shard) -> Ran + Send + Sync,
-) -> super::CliResult {
-    let config = a
-        .config
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("scenarios/experiments/{name}.ron")));
+/// Run experiment `E` as the arguments ask.
+fn campaign<E: Experiment>(a: &CampaignArgs) -> super::CliResult {
+    let config = a.config.clone().unwrap_or_else(|| experiment::default_config(E::NAME));
     let shard = a
         .shard
         .as_deref()
@@ -95,134 +83,36 @@ fn campaign<C: serde::de::DeserializeOwned + Sync>(
         .transpose()
         .map_err(|e| super::bad_arg("--shard", e))?
         .unwrap_or(Shard::ALL);
-    let (cfg, _, _) = parse_ron::<C>(&config)?;
-    let (rel, trials) = scenario_of(&cfg);
-    if trials == 0 {
-        return Err(super::bad_arg(
-            "--config",
-            format!("{}: the campaign has no trials", config.display()),
-        ));
-    }
-    let (_, loaded) = super::load_or_report(Some(crate::source::resolve(&config, rel)))?;
-    let manifest = Manifest {
-        experiment: name.into(),
-        config: config.display().to_string(),
-        trials,
-    };
-    if let Err(e) = std::fs::create_dir_all(&a.out).and_then(|_| {
-        write_atomic(
-            &a.out.join("campaign.ron"),
-            ron::ser::to_string(&manifest).unwrap_or_default().as_bytes(),
-        )
-    }) {
-        return Err(super::bad_arg(
-            "--out",
-            format!("cannot write {}: {e}", a.out.display()),
-        ));
-    }
     let pool = super::worker_pool(a.threads)?;
-    let r = pool.install(|| go(&cfg, &config, &loaded, shard))?;
-    finish(r, &a.out)
+    let recordings = a.recordings();
+    let summary = pool.install(|| experiment::run::<E>(&config, &a.out, shard, recordings.as_ref()))?;
+    report(summary, &a.out);
+    Ok(())
 }
 
 pub fn run(cmd: ExperimentCommand) -> super::CliResult {
     match cmd {
-        ExperimentCommand::Fig2(a) => campaign::<Fig2Config>(
-            "fig2",
-            &a,
-            |c| (&c.scenario, if c.frictions.2 == 0 { 0 } else { 2 * c.repetitions }),
-            |c, config, l, shard| {
-                let executor = fig2::executor(c, l)
-                    .map_err(|(field, why)| super::bad_arg(&field, format!("{}: {why}", config.display())))?;
-                Ok(fig2::run(c, l, &executor, &a.out, shard, a.recordings().as_ref()))
-            },
-        ),
-        ExperimentCommand::Calibration(a) => campaign::<CalibrationConfig>(
-            "calibration",
-            &a,
-            |c| (&c.scenario, if c.executions == 0 { 0 } else { c.plans }),
-            |c, _, l, shard| Ok(calibration::run(c, l, &a.out, shard, a.recordings().as_ref())),
-        ),
-        ExperimentCommand::Atrv(a) => campaign::<AtrvConfig>(
-            "atrv",
-            &a,
-            |c| {
-                (
-                    c.tests.first().map_or("", String::as_str),
-                    c.tests.len() * c.repetitions,
-                )
-            },
-            |c, config, _, shard| {
-                let tests = atrv::load_tests(c, config)?;
-                Ok(atrv::run(c, &tests, &a.out, shard, a.recordings().as_ref()))
-            },
-        ),
-        ExperimentCommand::Table3(a) => campaign::<Table3Config>(
-            "table3",
-            &a,
-            |c| (c.cases.first().map_or("", String::as_str), table3::trials(c)),
-            |c, config, _, shard| {
-                let setup = table3::load(c, config)?;
-                Ok(table3::run(c, &setup, &a.out, shard, a.recordings().as_ref()))
-            },
-        ),
+        ExperimentCommand::Fig2(a) => campaign::<Fig2>(&a),
+        ExperimentCommand::Calibration(a) => campaign::<Calibration>(&a),
+        ExperimentCommand::Atrv(a) => campaign::<Atrv>(&a),
+        ExperimentCommand::Table3(a) => campaign::<Table3>(&a),
         ExperimentCommand::Merge { dirs } => {
-            let manifest: Manifest = match std::fs::read_to_string(dirs[0].join("campaign.ron"))
-                .map_err(|e| e.to_string())
-                .and_then(|t| ron::from_str(&t).map_err(|e| e.to_string()))
-            {
-                Ok(m) => m,
-                Err(e) => {
-                    return Err(super::bad_arg(
-                        "DIR",
-                        format!("{}: not a campaign folder ({e})", dirs[0].display()),
-                    ));
-                }
-            };
-            const KNOWN: [&str; 4] = ["fig2", "calibration", "atrv", "table3"];
-            if !KNOWN.contains(&manifest.experiment.as_str()) {
-                return Err(super::bad_arg(
-                    "DIR",
-                    format!(
-                        "{}: campaign.ron names experiment `{}`; expected one of {}",
-                        dirs[0].display(),
-                        manifest.experiment,
-                        KNOWN.join(", ")
-                    ),
-                ));
-            }
-            if let Err(e) = campaign::merge_into(&dirs[0], &dirs[1..]) {
-                return Err(super::bad_arg("DIR", format!("cannot merge: {e}")));
-            }
-            let r = match manifest.experiment.as_str() {
-                "calibration" => {
-                    let (c, _, _) = parse_ron::<CalibrationConfig>(Path::new(&manifest.config))?;
-                    calibration::finish(&dirs[0], manifest.trials, c.bins)
-                }
-                "atrv" => atrv::finish(&dirs[0], manifest.trials),
-                "table3" => table3::finish(&dirs[0], manifest.trials),
-                // fig2: the name was checked against KNOWN above.
-                _ => fig2::finish(&dirs[0], manifest.trials),
-            };
-            finish(r, &dirs[0])
+            let summary = experiment::merge(&dirs)?;
+            report(summary, &dirs[0]);
+            Ok(())
         }
     }
 }
 
-fn finish(r: std::io::Result<Option<String>>, dir: &Path) -> super::CliResult {
-    match r {
-        Ok(Some(summary)) => {
+fn report(summary: Option<String>, dir: &std::path::Path) {
+    match summary {
+        Some(summary) => {
             print!("{summary}");
             println!("results in {}", dir.display());
-            Ok(())
         }
-        Ok(None) => {
-            println!(
-                "slice done; merge the slices with `prrt experiment merge {} OTHER...`",
-                dir.display()
-            );
-            Ok(())
-        }
-        Err(e) => Err(super::CliError::unsuccessful(format!("error: {}: {e}", dir.display()))),
+        None => println!(
+            "slice done; merge the slices with `prrt experiment merge {} OTHER...`",
+            dir.display()
+        ),
     }
 }

@@ -2,7 +2,8 @@
 //! loop with a friction drawn from the prior, and report build time, path length, planned and
 //! reached end and endpoint error next to the paper's table.
 
-use super::campaign::{self, Shard};
+use super::campaign;
+use super::experiment::Experiment;
 use crate::exec::run_open_loop;
 use crate::record::Recorder;
 use crate::rng;
@@ -120,16 +121,36 @@ pub fn load_tests(cfg: &AtrvConfig, config: &Path) -> Result<Vec<(Loaded, Arc<Si
         .collect()
 }
 
-pub fn run(
-    cfg: &AtrvConfig,
-    tests: &[(Loaded, Arc<SimModel>)],
-    dir: &Path,
-    shard: Shard,
-    recordings: Option<&campaign::TrialRecordings>,
-) -> std::io::Result<Option<String>> {
-    let trials = tests.len() * cfg.repetitions;
-    campaign::run_trials(dir, trials, shard, recordings, |t, rec| trial(cfg, tests, t, rec))?;
-    finish(dir, trials)
+/// The campaign: the test scenarios with their models.
+pub struct Atrv {
+    cfg: AtrvConfig,
+    tests: Vec<(Loaded, Arc<SimModel>)>,
+}
+
+impl Experiment for Atrv {
+    const NAME: &'static str = "atrv";
+    type Config = AtrvConfig;
+
+    fn prepare(cfg: AtrvConfig, config: &Path) -> Result<Atrv, crate::diag::Diagnostics> {
+        let tests = load_tests(&cfg, config)?;
+        Ok(Atrv { cfg, tests })
+    }
+
+    fn config(&self) -> &AtrvConfig {
+        &self.cfg
+    }
+
+    fn trials(&self) -> usize {
+        self.tests.len() * self.cfg.repetitions
+    }
+
+    fn run_one(&self, t: usize, rec: Option<&Recorder>) -> String {
+        trial(&self.cfg, &self.tests, t, rec)
+    }
+
+    fn finish(_: &AtrvConfig, dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
+        finish(dir, trials)
+    }
 }
 
 /// results.csv and summary.md (medians per test next to the paper), once all trials exist.

@@ -2,7 +2,8 @@
 //! with its own seed and executes the plan open loop with frictions drawn from the prior;
 //! trials are binned by predicted P_succ into a reliability diagram.
 
-use super::campaign::{self, Shard};
+use super::campaign;
+use super::experiment::Experiment;
 use super::svg::{Series, line_chart};
 use crate::exec::run_open_loop;
 use crate::record::Recorder;
@@ -55,18 +56,38 @@ pub fn trial(cfg: &CalibrationConfig, l: &Loaded, model: &Arc<SimModel>, t: usiz
     format!("{t},{:.6},{},{ok}\n", p.p_succ, cfg.executions)
 }
 
-pub fn run(
-    cfg: &CalibrationConfig,
-    l: &Loaded,
-    dir: &Path,
-    shard: Shard,
-    recordings: Option<&campaign::TrialRecordings>,
-) -> std::io::Result<Option<String>> {
-    let model = Arc::new(SimModel::from_loaded(l));
-    campaign::run_trials(dir, cfg.plans, shard, recordings, |t, rec| {
-        trial(cfg, l, &model, t, rec)
-    })?;
-    finish(dir, cfg.plans, cfg.bins)
+/// The campaign: the config's scenario and the planner's model.
+pub struct Calibration {
+    cfg: CalibrationConfig,
+    l: Loaded,
+    model: Arc<SimModel>,
+}
+
+impl Experiment for Calibration {
+    const NAME: &'static str = "calibration";
+    type Config = CalibrationConfig;
+
+    fn prepare(cfg: CalibrationConfig, config: &Path) -> Result<Calibration, crate::diag::Diagnostics> {
+        let l = crate::scenario::load_scenario(&crate::source::resolve(config, &cfg.scenario))?;
+        let model = Arc::new(SimModel::from_loaded(&l));
+        Ok(Calibration { cfg, l, model })
+    }
+
+    fn config(&self) -> &CalibrationConfig {
+        &self.cfg
+    }
+
+    fn trials(&self) -> usize {
+        if self.cfg.executions == 0 { 0 } else { self.cfg.plans }
+    }
+
+    fn run_one(&self, t: usize, rec: Option<&Recorder>) -> String {
+        trial(&self.cfg, &self.l, &self.model, t, rec)
+    }
+
+    fn finish(cfg: &CalibrationConfig, dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
+        finish(dir, trials, cfg.bins)
+    }
 }
 
 /// results.csv, summary.md and calibration.svg (reliability diagram), once all trials exist.

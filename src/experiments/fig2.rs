@@ -1,12 +1,14 @@
 //! The paper's Fig. 2: endpoint error (% of the start-goal distance) against the true friction
 //! for RRT and pRRT plans, executed open loop and with pure pursuit.
 
-use super::campaign::{self, Shard};
+use super::campaign;
+use super::experiment::Experiment;
 use super::svg::{Series, line_chart};
+use crate::diag::Diagnostics;
 use crate::exec::{ExecOverrides, Executor};
 use crate::record::Recorder;
 use crate::rng;
-use crate::scenario::{Algorithm, ExecMode, Loaded, PlantKind};
+use crate::scenario::{Algorithm, ExecMode, Loaded, PlantKind, load_scenario};
 use crate::sim::SimModel;
 use crate::terrain::io::write_atomic;
 use serde::{Deserialize, Serialize};
@@ -114,21 +116,49 @@ pub fn trial(
     rows
 }
 
-/// Run (a shard of) the campaign into `dir`; when all trials exist, write the results.
-pub fn run(
-    cfg: &Fig2Config,
-    l: &Loaded,
-    executor: &Executor,
-    dir: &Path,
-    shard: Shard,
-    recordings: Option<&campaign::TrialRecordings>,
-) -> std::io::Result<Option<String>> {
-    let model = Arc::new(SimModel::from_loaded(l));
-    let trials = 2 * cfg.repetitions;
-    campaign::run_trials(dir, trials, shard, recordings, |t, rec| {
-        trial(cfg, l, executor, &model, t, rec)
-    })?;
-    finish(dir, trials)
+/// The campaign: the config's scenario, its executor and the planner's model.
+pub struct Fig2 {
+    cfg: Fig2Config,
+    l: Loaded,
+    executor: Executor,
+    model: Arc<SimModel>,
+}
+
+impl Experiment for Fig2 {
+    const NAME: &'static str = "fig2";
+    type Config = Fig2Config;
+
+    fn prepare(cfg: Fig2Config, config: &Path) -> Result<Fig2, Diagnostics> {
+        let l = load_scenario(&crate::source::resolve(config, &cfg.scenario))?;
+        let executor = executor(&cfg, &l).map_err(|(f, why)| Diagnostics::single(config, None, Some(&f), why))?;
+        let model = Arc::new(SimModel::from_loaded(&l));
+        Ok(Fig2 {
+            cfg,
+            l,
+            executor,
+            model,
+        })
+    }
+
+    fn config(&self) -> &Fig2Config {
+        &self.cfg
+    }
+
+    fn trials(&self) -> usize {
+        if self.cfg.frictions.2 == 0 {
+            0
+        } else {
+            2 * self.cfg.repetitions
+        }
+    }
+
+    fn run_one(&self, t: usize, rec: Option<&Recorder>) -> String {
+        trial(&self.cfg, &self.l, &self.executor, &self.model, t, rec)
+    }
+
+    fn finish(_: &Fig2Config, dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
+        finish(dir, trials)
+    }
 }
 
 /// Write results.csv, summary.md and fig2.svg from the trial files, if all are there.

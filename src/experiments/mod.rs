@@ -1,10 +1,12 @@
 //! The paper's experiments as campaigns (`prrt experiment NAME`): `fig2`, `calibration` and
 //! `atrv` execute on the internal plant; `table3` on the physics plant, as the paper's Table III
-//! executes on a different simulator than the one that planned.
+//! executes on a different simulator than the one that planned. Each is an
+//! [`experiment::Experiment`]; [`experiment::run`] and [`experiment::merge`] drive any of them.
 
 pub mod atrv;
 pub mod calibration;
 pub mod campaign;
+pub mod experiment;
 pub mod fig2;
 mod svg;
 pub mod table3;

@@ -2,7 +2,8 @@
 //! models, execute every plan on the physics plant with a FIDO-class rover, and compare the
 //! endpoint errors (raw, and scaled by the start-goal distance) with the paper's.
 
-use super::campaign::{self, Shard};
+use super::campaign;
+use super::experiment::Experiment;
 use super::svg::{Series, bar_chart};
 use crate::exec::Executor;
 use crate::physics::PhysicsPlant;
@@ -157,15 +158,36 @@ pub fn trial(cfg: &Table3Config, s: &Setup, t: usize, rec: Option<&Recorder>) ->
     )
 }
 
-pub fn run(
-    cfg: &Table3Config,
-    s: &Setup,
-    dir: &Path,
-    shard: Shard,
-    recordings: Option<&campaign::TrialRecordings>,
-) -> std::io::Result<Option<String>> {
-    campaign::run_trials(dir, trials(cfg), shard, recordings, |t, rec| trial(cfg, s, t, rec))?;
-    finish(dir, trials(cfg))
+/// The campaign: its config and what the trials share.
+pub struct Table3 {
+    cfg: Table3Config,
+    setup: Setup,
+}
+
+impl Experiment for Table3 {
+    const NAME: &'static str = "table3";
+    type Config = Table3Config;
+
+    fn prepare(cfg: Table3Config, config: &Path) -> Result<Table3, crate::diag::Diagnostics> {
+        let setup = load(&cfg, config)?;
+        Ok(Table3 { cfg, setup })
+    }
+
+    fn config(&self) -> &Table3Config {
+        &self.cfg
+    }
+
+    fn trials(&self) -> usize {
+        trials(&self.cfg)
+    }
+
+    fn run_one(&self, t: usize, rec: Option<&Recorder>) -> String {
+        trial(&self.cfg, &self.setup, t, rec)
+    }
+
+    fn finish(_: &Table3Config, dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
+        finish(dir, trials)
+    }
 }
 
 fn mean_sd(v: &[f64]) -> (f64, f64) {
