@@ -108,8 +108,10 @@ fn pure_pursuit_tracks_straight_and_arc_paths_within_5_cm() {
         .collect();
     for (name, path) in [("straight", straight), ("arc", arc)] {
         let p = path_plan(path.clone());
-        let mut plant = InternalPlant::on(model.clone(), 1.0);
-        let e = run_pure_pursuit(&mut plant, &p, 0.855, 20.0, 0.2).expect("a simulated plant does not break off");
+        let plant = InternalPlant::on(model.clone(), 1.0);
+        let e = run_pure_pursuit(plant, &p, 0.855, 20.0, 0.2)
+            .1
+            .expect("a simulated plant does not break off");
         let xt = max_cross_track(&e.trajectory, &path, 0.5);
         eprintln!(
             "{name}: max cross-track {xt:.4} m, end {:.4} m from the planned end",
@@ -148,4 +150,32 @@ fn open_loop_replay_of_an_rrt_plan_at_the_planning_friction_ends_on_the_plan() {
     // A different true friction moves the end (the replay really simulates).
     let other = open_loop(&model, &p, 0.3);
     assert!(other.endpoint_error > 1e-4);
+}
+
+/// Ticks an observer saw.
+#[derive(bevy_ecs::prelude::Resource, Default)]
+struct Ticks(Vec<f64>);
+
+fn count_ticks(sensed: bevy_ecs::prelude::Res<prrt::exec::Sensed>, mut ticks: bevy_ecs::prelude::ResMut<Ticks>) {
+    ticks.0.push(sensed.0.t);
+}
+
+#[test]
+fn an_observer_attached_to_an_execution_sees_every_control_tick() {
+    use prrt::exec::{Law, Session};
+    use prrt::plant::Plant;
+    let model = flat_model();
+    let path: Vec<(f64, f64, f64)> = (0..=20).map(|i| (i as f64 * 0.05, 0.0, 0.0)).collect();
+    let mut p = path_plan(path);
+    p.actions[0].steps = 40;
+    let mut plant = InternalPlant::on(model, 1.0);
+    plant.start(p.start).unwrap();
+    let mut session = Session::new(plant, Law::open_loop(&p));
+    session.world_mut().init_resource::<Ticks>();
+    session.observe(count_ticks);
+    let (plant, fault, ticks) = session.run_with::<Ticks>();
+    assert!(fault.is_none());
+    // The start and after each of the 40 steps of 5 ms.
+    assert_eq!(ticks.0.len(), 41);
+    assert!((ticks.0[40] - 0.2).abs() < 1e-9 && (plant.state().t - 0.2).abs() < 1e-9);
 }

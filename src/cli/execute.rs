@@ -97,9 +97,9 @@ pub fn run(a: Args) -> super::CliResult {
         } else {
             nominal
         };
-        let mut plant = crate::plant::build(a.plant, &loaded, &vehicle, &model);
+        let plant = crate::plant::build(a.plant, &loaded, &vehicle, &model);
         let t0 = std::time::Instant::now();
-        let e = executor.run_simulated(plant.as_mut(), &plan, mu);
+        let (_, e) = executor.run_simulated(plant, &plan, mu);
         if let Some(r) = &rec {
             let label = format!("run {i}, mu {mu:.3}, error {:.3} m", e.endpoint_error);
             if let Err(err) = crate::record::log_execution(r, i, &e.poses, &vehicle, &label) {

@@ -239,9 +239,10 @@ pub fn run_drive(a: DriveArgs) -> super::CliResult {
     let executor = Executor::resolve(&loaded.scenario.execution, &loaded.vehicle, overrides)
         .map_err(|(field, why)| super::bad_arg(&field, why))?;
     let central = central_of(&a.central);
-    let mut plant = RobotPlant::connect(&central, &cfg, loaded.vehicle.limits)
+    let plant = RobotPlant::connect(&central, &cfg, loaded.vehicle.limits)
         .map_err(|e| super::CliError::unsuccessful(format!("error: drive: {e}")))?;
-    let (e, failed) = match executor.run(&mut plant, &plan) {
+    let (plant, r) = executor.run(plant, &plan);
+    let (e, failed) = match r {
         Ok(e) => (e, None),
         Err(a) => (a.partial, Some(a.error.to_string())),
     };

@@ -1,18 +1,21 @@
 //! Executing a plan on a [`Plant`]: open-loop replay of the action sequence, or pure pursuit
-//! (Coulter 1992) on the plan's mean path, both at a control rate. Metrics follow
-//! ALGORITHM.md §6.
+//! (Coulter 1992) on the plan's mean path, both at a control rate, as a staged schedule
+//! ([`schedule`]: Sense -> Control -> Actuate -> Observe). Metrics follow ALGORITHM.md §6.
 
 mod pursuit;
+pub mod schedule;
 
 pub use pursuit::{Pursuit, pursuit_curvature};
+pub use schedule::{ExecSet, Law, Sensed, Session};
 
 use crate::control::DriveCommand;
 use crate::geom::Pose2;
 use crate::planner::Plan;
-use crate::plant::{InternalPlant, Plant, PlantError};
+use crate::plant::{InternalPlant, Plant, PlantError, Simulated};
 use crate::scenario::{ExecMode, ExecutionConfig};
 use crate::sim::{Failure, SimModel};
 use crate::vehicle::VehicleSpec;
+use bevy_ecs::prelude::*;
 use std::sync::Arc;
 
 /// How an execution ended.
@@ -47,18 +50,17 @@ pub struct Aborted {
 /// whole trace).
 pub type ExecResult = Result<Execution, Box<Aborted>>;
 
-/// What a run records after each step or control cycle.
-#[derive(Default)]
+/// What a run records after each step or control cycle: the observer every session has.
+#[derive(Resource, Default)]
 struct Trace {
     trajectory: Vec<(f64, f64, f64, f64)>,
     poses: Vec<(f64, [f64; 3], [f64; 4])>,
 }
 
-impl Trace {
-    fn push(&mut self, s: &crate::plant::PlantState) {
-        self.trajectory.push((s.t, s.pose.x, s.pose.y, s.pose.yaw));
-        self.poses.push((s.t, s.body.0, s.body.1));
-    }
+fn record_trace(sensed: Res<Sensed>, mut trace: ResMut<Trace>) {
+    let s = &sensed.0;
+    trace.trajectory.push((s.t, s.pose.x, s.pose.y, s.pose.yaw));
+    trace.poses.push((s.t, s.body.0, s.body.1));
 }
 
 fn finish(plan: &Plan, plant: &dyn Plant, trace: Trace, broke: Option<&PlantError>) -> Execution {
@@ -79,75 +81,55 @@ fn finish(plan: &Plan, plant: &dyn Plant, trace: Trace, broke: Option<&PlantErro
     }
 }
 
-/// End a run: the execution, or the plant's error with the execution up to it.
-fn conclude(plan: &Plan, plant: &mut dyn Plant, trace: Trace, r: Result<(), PlantError>) -> ExecResult {
-    // Stop the vehicle whatever happened; a second error changes nothing about the first.
+/// Run `law` on `plant` (set up by the caller) from the plan's start as a [`Session`], with
+/// the trace as its observer; the vehicle is stopped at the end whatever happened. The plant
+/// comes back for the next run.
+pub fn execute<P: Plant + 'static>(mut plant: P, plan: &Plan, law: Law) -> (P, ExecResult) {
+    let (mut plant, trace, fault) = match plant.start(plan.start) {
+        Err(e) => (plant, Trace::default(), Some(e)),
+        Ok(()) => {
+            let mut session = Session::new(plant, law);
+            session.world_mut().init_resource::<Trace>();
+            session.observe(record_trace);
+            let (plant, fault, trace) = session.run_with::<Trace>();
+            (plant, trace, fault)
+        }
+    };
+    // A second error changes nothing about the first.
     let stopped = plant.command(DriveCommand { v: 0.0, curvature: 0.0 });
-    match r.and(stopped) {
-        Ok(()) => Ok(finish(plan, plant, trace, None)),
+    let r = match fault.map_or(stopped, Err) {
+        Ok(()) => Ok(finish(plan, &plant, trace, None)),
         Err(error) => {
-            let partial = finish(plan, plant, trace, Some(&error));
+            let partial = finish(plan, &plant, trace, Some(&error));
             Err(Box::new(Aborted { error, partial }))
         }
-    }
+    };
+    (plant, r)
 }
 
 /// Replay `plan`'s actions on `plant` (set up by the caller) from the plan's start.
-pub fn run_open_loop(plant: &mut dyn Plant, plan: &Plan) -> ExecResult {
-    let mut trace = Trace::default();
-    let r = (|| {
-        plant.start(plan.start)?;
-        trace.push(&plant.state());
-        for a in &plan.actions {
-            plant.command(DriveCommand {
-                v: a.v,
-                curvature: a.curvature,
-            })?;
-            for _ in 0..a.steps {
-                let s = plant.advance(plan.step_seconds)?;
-                trace.push(&s);
-            }
-        }
-        Ok(())
-    })();
-    conclude(plan, plant, trace, r)
+pub fn run_open_loop<P: Plant + 'static>(plant: P, plan: &Plan) -> (P, ExecResult) {
+    execute(plant, plan, Law::open_loop(plan))
 }
 
 /// Track `plan`'s mean path with pure pursuit at `rate_hz`, lookahead `lookahead` (m), the
 /// planned speed; stops at the path end (or after twice the planned duration).
-pub fn run_pure_pursuit(
-    plant: &mut dyn Plant,
+pub fn run_pure_pursuit<P: Plant + 'static>(
+    plant: P,
     plan: &Plan,
     lookahead: f64,
     rate_hz: f64,
     max_curvature: f64,
-) -> ExecResult {
-    let speed = plan.actions.first().map_or(0.0, |a| a.v);
-    let mut pursuit = Pursuit::new(&plan.mean_path, lookahead);
-    let period = 1.0 / rate_hz;
-    let limit = 2.0 * plan.duration() + 5.0;
-    let mut trace = Trace::default();
-    let r = (|| {
-        plant.start(plan.start)?;
-        let mut s = plant.state();
-        trace.push(&s);
-        while s.t < limit && s.failure.is_none() {
-            let Some(k) = pursuit.curvature(s.pose, max_curvature) else {
-                break;
-            };
-            plant.command(DriveCommand { v: speed, curvature: k })?;
-            s = plant.advance(period)?;
-            trace.push(&s);
-        }
-        Ok(())
-    })();
-    conclude(plan, plant, trace, r)
+) -> (P, ExecResult) {
+    execute(plant, plan, Law::pure_pursuit(plan, lookahead, rate_hz, max_curvature))
 }
 
 /// Open-loop replay on the internal simulator (the planner's own model) at friction `mu`.
 pub fn open_loop(model: &Arc<SimModel>, plan: &Plan, mu: f64) -> Execution {
     // The internal simulator cannot lose a link: an abort would still be a failed run.
-    run_open_loop(&mut InternalPlant::on(model.clone(), mu), plan).unwrap_or_else(|a| a.partial)
+    run_open_loop(InternalPlant::on(model.clone(), mu), plan)
+        .1
+        .unwrap_or_else(|a| a.partial)
 }
 
 /// How a plan is executed, resolved once from the scenario's `execution` section, the vehicle
@@ -233,19 +215,25 @@ impl Executor {
         Executor { mode, ..self }
     }
 
-    /// Execute `plan` on `plant`, set up by the caller.
-    pub fn run(&self, plant: &mut dyn Plant, plan: &Plan) -> ExecResult {
+    /// The control law of this executor for `plan`.
+    pub fn law(&self, plan: &Plan) -> Law {
         match self.mode {
-            ExecMode::OpenLoop => run_open_loop(plant, plan),
-            ExecMode::PurePursuit => run_pure_pursuit(plant, plan, self.lookahead, self.rate_hz, self.max_curvature),
+            ExecMode::OpenLoop => Law::open_loop(plan),
+            ExecMode::PurePursuit => Law::pure_pursuit(plan, self.lookahead, self.rate_hz, self.max_curvature),
         }
+    }
+
+    /// Execute `plan` on `plant`, set up by the caller; the plant comes back.
+    pub fn run<P: Plant + 'static>(&self, plant: P, plan: &Plan) -> (P, ExecResult) {
+        execute(plant, plan, self.law(plan))
     }
 
     /// Execute `plan` on a simulated plant at friction `mu`; a run the plant broke off counts
     /// as a failed one.
-    pub fn run_simulated(&self, plant: &mut dyn crate::plant::Simulated, plan: &Plan, mu: f64) -> Execution {
+    pub fn run_simulated<P: Simulated + 'static>(&self, mut plant: P, plan: &Plan, mu: f64) -> (P, Execution) {
         plant.set_friction(mu);
-        self.run(plant, plan).unwrap_or_else(|a| a.partial)
+        let (plant, r) = self.run(plant, plan);
+        (plant, r.unwrap_or_else(|a| a.partial))
     }
 }
 

@@ -17,6 +17,7 @@ pub fn pursuit_curvature(pose: Pose2, goal: (f64, f64), max_curvature: f64) -> f
 }
 
 /// Tracking state along a path: the closest point only moves forward.
+#[derive(Clone, Debug)]
 pub struct Pursuit {
     path: Vec<(f64, f64)>,
     /// Cumulative arc length at each point.

@@ -86,7 +86,7 @@ pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize, rec:
         .sample(&mut rng::stream(seed, &[rng::purpose::EXECUTE]));
     let mut plant = crate::plant::build(cfg.plant, l, &l.vehicle, model);
     plant.set_friction(mu);
-    let e = run_open_loop(plant.as_mut(), &p).unwrap_or_else(|a| a.partial);
+    let e = run_open_loop(plant, &p).1.unwrap_or_else(|a| a.partial);
     super::record_run(
         rec,
         0,

@@ -49,7 +49,9 @@ pub fn trial(cfg: &CalibrationConfig, l: &Loaded, model: &Arc<SimModel>, t: usiz
     for k in 0..cfg.executions {
         let mu = l.scenario.friction.prior.sample(&mut r);
         plant.set_friction(mu);
-        let e = run_open_loop(plant.as_mut(), &p).unwrap_or_else(|a| a.partial);
+        let (back, r) = run_open_loop(plant, &p);
+        plant = back;
+        let e = r.unwrap_or_else(|a| a.partial);
         super::record_run(rec, k, &e, &l.vehicle, &format!("mu {mu:.3}, success {}", e.success));
         ok += e.success as usize;
     }

@@ -91,7 +91,8 @@ pub fn trial(
             lo
         };
         for mode in [ExecMode::OpenLoop, ExecMode::PurePursuit] {
-            let e = executor.with_mode(mode).run_simulated(plant.as_mut(), &p, mu);
+            let (back, e) = executor.with_mode(mode).run_simulated(plant, &p, mu);
+            plant = back;
             let mode = if mode == ExecMode::OpenLoop {
                 "open-loop"
             } else {

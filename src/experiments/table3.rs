@@ -126,9 +126,9 @@ pub fn trial(cfg: &Table3Config, s: &Setup, t: usize, rec: Option<&Recorder>) ->
             out.timing.build_seconds
         );
     };
-    let mut plant = PhysicsPlant::new(&s.executor, l);
+    let plant = PhysicsPlant::new(&s.executor, l);
     let t0 = std::time::Instant::now();
-    let e = s.executors[c].with_mode(cfg.mode).run_simulated(&mut plant, &p, mu);
+    let (_, e) = s.executors[c].with_mode(cfg.mode).run_simulated(plant, &p, mu);
     super::record_run(
         rec,
         0,

@@ -28,14 +28,27 @@ pub struct Timing {
     pub stages: Vec<(String, f64)>,
 }
 
-/// The goal region a plan was made for.
+/// The goal region a plan was made for; stored as the tuple `(x, y, tolerance)`, as plan
+/// files did before the type existed.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, rename = "Goal")]
+#[serde(from = "(f64, f64, f64)", into = "(f64, f64, f64)")]
 pub struct PlanGoal {
     pub x: f64,
     pub y: f64,
     /// Radius of the goal disc, m.
     pub tolerance: f64,
+}
+
+impl From<(f64, f64, f64)> for PlanGoal {
+    fn from((x, y, tolerance): (f64, f64, f64)) -> PlanGoal {
+        PlanGoal { x, y, tolerance }
+    }
+}
+
+impl From<PlanGoal> for (f64, f64, f64) {
+    fn from(g: PlanGoal) -> (f64, f64, f64) {
+        (g.x, g.y, g.tolerance)
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

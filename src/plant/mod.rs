@@ -77,6 +77,31 @@ pub trait Plant {
     fn state(&self) -> PlantState;
 }
 
+/// A boxed plant is a plant (`plant::build` returns one).
+impl<T: Plant + ?Sized> Plant for Box<T> {
+    fn start(&mut self, pose: Pose2) -> Result<(), PlantError> {
+        (**self).start(pose)
+    }
+    fn command(&mut self, cmd: DriveCommand) -> Result<(), PlantError> {
+        (**self).command(cmd)
+    }
+    fn advance(&mut self, seconds: f64) -> Result<PlantState, PlantError> {
+        (**self).advance(seconds)
+    }
+    fn step_seconds(&self) -> f64 {
+        (**self).step_seconds()
+    }
+    fn state(&self) -> PlantState {
+        (**self).state()
+    }
+}
+
+impl<T: Simulated + ?Sized> Simulated for Box<T> {
+    fn set_friction(&mut self, mu: f64) {
+        (**self).set_friction(mu)
+    }
+}
+
 /// A plant whose world the caller sets up: the simulators.
 pub trait Simulated: Plant {
     /// The true friction of the next runs.
