@@ -30,24 +30,22 @@ pub fn sample_target(
 }
 
 /// Systematic resampling: `n` picks from `weights` (not necessarily normalised) at the evenly
-/// spaced positions `u0 + i / n`, with `u0` in `[0, 1 / n)`. Returns the picked indices in
-/// order; each index appears about `n * w_i / sum(w)` times, never off by more than one.
-pub fn systematic_resample(weights: &[f64], n: usize, u0: f64) -> Vec<usize> {
-    let mut picks = Vec::with_capacity(n);
-    if weights.is_empty() {
-        return picks;
-    }
+/// spaced positions `u0 + i / n`, with `u0` in `[0, 1 / n)`. Yields the picked indices in
+/// order (lazily: the planner's hot loop allocates nothing); each index appears about
+/// `n * w_i / sum(w)` times, never off by more than one.
+pub fn systematic_resample(weights: &[f64], n: usize, u0: f64) -> impl Iterator<Item = usize> + '_ {
     let total: f64 = weights.iter().sum();
-    let (mut acc, mut j) = (weights[0] / total, 0);
-    for i in 0..n {
+    let mut acc = weights.first().map_or(0.0, |w| w / total);
+    let mut j = 0;
+    let picks = if weights.is_empty() { 0 } else { n };
+    (0..picks).map(move |i| {
         let u = u0 + i as f64 / n as f64;
         while u > acc && j + 1 < weights.len() {
             j += 1;
             acc += weights[j] / total;
         }
-        picks.push(j);
-    }
-    picks
+        j
+    })
 }
 
 /// Planar length of a segment that starts at `from`, m.
@@ -125,14 +123,17 @@ mod tests {
     #[test]
     fn systematic_resampling_keeps_the_proportions() {
         // Weights 1 : 2 : 1 over 8 picks: exactly 2, 4 and 2 copies, in order.
-        let picks = systematic_resample(&[1.0, 2.0, 1.0], 8, 0.06);
+        let picks: Vec<usize> = systematic_resample(&[1.0, 2.0, 1.0], 8, 0.06).collect();
         assert_eq!(picks, vec![0, 0, 1, 1, 1, 1, 2, 2]);
         // Equal weights and n equal to the pool: each particle once.
-        assert_eq!(systematic_resample(&[0.5; 5], 5, 0.1), vec![0, 1, 2, 3, 4]);
+        assert_eq!(
+            systematic_resample(&[0.5; 5], 5, 0.1).collect::<Vec<_>>(),
+            vec![0, 1, 2, 3, 4]
+        );
         // Every u0 in [0, 1/n): counts within one of n w_i / sum(w).
         let w = [0.1, 0.0, 0.7, 0.2];
         for k in 0..10 {
-            let picks = systematic_resample(&w, 7, k as f64 / 70.0);
+            let picks: Vec<usize> = systematic_resample(&w, 7, k as f64 / 70.0).collect();
             assert_eq!(picks.len(), 7);
             assert!(picks.windows(2).all(|p| p[0] <= p[1]));
             for (i, wi) in w.iter().enumerate() {
@@ -140,7 +141,7 @@ mod tests {
                 assert!((count - 7.0 * wi).abs() <= 1.0, "index {i}: {count} of {picks:?}");
             }
         }
-        assert!(systematic_resample(&[], 4, 0.0).is_empty());
+        assert_eq!(systematic_resample(&[], 4, 0.0).count(), 0);
     }
 
     #[test]

@@ -164,6 +164,7 @@ pub fn propagate<P: Propagator>(
     mut stats: ResMut<Stats>,
     mut out: ResMut<Batch<P::State>>,
     mut starts: Local<Vec<P::State>>,
+    mut weights: Local<Vec<f64>>,
     clock: Local<ClockHandle>,
 ) {
     let _lap = Lap::new(&clock.0, PlanSet::Propagate);
@@ -182,7 +183,8 @@ pub fn propagate<P: Propagator>(
     }
     let n = params.particles;
     let mut rng = stage_stream(params.seed, stream::PROPAGATE, stats.iterations);
-    let weights: Vec<f64> = pool.iter().map(|p| p.0.weight).collect();
+    weights.clear();
+    weights.extend(pool.iter().map(|p| p.0.weight));
     let u0 = rng.random::<f64>() / n as f64;
     starts.clear();
     for j in systematic_resample(&weights, n, u0) {

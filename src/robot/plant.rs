@@ -18,7 +18,7 @@ pub struct RobotPlant {
     limits: Limits,
     latest: Option<Odometry>,
     /// Odometry pose at start and the plan pose it stands for.
-    origin: ((f64, f64, f64), Pose2),
+    origin: (Pose2, Pose2),
     t0: f64,
     /// Plant time asked for so far, s.
     t: f64,
@@ -48,7 +48,7 @@ impl RobotPlant {
             cfg: cfg.clone(),
             limits,
             latest: None,
-            origin: ((0.0, 0.0, 0.0), Pose2::default()),
+            origin: (Pose2::default(), Pose2::default()),
             t0: 0.0,
             t: 0.0,
             cmd: DriveCommand { v: 0.0, curvature: 0.0 },
@@ -102,7 +102,7 @@ impl RobotPlant {
 impl Plant for RobotPlant {
     fn start(&mut self, pose: Pose2) -> Result<(), PlantError> {
         let o = self.wait_odometry(Duration::from_millis(self.cfg.connect_timeout_ms))?;
-        self.origin = ((o.x, o.y, o.theta), pose);
+        self.origin = (Pose2::new(o.x, o.y, o.theta), pose);
         self.t0 = o.timestamp;
         self.t = 0.0;
         Ok(())
@@ -137,14 +137,9 @@ impl Plant for RobotPlant {
     }
 
     fn state(&self) -> PlantState {
-        let (
-            (x0, y0, th0),
-            Pose2 {
-                x: px,
-                y: py,
-                yaw: pyaw,
-            },
-        ) = self.origin;
+        let (odo0, start) = self.origin;
+        let (x0, y0, th0) = (odo0.x, odo0.y, odo0.yaw);
+        let (px, py, pyaw) = (start.x, start.y, start.yaw);
         let o = self.latest.unwrap_or(Odometry {
             x: x0,
             y: y0,
