@@ -99,10 +99,17 @@ pub fn run(a: Args) -> super::CliResult {
         };
         let plant = crate::plant::build(a.plant, &loaded, &vehicle, &model);
         let t0 = std::time::Instant::now();
-        let (_, e) = executor.run_simulated(plant, &plan, mu);
+        // A recording watches the run live, as an observer of its control ticks.
+        let mut attached = Ok(());
+        let (_, e) = executor.run_simulated_observed(plant, &plan, mu, |session| {
+            if let Some(r) = &rec {
+                attached = crate::record::observe_execution(session, r, i, &vehicle);
+            }
+        });
         if let Some(r) = &rec {
             let label = format!("run {i}, mu {mu:.3}, error {:.3} m", e.endpoint_error);
-            if let Err(err) = crate::record::log_execution(r, i, &e.poses, &vehicle, &label) {
+            if let Err(err) = attached.and_then(|_| crate::record::log_execution_path(r, i, &e.poses, &vehicle, &label))
+            {
                 return Err(super::bad_arg("--rerun", err));
             }
         }

@@ -84,13 +84,24 @@ fn finish(plan: &Plan, plant: &dyn Plant, trace: Trace, broke: Option<&PlantErro
 /// Run `law` on `plant` (set up by the caller) from the plan's start as a [`Session`], with
 /// the trace as its observer; the vehicle is stopped at the end whatever happened. The plant
 /// comes back for the next run.
-pub fn execute<P: Plant + 'static>(mut plant: P, plan: &Plan, law: Law) -> (P, ExecResult) {
+pub fn execute<P: Plant + 'static>(plant: P, plan: &Plan, law: Law) -> (P, ExecResult) {
+    execute_observed(plant, plan, law, |_| {})
+}
+
+/// [`execute`], with more observers attached to the session by `attach` (a recorder).
+pub fn execute_observed<P: Plant + 'static>(
+    mut plant: P,
+    plan: &Plan,
+    law: Law,
+    attach: impl FnOnce(&mut Session<P>),
+) -> (P, ExecResult) {
     let (mut plant, trace, fault) = match plant.start(plan.start) {
         Err(e) => (plant, Trace::default(), Some(e)),
         Ok(()) => {
             let mut session = Session::new(plant, law);
             session.world_mut().init_resource::<Trace>();
             session.observe(record_trace);
+            attach(&mut session);
             let (plant, fault, trace) = session.run_with::<Trace>();
             (plant, trace, fault)
         }
@@ -230,9 +241,20 @@ impl Executor {
 
     /// Execute `plan` on a simulated plant at friction `mu`; a run the plant broke off counts
     /// as a failed one.
-    pub fn run_simulated<P: Simulated + 'static>(&self, mut plant: P, plan: &Plan, mu: f64) -> (P, Execution) {
+    pub fn run_simulated<P: Simulated + 'static>(&self, plant: P, plan: &Plan, mu: f64) -> (P, Execution) {
+        self.run_simulated_observed(plant, plan, mu, |_| {})
+    }
+
+    /// [`Executor::run_simulated`] with observers attached to the run's session.
+    pub fn run_simulated_observed<P: Simulated + 'static>(
+        &self,
+        mut plant: P,
+        plan: &Plan,
+        mu: f64,
+        attach: impl FnOnce(&mut Session<P>),
+    ) -> (P, Execution) {
         plant.set_friction(mu);
-        let (plant, r) = self.run(plant, plan);
+        let (plant, r) = execute_observed(plant, plan, self.law(plan), attach);
         (plant, r.unwrap_or_else(|a| a.partial))
     }
 }

@@ -198,3 +198,28 @@ impl Params {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    #[test]
+    fn each_friction_source_follows_its_rule() {
+        let prior = Prior::Uniform { lo: 0.2, hi: 0.4 };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        let fixed = FrictionSource::Fixed(0.7);
+        assert_eq!((fixed.at_root(&mut rng), fixed.for_child(0.3, &mut rng)), (0.7, 0.7));
+        assert_eq!(fixed.support(), (0.7, 0.7));
+        let lineage = FrictionSource::PerLineage(prior.clone());
+        let root = lineage.at_root(&mut rng);
+        assert!((0.2..=0.4).contains(&root));
+        assert_eq!(lineage.for_child(root, &mut rng), root, "inherited along the lineage");
+        let redrawn = FrictionSource::PerExtension(prior);
+        let draws: Vec<f64> = (0..50).map(|_| redrawn.for_child(0.3, &mut rng)).collect();
+        assert!(draws.iter().all(|mu| (0.2..=0.4).contains(mu)));
+        assert!(draws.iter().any(|&mu| mu != 0.3), "drawn again, not inherited");
+        assert_eq!(redrawn.support(), (0.2, 0.4));
+    }
+}

@@ -13,7 +13,7 @@ mod scene;
 pub mod tree;
 
 #[cfg(feature = "rerun")]
-pub use scene::{Pose3, log_execution, log_plan, log_terrain, log_trajectories};
+pub use scene::{Pose3, log_execution, log_execution_path, log_plan, log_terrain, log_trajectories, observe_execution};
 #[cfg(feature = "rerun")]
 pub use tree::attach as observe_planner;
 
@@ -29,6 +29,17 @@ mod off {
     };
     pub type Pose3 = (f64, [f64; 3], [f64; 4]);
     pub fn observe_planner(_: &mut Planner, _: &Recorder, _: &Terrain) {}
+    pub fn observe_execution<P: crate::plant::Plant + 'static>(
+        _: &mut crate::exec::Session<P>,
+        _: &Recorder,
+        _: usize,
+        _: &VehicleSpec,
+    ) -> Result<(), String> {
+        Ok(())
+    }
+    pub fn log_execution_path(_: &Recorder, _: usize, _: &[Pose3], _: &VehicleSpec, _: &str) -> Result<(), String> {
+        Ok(())
+    }
     pub fn log_terrain(_: &Recorder, _: &Terrain) -> Result<(), String> {
         Ok(())
     }

@@ -158,6 +158,32 @@ pub fn log_trajectory(
     label: &str,
 ) -> Result<(), String> {
     log_vehicle(r, &format!("{root}/vehicle"), v)?;
+    log_path(r, root, poses, v, colour, label)?;
+    for (t, p, q) in poses {
+        log_pose(&r.rec, root, *t, p, q)?;
+    }
+    Ok(())
+}
+
+/// The vehicle's pose at plant time `t` on the `sim_time` timeline.
+fn log_pose(rec: &rerun::RecordingStream, root: &str, t: f64, p: &[f64; 3], q: &[f64; 4]) -> Result<(), String> {
+    rec.set_duration_secs("sim_time", t);
+    let q = glam::Quat::from_xyzw(q[0] as f32, q[1] as f32, q[2] as f32, q[3] as f32);
+    ok(rec.log(
+        format!("{root}/vehicle"),
+        &rerun::Transform3D::from_translation_rotation([p[0] as f32, p[1] as f32, p[2] as f32], q),
+    ))
+}
+
+/// The whole path of a run as one static line with its label.
+fn log_path(
+    r: &Recorder,
+    root: &str,
+    poses: &[Pose3],
+    v: &VehicleSpec,
+    colour: [u8; 4],
+    label: &str,
+) -> Result<(), String> {
     let line: Vec<[f32; 3]> = poses
         .iter()
         .map(|(_, p, _)| [p[0] as f32, p[1] as f32, (p[2] - v.body.com_height) as f32 + LIFT])
@@ -168,16 +194,48 @@ pub fn log_trajectory(
             .with_colors([colour])
             .with_radii([0.02f32])
             .with_labels([label.to_owned()]),
-    ))?;
-    for (t, p, q) in poses {
-        r.rec.set_duration_secs("sim_time", *t);
-        let q = glam::Quat::from_xyzw(q[0] as f32, q[1] as f32, q[2] as f32, q[3] as f32);
-        ok(r.rec.log(
-            format!("{root}/vehicle"),
-            &rerun::Transform3D::from_translation_rotation([p[0] as f32, p[1] as f32, p[2] as f32], q),
-        ))?;
-    }
+    ))
+}
+
+/// The recording of one execution, as a resource of its session.
+#[derive(bevy_ecs::prelude::Resource)]
+struct ExecutionRecording {
+    rec: rerun::RecordingStream,
+    root: String,
+}
+
+/// Log execution `run` live: an observer of the session's ticks logs the vehicle's pose on
+/// `sim_time` as the run goes ([`log_execution_path`] adds the whole path at the end).
+pub fn observe_execution<P: crate::plant::Plant + 'static>(
+    session: &mut crate::exec::Session<P>,
+    r: &Recorder,
+    run: usize,
+    v: &VehicleSpec,
+) -> Result<(), String> {
+    let root = format!("execution/run{run}");
+    log_vehicle(r, &format!("{root}/vehicle"), v)?;
+    session.world_mut().insert_resource(ExecutionRecording {
+        rec: r.rec.clone(),
+        root,
+    });
+    session.observe(record_tick);
     Ok(())
+}
+
+fn record_tick(out: bevy_ecs::prelude::Res<ExecutionRecording>, sensed: bevy_ecs::prelude::Res<crate::exec::Sensed>) {
+    let s = &sensed.0;
+    let _ = log_pose(&out.rec, &out.root, s.t, &s.body.0, &s.body.1);
+}
+
+/// The path of execution `run`, labelled, once it is over.
+pub fn log_execution_path(
+    r: &Recorder,
+    run: usize,
+    poses: &[Pose3],
+    v: &VehicleSpec,
+    label: &str,
+) -> Result<(), String> {
+    log_path(r, &format!("execution/run{run}"), poses, v, colour::EXECUTED, label)
 }
 
 /// Simulated bodies (`prrt simulate`), one entity per body.
