@@ -488,7 +488,10 @@ fn campaigns_refuse_an_empty_config_and_a_folder_of_an_unknown_experiment() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("empty.ron") && err.contains("no trials"), "{err}");
+    assert!(
+        err.contains("empty.ron") && err.contains("field `repetitions`"),
+        "{err}"
+    );
     let dir = tmp.path().join("other");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(

@@ -26,6 +26,29 @@ pub fn run(file: Option<PathBuf>) -> super::CliResult {
         );
         return Ok(());
     }
+    let kind = source::read_text(&path).ok().and_then(|t| top_level_name(&t));
+    if let Some(trials) = check_experiment(kind.as_deref(), &path) {
+        println!(
+            "{} campaign {}: ok, {} trials",
+            kind.unwrap_or_default(),
+            path.display(),
+            trials?
+        );
+        return Ok(());
+    }
+    if source::read_text(&path).is_ok_and(|t| top_level_name(&t).as_deref() == Some("Plan")) {
+        let p = crate::planner::Plan::load(&path)?;
+        println!(
+            "plan {}: ok\n  {:?} on {}, {} actions, {:.2} s to drive, P_succ {:.4}",
+            path.display(),
+            p.algorithm,
+            p.scenario,
+            p.actions.len(),
+            p.duration(),
+            p.p_succ
+        );
+        return Ok(());
+    }
     if is_vehicle_file(&path) {
         let v = load_vehicle(&path)?;
         print!("vehicle {}: ok\n{}", path.display(), describe_vehicle(&v, PAPER_SPEED));
@@ -33,6 +56,19 @@ pub fn run(file: Option<PathBuf>) -> super::CliResult {
         print!("{}", describe_scenario(&load_scenario(&path)?));
     }
     Ok(())
+}
+
+/// An experiment config, checked as its campaign would check it (`None`: not one).
+fn check_experiment(kind: Option<&str>, path: &Path) -> Option<Result<usize, crate::diag::Diagnostics>> {
+    use crate::experiments::experiment::check;
+    use crate::experiments::{atrv::Atrv, calibration::Calibration, fig2::Fig2, table3::Table3};
+    Some(match kind? {
+        "Fig2" => check::<Fig2>(path),
+        "Calibration" => check::<Calibration>(path),
+        "Atrv" => check::<Atrv>(path),
+        "Table3" => check::<Table3>(path),
+        _ => return None,
+    })
 }
 
 /// Human summary of a loaded scenario.

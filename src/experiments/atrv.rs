@@ -131,6 +131,11 @@ impl Experiment for Atrv {
     const NAME: &'static str = "atrv";
     type Config = AtrvConfig;
 
+    fn check(cfg: &AtrvConfig, c: &mut crate::diag::Checker) {
+        super::experiment::count(c, "tests", cfg.tests.len(), 100);
+        super::experiment::count(c, "repetitions", cfg.repetitions, super::experiment::MAX_TRIALS);
+    }
+
     fn prepare(cfg: AtrvConfig, config: &Path) -> Result<Atrv, crate::diag::Diagnostics> {
         let tests = load_tests(&cfg, config)?;
         Ok(Atrv { cfg, tests })

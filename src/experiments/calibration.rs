@@ -69,6 +69,13 @@ impl Experiment for Calibration {
     const NAME: &'static str = "calibration";
     type Config = CalibrationConfig;
 
+    fn check(cfg: &CalibrationConfig, c: &mut crate::diag::Checker) {
+        use super::experiment::{MAX_TRIALS, count};
+        count(c, "plans", cfg.plans, MAX_TRIALS);
+        count(c, "executions", cfg.executions, 10_000);
+        count(c, "bins", cfg.bins, 100);
+    }
+
     fn prepare(cfg: CalibrationConfig, config: &Path) -> Result<Calibration, crate::diag::Diagnostics> {
         let l = crate::scenario::load_scenario(&crate::source::resolve(config, &cfg.scenario))?;
         let model = Arc::new(SimModel::from_loaded(&l));

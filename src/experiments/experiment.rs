@@ -3,7 +3,7 @@
 //! [`Experiment`]; the command line only picks one by name.
 
 use super::campaign::{self, Shard, TrialRecordings};
-use crate::diag::Diagnostics;
+use crate::diag::{Checker, Diagnostics};
 use crate::record::Recorder;
 use crate::scenario::parse_ron;
 use crate::terrain::io::write_atomic;
@@ -18,6 +18,8 @@ pub trait Experiment: Sized + Sync {
     /// The experiment's config file (RON).
     type Config: DeserializeOwned + Sync;
 
+    /// Check the config's numbers against their ranges (before any work or allocation).
+    fn check(cfg: &Self::Config, c: &mut Checker);
     /// Load what every trial shares (scenarios, models, executors) from the config at
     /// `config`; relative paths resolve against the config's folder.
     fn prepare(cfg: Self::Config, config: &Path) -> Result<Self, Diagnostics>;
@@ -60,9 +62,41 @@ impl From<Diagnostics> for CampaignError {
     }
 }
 
+/// Most trials, repetitions or friction points a campaign may ask for.
+pub const MAX_TRIALS: usize = 100_000;
+
+/// `n` must be a count in `1..=max`.
+pub fn count(c: &mut Checker, field: &str, n: usize, max: usize) {
+    if !(1..=max).contains(&n) {
+        c.error(field, format!("expected 1..={max}, got {n}"));
+    }
+}
+
+/// An optional pRRT batch size must be in the scenario field's range.
+pub fn particles(c: &mut Checker, n: Option<usize>) {
+    if let Some(n) = n {
+        count(c, "particles", n, 1_000_000);
+    }
+}
+
 /// The shipped config of experiment `name`, relative to the repository root.
 pub fn default_config(name: &str) -> PathBuf {
     PathBuf::from(format!("scenarios/experiments/{name}.ron"))
+}
+
+/// Read and check the config at `config` and load what it names, without running anything
+/// (`prrt check`); returns the number of trials.
+pub fn check<E: Experiment>(config: &Path) -> Result<usize, Diagnostics> {
+    Ok(load::<E>(config)?.trials())
+}
+
+/// Parse, range-check and prepare the config at `config`.
+fn load<E: Experiment>(config: &Path) -> Result<E, Diagnostics> {
+    let (cfg, _, fields) = parse_ron::<E::Config>(config)?;
+    let mut c = Checker::new(config, &fields);
+    E::check(&cfg, &mut c);
+    c.finish().into_result(())?;
+    E::prepare(cfg, config)
 }
 
 /// Run (a shard of) experiment `E` from the config at `config` into `out`, in the current
@@ -73,8 +107,7 @@ pub fn run<E: Experiment>(
     shard: Shard,
     recordings: Option<&TrialRecordings>,
 ) -> Result<Option<String>, CampaignError> {
-    let (cfg, _, _) = parse_ron::<E::Config>(config)?;
-    let e = E::prepare(cfg, config)?;
+    let e = load::<E>(config)?;
     let trials = e.trials();
     if trials == 0 {
         return Err(Diagnostics::single(config, None, None, "the campaign has no trials".into()).into());

@@ -129,6 +129,24 @@ impl Experiment for Fig2 {
     const NAME: &'static str = "fig2";
     type Config = Fig2Config;
 
+    fn check(cfg: &Fig2Config, c: &mut crate::diag::Checker) {
+        let (lo, hi, n) = cfg.frictions;
+        if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi && hi <= 10.0) {
+            c.error("frictions", format!("expected 0 <= lo <= hi <= 10, got ({lo}, {hi})"));
+        }
+        super::experiment::count(c, "frictions", n, 1000);
+        super::experiment::count(c, "repetitions", cfg.repetitions, super::experiment::MAX_TRIALS);
+        super::experiment::particles(c, cfg.particles);
+        if let Some(l) = cfg.lookahead
+            && !(l.is_finite() && l > 0.0 && l <= crate::exec::MAX_LOOKAHEAD)
+        {
+            c.error(
+                "lookahead",
+                format!("expected a lookahead in (0, {}] m, got {l}", crate::exec::MAX_LOOKAHEAD),
+            );
+        }
+    }
+
     fn prepare(cfg: Fig2Config, config: &Path) -> Result<Fig2, Diagnostics> {
         let l = load_scenario(&crate::source::resolve(config, &cfg.scenario))?;
         let executor = executor(&cfg, &l).map_err(|(f, why)| Diagnostics::single(config, None, Some(&f), why))?;

@@ -168,6 +168,14 @@ impl Experiment for Table3 {
     const NAME: &'static str = "table3";
     type Config = Table3Config;
 
+    fn check(cfg: &Table3Config, c: &mut crate::diag::Checker) {
+        use super::experiment::{MAX_TRIALS, count};
+        count(c, "cases", cfg.cases.len(), 100);
+        count(c, "models", cfg.models.len(), 100);
+        count(c, "iterations", cfg.iterations, MAX_TRIALS);
+        super::experiment::particles(c, cfg.particles);
+    }
+
     fn prepare(cfg: Table3Config, config: &Path) -> Result<Table3, crate::diag::Diagnostics> {
         let setup = load(&cfg, config)?;
         Ok(Table3 { cfg, setup })

@@ -4,11 +4,27 @@
 
 use super::components::{Stats, Stop};
 use super::steer::Action;
-use crate::diag::Diagnostics;
+use crate::diag::{Checker, Diagnostics};
 use crate::geom::Pose2;
 use crate::scenario::{Algorithm, parse_ron};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+
+/// Largest |speed| a plan may command, m/s.
+pub const MAX_SPEED: f64 = 100.0;
+/// Largest |curvature| a plan may command, 1/m.
+pub const MAX_CURVATURE: f64 = 100.0;
+/// Longest a plan's actions may last, s (a day).
+pub const MAX_PLAN_SECONDS: f64 = 86_400.0;
+
+fn pose_finite(c: &mut Checker, field: &str, p: Pose2) {
+    if !(p.x.is_finite() && p.y.is_finite() && p.yaw.is_finite()) {
+        c.error(
+            field,
+            format!("expected finite (x, y, yaw), got ({}, {}, {})", p.x, p.y, p.yaw),
+        );
+    }
+}
 
 /// A node along the plan.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -88,9 +104,67 @@ impl Plan {
         ron::ser::to_string_pretty(self, cfg).expect("a plan always serialises")
     }
 
-    /// Read a plan file back.
+    /// Read a plan file back and check every number in it (file, line:column, field).
     pub fn load(path: &Path) -> Result<Plan, Diagnostics> {
-        parse_ron::<Plan>(path).map(|(p, _, _)| p)
+        let (plan, _, fields) = parse_ron::<Plan>(path)?;
+        let mut c = Checker::new(path, &fields);
+        plan.check(&mut c);
+        c.finish().into_result(plan)
+    }
+
+    /// The plan's valid ranges: what an executor can replay without a NaN, a zero step or an
+    /// unbounded run reaching the plant.
+    pub fn check(&self, c: &mut Checker) {
+        c.in_range("p_succ", self.p_succ, 0.0, 1.0);
+        c.non_negative("path_length", self.path_length);
+        c.in_range("step_seconds", self.step_seconds, 1e-6, 1.0);
+        if self.step_seconds.is_nan() || self.step_seconds <= 0.0 {
+            // Reported above; a zero step makes every duration below meaningless.
+            return;
+        }
+        pose_finite(c, "start", self.start);
+        c.finite("goal", self.goal.x + self.goal.y);
+        c.positive("goal", self.goal.tolerance);
+        for (i, a) in self.actions.iter().enumerate() {
+            c.in_range(&format!("actions[{i}].v"), a.v, -MAX_SPEED, MAX_SPEED);
+            c.in_range(
+                &format!("actions[{i}].curvature"),
+                a.curvature,
+                -MAX_CURVATURE,
+                MAX_CURVATURE,
+            );
+        }
+        let steps: u64 = self.actions.iter().map(|a| a.steps).fold(0, u64::saturating_add);
+        if steps as f64 * self.step_seconds > MAX_PLAN_SECONDS {
+            c.error(
+                "actions",
+                format!(
+                    "the actions last {:.0} s; a plan may last at most {MAX_PLAN_SECONDS} s",
+                    steps as f64 * self.step_seconds
+                ),
+            );
+        }
+        if self.nodes.is_empty() {
+            c.error("nodes", "expected the root node at least");
+        }
+        for (i, n) in self.nodes.iter().enumerate() {
+            pose_finite(c, &format!("nodes[{i}].mean"), n.mean);
+            c.in_range(&format!("nodes[{i}].p_reach"), n.p_reach, 0.0, 1.0);
+            c.in_range(&format!("nodes[{i}].goal_fraction"), n.goal_fraction, 0.0, 1.0);
+        }
+        if self.mean_path.is_empty() {
+            c.error(
+                "mean_path",
+                "expected the path from the start (pure pursuit follows it)",
+            );
+        }
+        if let Some(i) = self
+            .mean_path
+            .iter()
+            .position(|p| !(p.x.is_finite() && p.y.is_finite() && p.yaw.is_finite()))
+        {
+            c.error(&format!("mean_path[{i}]"), "expected finite (x, y, yaw)");
+        }
     }
 
     /// Where the plan ends: the goal node's mean.

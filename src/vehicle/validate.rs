@@ -123,6 +123,24 @@ pub fn validate_vehicle(spec: &VehicleSpec, c: &mut Checker) {
             c.positive("rocker_bogie.front_bar_length", rb.front_bar_length);
             c.positive("rocker_bogie.rear_bar_length", rb.rear_bar_length);
             c.in_range("rocker_bogie.max_joint_angle_deg", rb.max_joint_angle_deg, 0.0, 89.0);
+            // The pivots place the physics plant's joints: a NaN or infinite one passes no
+            // geometry test and would only surface inside the physics engine.
+            for (field, (x, z)) in [
+                ("rocker_bogie.rocker_pivot", rb.rocker_pivot),
+                ("rocker_bogie.bogie_pivot", rb.bogie_pivot),
+            ] {
+                if !(x.is_finite() && z.is_finite()) {
+                    c.error(field, format!("expected finite (x, z) in metres, got ({x}, {z})"));
+                } else if x.abs() > spec.body.length || z.abs() > spec.body.length {
+                    c.error(
+                        field,
+                        format!(
+                            "({x}, {z}) lies more than a body length ({} m) from the body centre",
+                            spec.body.length
+                        ),
+                    );
+                }
+            }
             // The bars must be able to reach the wheels they carry.
             if let Some(front) = spec.mount(WheelRole::LeftFront) {
                 let dx = front.x - rb.rocker_pivot.0;
