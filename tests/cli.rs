@@ -506,3 +506,48 @@ fn campaigns_refuse_an_empty_config_and_a_folder_of_an_unknown_experiment() {
         "{err}"
     );
 }
+
+#[test]
+fn a_plan_finds_its_scenario_from_any_directory_and_refuses_another() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("plans");
+    std::fs::create_dir_all(&dir).unwrap();
+    let plan = dir.join("p.ron");
+    let (code, _, err) = prrt(&[
+        "plan",
+        "scenarios/atrv_test1.ron",
+        "--planner",
+        "rrt",
+        "--out",
+        plan.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&plan).unwrap();
+    assert!(text.contains("scenario_digest: \""), "{text}");
+    // Run from a directory where `scenarios/` means nothing: the source is found from the plan.
+    let run = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_prrt"))
+            .args(args)
+            .current_dir(tmp.path())
+            .output()
+            .unwrap();
+        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (code, err) = run(&["execute", "plans/p.ron"]);
+    assert_eq!(code, Some(0), "{err}");
+    let other = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/atrv_test2.ron");
+    let (code, err) = run(&["execute", "plans/p.ron", "--scenario", other.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("another scenario") && err.contains("--any-scenario"),
+        "{err}"
+    );
+    let (code, err) = run(&[
+        "execute",
+        "plans/p.ron",
+        "--scenario",
+        other.to_str().unwrap(),
+        "--any-scenario",
+    ]);
+    assert_ne!(code, Some(2), "{err}");
+}

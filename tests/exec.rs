@@ -42,6 +42,7 @@ fn path_plan(path: Vec<(f64, f64, f64)>) -> Plan {
     Plan {
         scenario: "test".into(),
         source: String::new(),
+        scenario_digest: String::new(),
         algorithm: Algorithm::Rrt,
         seed: 0,
         particles: 1,

@@ -18,6 +18,9 @@ pub struct Args {
     /// Scenario the plan was made for (default: the one recorded in the plan).
     #[arg(long)]
     pub scenario: Option<PathBuf>,
+    /// Execute on a scenario other than the one the plan was made for.
+    #[arg(long)]
+    pub any_scenario: bool,
     /// What to execute on.
     #[arg(long, value_enum, default_value = "internal")]
     pub plant: PlantKind,
@@ -50,7 +53,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> super::CliResult {
-    let (plan, loaded) = super::load_plan(&a.plan, &a.scenario)?;
+    let (plan, loaded) = super::load_plan(&a.plan, &a.scenario, a.any_scenario)?;
     if a.runs == 0 {
         return Err(super::bad_arg("--runs", "expected at least 1"));
     }

@@ -148,16 +148,39 @@ fn close_recording(r: Option<crate::record::Recorder>) -> CliResult {
     }
 }
 
-/// A plan file and the scenario it was made for (`scenario`, else the one the plan records).
+/// A plan file and the scenario it was made for: `scenario`, else the one the plan records
+/// (relative to the plan file's folder; a plan from before that rule, relative to the working
+/// directory). Another scenario than the plan's is refused unless `any_scenario`.
 fn load_plan(
     plan: &std::path::Path,
     scenario: &Option<PathBuf>,
+    any_scenario: bool,
 ) -> CliResult<(crate::planner::Plan, crate::scenario::Loaded)> {
     let p = crate::planner::Plan::load(plan)?;
+    let recorded = (!p.source.is_empty()).then(|| {
+        let beside = crate::source::resolve(plan, &p.source);
+        if beside.exists() || beside.starts_with(crate::source::EMBEDDED) {
+            beside
+        } else {
+            PathBuf::from(&p.source)
+        }
+    });
     let scenario = scenario
         .clone()
-        .or_else(|| (!p.source.is_empty()).then(|| PathBuf::from(&p.source)))
+        .or(recorded)
         .ok_or_else(|| bad_arg("--scenario", "the plan records no scenario file; give --scenario"))?;
     let (_, loaded) = load_or_report(Some(scenario))?;
+    if !any_scenario && !p.scenario_digest.is_empty() && p.scenario_digest != loaded.digest {
+        return Err(bad_arg(
+            "--scenario",
+            format!(
+                "{} was made for another scenario than {} (digest {} of its scenario and vehicle, this one has {}); pass --any-scenario to execute it anyway",
+                plan.display(),
+                loaded.path.display(),
+                &p.scenario_digest[..12.min(p.scenario_digest.len())],
+                &loaded.digest[..12]
+            ),
+        ));
+    }
     Ok((p, loaded))
 }

@@ -87,6 +87,12 @@ pub fn run(a: Args) -> super::CliResult {
         plan.timing = Some(out.timing.clone());
     }
     if let Some(file) = &a.out {
+        // Found again from the plan file's folder, wherever the command runs.
+        let folder = file
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        plan.source = crate::source::relative_to(&path, folder).display().to_string();
         if let Err(e) = write_atomic(file, plan.to_ron().as_bytes()) {
             return Err(bad("--out", format!("cannot write {}: {e}", file.display())));
         }

@@ -223,6 +223,9 @@ pub struct DriveArgs {
     /// limits commands are clamped to, and the pure-pursuit settings.
     #[arg(long)]
     pub scenario: Option<PathBuf>,
+    /// Drive a plan made for another scenario than `--scenario`.
+    #[arg(long)]
+    pub any_scenario: bool,
     /// Write the §V report (Markdown) here.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -230,7 +233,7 @@ pub struct DriveArgs {
 
 pub fn run_drive(a: DriveArgs) -> super::CliResult {
     catch_interrupts();
-    let (plan, loaded) = super::load_plan(&a.plan, &a.scenario)?;
+    let (plan, loaded) = super::load_plan(&a.plan, &a.scenario, a.any_scenario)?;
     let (_, cfg) = load_config(&a.config)?;
     let overrides = ExecOverrides {
         mode: Some(a.mode),

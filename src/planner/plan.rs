@@ -71,10 +71,14 @@ impl From<PlanGoal> for (f64, f64, f64) {
 #[serde(deny_unknown_fields, rename = "Plan")]
 pub struct Plan {
     pub scenario: String,
-    /// The scenario file the plan was made from, as it was given when loaded (empty when
-    /// unknown).
+    /// The scenario file the plan was made from: relative to the plan file's folder once
+    /// written by `prrt plan --out`, as it was given when loaded before (empty when unknown).
     #[serde(default)]
     pub source: String,
+    /// Digest of the scenario (and vehicle) files the plan was made from (empty in plans made
+    /// before it was recorded); execution refuses another scenario unless told to.
+    #[serde(default)]
+    pub scenario_digest: String,
     pub algorithm: Algorithm,
     pub seed: u64,
     pub particles: usize,

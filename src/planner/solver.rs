@@ -38,6 +38,7 @@ struct Iteration;
 struct Origin {
     scenario: String,
     source: String,
+    digest: String,
     start: crate::geom::Pose2,
     goal: PlanGoal,
     step_seconds: f64,
@@ -155,6 +156,7 @@ impl Planner {
         let origin = Origin {
             scenario: sc.name.clone(),
             source: l.path.display().to_string(),
+            digest: l.digest.clone(),
             start,
             goal: PlanGoal {
                 x: sc.goal.x,
@@ -259,6 +261,7 @@ impl Planner {
         Plan {
             scenario: o.scenario.clone(),
             source: o.source.clone(),
+            scenario_digest: o.digest.clone(),
             algorithm: p.algorithm,
             seed: p.seed,
             particles: p.particles,

@@ -19,6 +19,9 @@ pub struct Loaded {
     /// The vehicle file, when the scenario names one.
     pub vehicle_path: Option<PathBuf>,
     pub terrain: Terrain,
+    /// SHA-256 of the scenario file's text and its vehicle file's, hex: what a plan records
+    /// to recognise the scenario it was made for.
+    pub digest: String,
 }
 
 /// RON as prrt reads it: `Some(..)` may be left out around optional values.
@@ -47,7 +50,7 @@ pub fn load_vehicle(path: &Path) -> Result<VehicleSpec, Diagnostics> {
 
 /// Load a scenario file (or `source::default_scenario()`), reporting every problem at once.
 pub fn load_scenario(path: &Path) -> Result<Loaded, Diagnostics> {
-    let (scenario, _, fields) = parse_ron::<Scenario>(path)?;
+    let (scenario, text, fields) = parse_ron::<Scenario>(path)?;
     let mut c = Checker::new(path, &fields);
     validate_scenario(&scenario, &mut c);
     let mut diags = c.finish();
@@ -105,13 +108,26 @@ pub fn load_scenario(path: &Path) -> Result<Loaded, Diagnostics> {
     if !diags.is_empty() {
         return Err(diags);
     }
+    let vehicle_text = vehicle_path.as_deref().and_then(|p| source::read_text(p).ok());
     Ok(Loaded {
+        digest: digest(&[text.as_bytes(), vehicle_text.as_deref().unwrap_or("").as_bytes()]),
         path: path.to_path_buf(),
         scenario,
         vehicle: vehicle.expect("no diagnostics means the vehicle loaded"),
         vehicle_path,
         terrain: terrain.expect("no diagnostics means the terrain built"),
     })
+}
+
+/// Hex SHA-256 of the parts, each length-prefixed (so the split between them counts).
+pub fn digest(parts: &[&[u8]]) -> String {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    for p in parts {
+        h.update((p.len() as u64).to_le_bytes());
+        h.update(p);
+    }
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
 fn build_terrain(path: &Path, sc: &Scenario, fields: &FieldMap) -> Result<Terrain, Diagnostics> {

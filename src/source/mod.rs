@@ -58,6 +58,27 @@ pub fn read_bytes(path: &Path) -> std::io::Result<Vec<u8>> {
 }
 
 /// Resolve `rel` against the folder of `file` (absolute `rel` stays as it is), folding `..`.
+/// `target` as a path relative to the folder `base` (both made absolute first), for a file
+/// that must find another from wherever the two are moved together. Embedded paths stay as
+/// they are.
+pub fn relative_to(target: &Path, base: &Path) -> PathBuf {
+    if target.starts_with(EMBEDDED) {
+        return target.to_path_buf();
+    }
+    let abs =
+        |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| std::env::current_dir().unwrap_or_default().join(p));
+    let (t, b) = (abs(target), abs(base));
+    let common = t.components().zip(b.components()).take_while(|(x, y)| x == y).count();
+    let mut out = PathBuf::new();
+    for _ in b.components().skip(common) {
+        out.push("..");
+    }
+    for c in t.components().skip(common) {
+        out.push(c.as_os_str());
+    }
+    out
+}
+
 pub fn resolve(file: &Path, rel: &str) -> PathBuf {
     let rel = Path::new(rel);
     if rel.is_absolute() {
