@@ -455,6 +455,7 @@ fn out_of_range_flags_are_refused_before_any_work() {
         (&["robot-sim", "--speedup", "1e-300"][..], "--speedup"),
         (&["robot-sim", "--duration", "NaN"][..], "--duration"),
         (&["plan", "--particles", "10000000"][..], "--particles"),
+        (&["plan", "--threads", "100000"][..], "--threads"),
         (&["ipc", "central", "--max-connections", "0"][..], "--max-connections"),
         (
             &["ipc", "central", "--handshake-timeout", "inf"][..],

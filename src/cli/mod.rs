@@ -117,8 +117,19 @@ pub(crate) fn load_or_report(path: Option<PathBuf>) -> CliResult<(PathBuf, crate
     Ok((path, l))
 }
 
+/// Most worker threads a command accepts.
+pub const MAX_THREADS: usize = 1024;
+
 /// A worker pool of `threads` threads (`None` = one per core), or report why not.
 pub(crate) fn worker_pool(threads: Option<usize>) -> CliResult<rayon::ThreadPool> {
+    if let Some(n) = threads
+        && !(1..=MAX_THREADS).contains(&n)
+    {
+        return Err(bad_arg(
+            "--threads",
+            format!("expected 1..={MAX_THREADS} threads, got {n}"),
+        ));
+    }
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()

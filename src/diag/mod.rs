@@ -143,28 +143,31 @@ impl<'a> Checker<'a> {
     /// `value` must be finite and strictly positive.
     pub fn positive(&mut self, field: &str, value: f64) {
         if !(value.is_finite() && value > 0.0) {
-            self.error(field, format!("expected a finite number > 0, got {value}"));
+            self.error(field, format!("expected a finite number > 0, got {}", num(value)));
         }
     }
 
     /// `value` must be finite and >= 0.
     pub fn non_negative(&mut self, field: &str, value: f64) {
         if !(value.is_finite() && value >= 0.0) {
-            self.error(field, format!("expected a finite number >= 0, got {value}"));
+            self.error(field, format!("expected a finite number >= 0, got {}", num(value)));
         }
     }
 
     /// `value` must be finite.
     pub fn finite(&mut self, field: &str, value: f64) {
         if !value.is_finite() {
-            self.error(field, format!("expected a finite number, got {value}"));
+            self.error(field, format!("expected a finite number, got {}", num(value)));
         }
     }
 
     /// `value` must lie in `[lo, hi]`.
     pub fn in_range(&mut self, field: &str, value: f64, lo: f64, hi: f64) {
         if !(value.is_finite() && value >= lo && value <= hi) {
-            self.error(field, format!("expected a number in [{lo}, {hi}], got {value}"));
+            self.error(
+                field,
+                format!("expected a number in [{}, {}], got {}", num(lo), num(hi), num(value)),
+            );
         }
     }
 
@@ -174,6 +177,15 @@ impl<'a> Checker<'a> {
 
     pub fn finish(self) -> Diagnostics {
         self.out
+    }
+}
+
+/// A number as a reader wants it in a message: `1e300`, not three hundred digits.
+pub fn num(v: f64) -> String {
+    if v.is_finite() && v != 0.0 && (v.abs() >= 1e6 || v.abs() < 1e-4) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 

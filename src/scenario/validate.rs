@@ -189,6 +189,14 @@ pub fn validate_generated(g: &GeneratedTerrain, c: &mut Checker) {
                 }
                 c.positive(&format!("{f}.min_diameter"), min_diameter);
                 c.positive(&format!("{f}.max_diameter"), max_diameter);
+                // A rock wider than the map would take the generator ever longer to place.
+                let span = g.size.0.max(g.size.1);
+                if max_diameter.is_finite() && span.is_finite() && max_diameter > span {
+                    c.error(
+                        &format!("{f}.max_diameter"),
+                        format!("expected at most the terrain's size ({span} m), got {max_diameter}"),
+                    );
+                }
                 if min_diameter > max_diameter {
                     c.error(
                         &format!("{f}.min_diameter"),
@@ -270,8 +278,10 @@ fn validate_planner(sc: &Scenario, c: &mut Checker) {
     }
     c.in_range("planner.goal_bias", p.goal_bias, 0.0, 1.0);
     c.non_negative("planner.w_yaw", p.w_yaw);
-    c.positive("planner.speed", p.speed);
-    c.positive("planner.extend_length", p.extend_length);
+    // Slower than 1 cm/s, one extension is millions of simulator steps; faster than 100 m/s
+    // or longer than 1 km, it leaves any map prrt plans on.
+    c.in_range("planner.speed", p.speed, 0.01, 100.0);
+    c.in_range("planner.extend_length", p.extend_length, 1e-3, 1000.0);
     if let Some(e) = p.cluster_eps {
         c.positive("planner.cluster_eps", e);
     }
