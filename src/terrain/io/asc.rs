@@ -23,15 +23,19 @@ pub fn read_asc(text: &str) -> Result<Heightmap, TerrainFileError> {
         let value = it.next().ok_or_else(|| {
             TerrainFileError::at(Pos { line: ln + 1, col: 1 }, format!("header `{key}` has no value"))
         })?;
-        let v: f64 = value.parse().map_err(|_| {
-            TerrainFileError::at(
-                Pos {
-                    line: ln + 1,
-                    col: line.find(value).unwrap_or(0) + 1,
-                },
-                format!("header `{key}`: expected a number, got `{value}`"),
-            )
+        let at = Pos {
+            line: ln + 1,
+            col: line.find(value).unwrap_or(0) + 1,
+        };
+        let v: f64 = value.parse().ok().filter(|v: &f64| v.is_finite()).ok_or_else(|| {
+            TerrainFileError::at(at, format!("header `{key}`: expected a finite number, got `{value}`"))
         })?;
+        if let Some(&(_, first)) = header.get(&key) {
+            return Err(TerrainFileError::at(
+                Pos { line: ln + 1, col: 1 },
+                format!("header `{key}` given twice (first on line {first})"),
+            ));
+        }
         header.insert(key, (v, ln + 1));
         lines.next();
     }
@@ -47,11 +51,12 @@ pub fn read_asc(text: &str) -> Result<Heightmap, TerrainFileError> {
             format!("ncols and nrows must be whole numbers >= 2, got {ncols} and {nrows}"),
         ));
     }
-    if !(cell.is_finite() && cell > 0.0) {
+    // Finer than 0.1 mm or coarser than 10 km is no terrain a rover drives on.
+    if !(1e-4..=1e4).contains(&cell) {
         let line = header["cellsize"].1;
         return Err(TerrainFileError::at(
             Pos { line, col: 1 },
-            format!("cellsize must be > 0, got {cell}"),
+            format!("cellsize must be in [1e-4, 1e4] m, got {}", crate::diag::num(cell)),
         ));
     }
     let (nx, ny) = (ncols as usize, nrows as usize);
