@@ -5,44 +5,16 @@ use prrt::ipc::client::{Client, Event};
 use prrt::ipc::{ByteOrder, Class, Frame, Header, Value};
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
-use std::process::{Child, Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
-
-/// A child process killed when dropped.
-struct Proc(Child);
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn prrt(args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_prrt"));
-    c.args(args).current_dir(ROOT);
-    c
-}
+#[path = "common/process.rs"]
+mod process;
+use process::{Proc, central_with, prrt};
 
 /// Start a central on a free port; returns it and "127.0.0.1:PORT".
 fn central() -> (Proc, String) {
     central_with(&[])
-}
-
-fn central_with(extra: &[&str]) -> (Proc, String) {
-    let mut child = prrt(&[&["ipc", "central", "--port", "0", "--bind", "127.0.0.1"], extra].concat())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let port = line.trim().rsplit(':').next().unwrap().to_owned();
-    (Proc(child), format!("127.0.0.1:{port}"))
 }
 
 fn robot_sim(addr: &str, scenario: &str, speedup: &str) -> Proc {

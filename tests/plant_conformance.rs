@@ -14,12 +14,13 @@ use prrt::plant::{InternalPlant, Plant, PlantError, Simulated};
 use prrt::robot::{RobotConfig, RobotPlant};
 use prrt::scenario::{Loaded, load_scenario, parse_ron};
 use prrt::sim::SimModel;
-use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::Stdio;
 use std::sync::Arc;
 
-const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+#[path = "common/process.rs"]
+mod process;
+use process::{Proc, ROOT, central_with, prrt};
 
 fn scenario() -> Loaded {
     load_scenario(&Path::new(ROOT).join("scenarios/atrv_test1.ron")).unwrap()
@@ -100,35 +101,9 @@ fn the_physics_plant_conforms() {
     conforms("physics", &mut p, Pose2::new(0.5, 0.2, 0.3), true);
 }
 
-/// A child process killed when dropped.
-struct Proc(Child);
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn prrt(args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_prrt"));
-    c.args(args).current_dir(ROOT);
-    c
-}
-
 #[test]
 fn a_robot_over_a_loopback_central_conforms_and_reports_a_lost_link_as_an_error() {
-    let mut central = prrt(&["ipc", "central", "--port", "0", "--bind", "127.0.0.1"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(central.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let mut central = Proc(central);
-    let addr = format!("127.0.0.1:{}", line.trim().rsplit(':').next().unwrap());
+    let (mut central, addr) = central_with(&[]);
     let _robot = Proc(
         prrt(&["robot-sim", "--central", &addr, "--speedup", "2"])
             .stdout(Stdio::null())

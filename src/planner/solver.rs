@@ -284,19 +284,11 @@ impl Planner {
 fn iteration_schedule<P: Propagator>() -> Schedule {
     let mut schedule = Schedule::new(Iteration);
     schedule.set_executor(SingleThreadedExecutor::new());
-    schedule.configure_sets(
-        (
-            PlanSet::Sample,
-            PlanSet::Select,
-            PlanSet::Steer,
-            PlanSet::Propagate,
-            PlanSet::Cluster,
-            PlanSet::Insert,
-            PlanSet::GoalCheck,
-            PlanSet::Observe,
-        )
-            .chain(),
-    );
+    // The stages in `PlanSet::STAGES` order, then the observers.
+    for w in PlanSet::STAGES.windows(2) {
+        schedule.configure_sets(w[1].after(w[0]));
+    }
+    schedule.configure_sets(PlanSet::Observe.after(PlanSet::GoalCheck));
     schedule.add_systems((
         systems::sample.in_set(PlanSet::Sample),
         systems::select.in_set(PlanSet::Select),
