@@ -1,6 +1,7 @@
 //! prrt: Particle RRT path planning for rovers on very rough terrain whose friction is uncertain
 //! (Melchior, Kwak & Simmons). See `docs/ARCHITECTURE.md` for how the parts fit.
 
+pub mod budget;
 pub mod cli;
 pub mod control;
 pub mod diag;

@@ -33,10 +33,18 @@ fn every_bad_file_is_rejected_clearly() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     for file in corpus() {
         let rel = file.strip_prefix(root).unwrap();
-        let text = std::fs::read_to_string(&file).unwrap();
+        // Lossy: one case holds a byte that is not UTF-8 on purpose.
+        let text = String::from_utf8_lossy(&std::fs::read(&file).unwrap()).into_owned();
         let fields = expected_fields(&text);
         assert!(!fields.is_empty(), "{} has no `// expect-field:` header", rel.display());
-        let out = Command::new(env!("CARGO_BIN_EXE_prrt"))
+        // Under a 1 GiB address-space limit: a file that makes prrt allocate past its budget
+        // fails here rather than exhausting the machine.
+        let out = Command::new("sh")
+            .args([
+                "-c",
+                "ulimit -v 1048576 && exec \"$0\" \"$@\"",
+                env!("CARGO_BIN_EXE_prrt"),
+            ])
             .arg("check")
             .arg(rel)
             .current_dir(root)
@@ -118,4 +126,57 @@ fn missing_scenario_file_is_bad_input() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no/such/file.ron"));
+}
+
+#[test]
+fn eighty_thousand_problems_are_counted_in_linear_time_and_the_first_hundred_listed() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(root.join("tests/bad_input/negative_radius.ron")).unwrap();
+    let discs: Vec<String> = (0..80_000)
+        .map(|i| format!("Disc(center: ({}.0, 1.0), radius: -1.0)", i % 7))
+        .collect();
+    let start = base.find("keep_out: [").expect("negative_radius.ron has keep_out") + "keep_out: [".len();
+    let end = start + base[start..].find(']').unwrap();
+    let text = format!("{}{}{}", &base[..start], discs.join(",\n"), &base[end..]);
+    let text = text.replace("../../scenarios/", &format!("{}/scenarios/", root.display()));
+    let file = dir.path().join("many.ron");
+    std::fs::write(&file, text).unwrap();
+    let t = std::time::Instant::now();
+    let out = Command::new(env!("CARGO_BIN_EXE_prrt"))
+        .arg("check")
+        .arg(&file)
+        .output()
+        .unwrap();
+    // A hang guard, not a speed target: the quadratic report took 67 s.
+    assert!(
+        t.elapsed() < std::time::Duration::from_secs(30),
+        "took {:?}",
+        t.elapsed()
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        stderr.lines().filter(|l| l.starts_with("error: ")).count(),
+        100,
+        "{stderr}"
+    );
+    assert!(stderr.contains("... and 79900 more, not listed"), "{stderr}");
+    assert!(stderr.contains("80000 problems found"), "{stderr}");
+}
+
+#[test]
+fn a_byte_order_mark_is_accepted() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root.join("scenarios/default.ron")).unwrap();
+    let text = text.replace("vehicles/", &format!("{}/scenarios/vehicles/", root.display()));
+    let file = dir.path().join("bom.ron");
+    std::fs::write(&file, [b"\xEF\xBB\xBF".as_slice(), text.as_bytes()].concat()).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_prrt"))
+        .arg("check")
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
 }

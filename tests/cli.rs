@@ -4,7 +4,7 @@ use std::path::Path;
 use std::process::Command;
 
 mod common;
-use common::prrt;
+use common::{prrt, prrt_in};
 
 #[test]
 fn check_prints_the_derived_geometry_and_command_table() {
@@ -527,12 +527,8 @@ fn a_plan_finds_its_scenario_from_any_directory_and_refuses_another() {
     assert!(text.contains("scenario_digest: \""), "{text}");
     // Run from a directory where `scenarios/` means nothing: the source is found from the plan.
     let run = |args: &[&str]| {
-        let out = Command::new(env!("CARGO_BIN_EXE_prrt"))
-            .args(args)
-            .current_dir(tmp.path())
-            .output()
-            .unwrap();
-        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+        let (code, _, err) = prrt_in(tmp.path(), args);
+        (Some(code), err)
     };
     let (code, err) = run(&["execute", "plans/p.ron"]);
     assert_eq!(code, Some(0), "{err}");
@@ -551,4 +547,34 @@ fn a_plan_finds_its_scenario_from_any_directory_and_refuses_another() {
         "--any-scenario",
     ]);
     assert_ne!(code, Some(2), "{err}");
+}
+
+#[test]
+fn shipped_defaults_work_from_any_directory() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |args: &[&str]| {
+        let (code, out, err) = prrt_in(tmp.path(), args);
+        (Some(code), out, err)
+    };
+    // The experiment's shipped config: a slice with no trials of its own still starts.
+    let (code, _, err) = run(&["experiment", "fig2", "--shard", "5/1000", "--out", "fx"]);
+    assert_eq!(code, Some(0), "{err}");
+    let manifest = std::fs::read_to_string(tmp.path().join("fx/campaign.ron")).unwrap();
+    assert!(
+        manifest.contains("<embedded>/scenarios/experiments/fig2.ron"),
+        "{manifest}"
+    );
+    // The robot's shipped config loads; only the missing central stops it (exit 1, not 2).
+    for args in [
+        ["robot-sim", "--central", "127.0.0.1:1", "--duration", "0.1"].as_slice(),
+        ["ipc", "probe", "--central", "127.0.0.1:1"].as_slice(),
+    ] {
+        let (code, _, err) = run(args);
+        assert_eq!(code, Some(1), "{args:?}: {err}");
+        assert!(err.contains("127.0.0.1:1"), "{args:?}: {err}");
+    }
+    // The benchmark's scenarios.
+    let (code, out, err) = run(&["bench", "--seeds", "1"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains("six_discs"), "{out}");
 }

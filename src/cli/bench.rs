@@ -44,6 +44,7 @@ fn load(root: &Path, rel: &str) -> super::CliResult<Loaded> {
 }
 
 pub fn run(a: Args) -> super::CliResult {
+    super::count_in("--seeds", usize::try_from(a.seeds).unwrap_or(usize::MAX), 1, 1000)?;
     let pool = super::worker_pool(Some(a.threads))?;
     let single = rayon::ThreadPoolBuilder::new()
         .num_threads(1)

@@ -6,7 +6,7 @@ use crate::planner::Plan;
 use crate::rng;
 use crate::scenario::{ExecMode, Loaded, PlantKind, load_vehicle};
 use crate::sim::SimModel;
-use crate::terrain::io::write_atomic;
+use crate::source::write_atomic;
 use std::fmt::Write;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -32,7 +32,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "open-loop")]
     pub mode: ExecMode,
     /// True friction (default: the scenario's nominal value).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub friction: Option<f64>,
     /// Number of runs; with --friction-prior each draws its friction from the scenario's prior.
     #[arg(long, default_value_t = 1)]
@@ -40,10 +40,10 @@ pub struct Args {
     #[arg(long)]
     pub friction_prior: bool,
     /// Pure-pursuit lookahead, m (default: the scenario's, else 1.5 x vehicle length).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub lookahead: Option<f64>,
     /// Control rate, Hz (default: the scenario's).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub rate: Option<f64>,
     /// Write every run's metrics as CSV.
     #[arg(long)]
@@ -53,18 +53,12 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> super::CliResult {
+    super::count_in("--runs", a.runs, 1, crate::experiments::experiment::MAX_TRIALS)?;
+    if let Some(mu) = a.friction {
+        super::friction_flag("--friction", mu)?;
+    }
+    super::writable("--csv", a.csv.as_deref())?;
     let (plan, loaded) = super::load_plan(&a.plan, &a.scenario, a.any_scenario)?;
-    if a.runs == 0 {
-        return Err(super::bad_arg("--runs", "expected at least 1"));
-    }
-    if let Some(mu) = a.friction
-        && !(mu.is_finite() && mu >= 0.0)
-    {
-        return Err(super::bad_arg(
-            "--friction",
-            format!("expected a friction >= 0, got {mu}"),
-        ));
-    }
     let sc = &loaded.scenario;
     let ex = &sc.execution;
     let vehicle = match &a.vehicle {

@@ -14,7 +14,7 @@ use std::path::PathBuf;
 /// What every campaign command takes.
 #[derive(clap::Args, Debug)]
 pub struct CampaignArgs {
-    /// Experiment config (default: scenarios/experiments/NAME.ron).
+    /// Experiment config (default: the shipped scenarios/experiments/NAME.ron, built into prrt).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Output folder: trials/, results.csv, summary.md and the experiment's SVG.

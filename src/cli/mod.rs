@@ -46,7 +46,7 @@ pub enum Command {
         #[command(subcommand)]
         command: experiment::ExperimentCommand,
     },
-    /// Planner benchmarks as medians over seeds (run from the repository root).
+    /// Planner benchmarks as medians over seeds.
     Bench {
         /// Seeds per figure.
         #[arg(long, default_value_t = 9)]
@@ -54,9 +54,9 @@ pub enum Command {
         /// Worker threads for pRRT's Monte Carlo batches.
         #[arg(long, default_value_t = 2)]
         threads: usize,
-        /// Repository root holding scenarios/.
-        #[arg(long, default_value = ".")]
-        root: PathBuf,
+        /// Folder holding scenarios/ (default: the scenarios built into prrt).
+        #[arg(long)]
+        root: Option<PathBuf>,
     },
     /// Terrain tools.
     Terrain {
@@ -76,7 +76,10 @@ pub enum Command {
 
 /// Parse `std::env::args`, run, print any error once and return its exit code.
 pub fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
+    let parsed = command()
+        .try_get_matches()
+        .and_then(|m| <Cli as clap::FromArgMatches>::from_arg_matches(&m));
+    let cli = match parsed {
         Ok(c) => c,
         Err(e) => {
             let code = if e.use_stderr() { EXIT_BAD_INPUT } else { 0 };
@@ -90,12 +93,25 @@ pub fn main() -> ExitCode {
     }
 }
 
+/// The parser, with negative numbers taken as values everywhere (`--friction -0.5`,
+/// `--start -1,2,0`), as every numeric flag of a planner expects.
+pub fn command() -> clap::Command {
+    fn negatives(c: clap::Command) -> clap::Command {
+        c.allow_negative_numbers(true).mut_subcommands(negatives)
+    }
+    negatives(<Cli as clap::CommandFactory>::command())
+}
+
 pub fn run(cli: Cli) -> CliResult {
     match cli.command {
         Command::Check { file } => check::run(file),
         Command::Plan(a) => plan::run(a),
         Command::Terrain { command } => terrain::run(command),
-        Command::Bench { seeds, threads, root } => bench::run(bench::Args { seeds, threads, root }),
+        Command::Bench { seeds, threads, root } => bench::run(bench::Args {
+            seeds,
+            threads,
+            root: root.unwrap_or_else(|| PathBuf::from(crate::source::EMBEDDED)),
+        }),
         Command::Simulate(a) => simulate::run(a),
         Command::Execute(a) => execute::run(a),
         Command::Experiment { command } => experiment::run(command),
@@ -108,6 +124,44 @@ pub fn run(cli: Cli) -> CliResult {
 /// A bad command-line argument (exit code 2).
 pub(crate) fn bad_arg(field: &str, message: impl Into<String>) -> CliError {
     CliError::flag(field, message)
+}
+
+/// A numeric flag must lie in `[lo, hi]` (the ranges are listed in docs/BUDGETS.md); `what`
+/// names the quantity for the message ("a friction", "seconds").
+pub(crate) fn flag_in(flag: &str, v: f64, lo: f64, hi: f64, what: &str) -> CliResult {
+    use crate::diag::num;
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(bad_arg(
+            flag,
+            format!("expected {what} in [{}, {}], got {}", num(lo), num(hi), num(v)),
+        ))
+    }
+}
+
+/// A count flag must lie in `lo..=hi`.
+pub(crate) fn count_in(flag: &str, n: usize, lo: usize, hi: usize) -> CliResult {
+    if (lo..=hi).contains(&n) {
+        Ok(())
+    } else {
+        Err(bad_arg(flag, format!("expected {lo}..={hi}, got {n}")))
+    }
+}
+
+/// The output file a flag names must be writable: checked before the work it would hold.
+pub(crate) fn writable(flag: &str, path: Option<&std::path::Path>) -> CliResult {
+    match path {
+        Some(p) => {
+            crate::source::probe_writable(p).map_err(|e| bad_arg(flag, format!("cannot write {}: {e}", p.display())))
+        }
+        None => Ok(()),
+    }
+}
+
+/// Friction coefficients a flag may give, as the scenario field.
+pub(crate) fn friction_flag(flag: &str, mu: f64) -> CliResult {
+    flag_in(flag, mu, 0.0, crate::scenario::MAX_FRICTION, "a friction coefficient")
 }
 
 /// Load a scenario (`None` = the embedded default), or report why not.
@@ -154,7 +208,8 @@ fn open_recording(
 /// Finish a recording (writes the file's footer and gives it its final name).
 fn close_recording(r: Option<crate::record::Recorder>) -> CliResult {
     match r {
-        Some(r) => r.finish().map_err(|e| bad_arg("--rerun", e)),
+        // The path was checked before the work: failing now is the disk, not the input.
+        Some(r) => r.finish().map_err(|e| CliError::unsuccessful(format!("error: {e}"))),
         None => Ok(()),
     }
 }

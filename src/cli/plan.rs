@@ -1,7 +1,7 @@
 //! `prrt plan`: grow a pRRT (or RRT) tree on a scenario and write the plan.
 
 use crate::planner::{self, Overrides, Planner, Stop};
-use crate::terrain::io::write_atomic;
+use crate::source::write_atomic;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
@@ -28,27 +28,32 @@ pub struct Args {
     #[arg(long)]
     pub timing: bool,
     /// Add a time budget, s (the plan then depends on machine speed).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub seconds: Option<f64>,
     #[command(flatten)]
     pub record: crate::record::RecordArgs,
 }
 
 pub fn run(a: Args) -> super::CliResult {
+    super::writable("--out", a.out.as_deref())?;
     let (path, loaded) = super::load_or_report(a.scenario)?;
     let bad = super::bad_arg;
     if let Some(n) = a.particles
-        && !(1..=1_000_000).contains(&n)
+        && !(1..=crate::budget::MAX_PARTICLES).contains(&n)
     {
         return Err(bad(
             "--particles",
             format!("expected 1..=1000000 particles (as the scenario field), got {n}"),
         ));
     }
-    if let Some(s) = a.seconds
-        && !(s.is_finite() && s > 0.0)
-    {
-        return Err(bad("--seconds", format!("expected a time budget > 0 s, got {s}")));
+    if let Some(s) = a.seconds {
+        super::flag_in(
+            "--seconds",
+            s,
+            1e-3,
+            crate::planner::MAX_PLAN_SECONDS,
+            "a time budget, s,",
+        )?;
     }
     let pool = super::worker_pool(a.threads)?;
     let o = Overrides {

@@ -7,7 +7,7 @@ use crate::planner::Plan;
 use crate::plant::Plant;
 use crate::robot::{RobotConfig, RobotPlant, SimOptions, catch_interrupts, run_robot_sim};
 use crate::scenario::load_vehicle;
-use crate::terrain::io::write_atomic;
+use crate::source::write_atomic;
 use clap::Subcommand;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -34,7 +34,7 @@ pub enum IpcCommand {
         max_connections: usize,
         /// Seconds a new connection has to send its connect request, and a begun frame to
         /// arrive whole; slower peers are dropped and logged.
-        #[arg(long, default_value_t = 10.0)]
+        #[arg(long, default_value_t = 10.0, allow_hyphen_values = true)]
         handshake_timeout: f64,
     },
     /// Check a central (the stock CMU one or ours): its version, the built-ins stock C modules
@@ -44,7 +44,7 @@ pub enum IpcCommand {
         /// Central as HOST[:PORT] (default: $CENTRALHOST, else localhost:1381).
         #[arg(long)]
         central: Option<String>,
-        /// Robot config whose messages to check (default: scenarios/robots/atrv_jr_ipc.ron).
+        /// Robot config whose messages to check (default: the shipped scenarios/robots/atrv_jr_ipc.ron, built into prrt).
         #[arg(long)]
         config: Option<PathBuf>,
     },
@@ -60,7 +60,7 @@ fn central_of(arg: &Option<String>) -> String {
 pub(super) fn load_config(path: &Option<PathBuf>) -> super::CliResult<(PathBuf, RobotConfig)> {
     let path = path
         .clone()
-        .unwrap_or_else(|| PathBuf::from(crate::robot::DEFAULT_CONFIG));
+        .unwrap_or_else(|| crate::source::shipped(crate::robot::DEFAULT_CONFIG));
     let cfg = RobotConfig::load(&path)?;
     Ok((path, cfg))
 }
@@ -97,9 +97,8 @@ pub fn run_ipc(cmd: IpcCommand) -> super::CliResult {
             max_connections,
             handshake_timeout,
         } => {
-            if max_connections == 0 {
-                return Err(super::bad_arg("--max-connections", "expected at least 1"));
-            }
+            super::count_in("--max-connections", max_connections, 1, 65_536)?;
+            super::count_in("--max-frame", max_frame, 64, 1 << 30)?;
             if !(handshake_timeout.is_finite() && handshake_timeout > 0.0 && handshake_timeout <= 3600.0) {
                 return Err(super::bad_arg(
                     "--handshake-timeout",
@@ -133,7 +132,7 @@ pub struct SimArgs {
     /// Central as HOST[:PORT] (default: $CENTRALHOST, else localhost:1381).
     #[arg(long)]
     pub central: Option<String>,
-    /// Robot config (default: scenarios/robots/atrv_jr_ipc.ron).
+    /// Robot config (default: the shipped scenarios/robots/atrv_jr_ipc.ron, built into prrt).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Vehicle file (default: the config's, the ATRV-Jr).
@@ -144,26 +143,20 @@ pub struct SimArgs {
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// True friction of the ground.
-    #[arg(long, default_value_t = 0.8)]
+    #[arg(long, default_value_t = 0.8, allow_hyphen_values = true)]
     pub friction: f64,
     /// Run this many times faster than real time (0.001 to 1000).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub speedup: f64,
     /// Stop after this much robot time, s (default: until Ctrl-C).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
 }
 
 pub fn run_sim(a: SimArgs) -> super::CliResult {
     catch_interrupts();
-    let (cfg_path, cfg) = load_config(&a.config)?;
-    if let Some(d) = a.duration
-        && !(d.is_finite() && d > 0.0)
-    {
-        return Err(super::bad_arg(
-            "--duration",
-            format!("expected a robot time > 0 s, got {d}"),
-        ));
+    if let Some(d) = a.duration {
+        super::flag_in("--duration", d, 1e-3, 1e6, "a robot time, s,")?;
     }
     // The robot polls its link every 10 ms of robot time: slower than 1/1000 of real time or
     // faster than 1000x, the wall-clock step leaves the range a machine can keep.
@@ -173,12 +166,8 @@ pub fn run_sim(a: SimArgs) -> super::CliResult {
             format!("expected a factor in [0.001, 1000], got {:?}", a.speedup),
         ));
     }
-    if !(a.friction.is_finite() && a.friction >= 0.0) {
-        return Err(super::bad_arg(
-            "--friction",
-            format!("expected a friction >= 0, got {}", a.friction),
-        ));
-    }
+    super::friction_flag("--friction", a.friction)?;
+    let (cfg_path, cfg) = load_config(&a.config)?;
     let vpath = a
         .vehicle
         .clone()
@@ -216,7 +205,7 @@ pub struct DriveArgs {
     /// How to execute the plan on the robot.
     #[arg(long, value_enum, default_value = "open-loop")]
     pub mode: crate::scenario::ExecMode,
-    /// Robot config (default: scenarios/robots/atrv_jr_ipc.ron).
+    /// Robot config (default: the shipped scenarios/robots/atrv_jr_ipc.ron, built into prrt).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Scenario the plan was made for (default: the one recorded in the plan): the vehicle
@@ -233,6 +222,7 @@ pub struct DriveArgs {
 
 pub fn run_drive(a: DriveArgs) -> super::CliResult {
     catch_interrupts();
+    super::writable("--out", a.out.as_deref())?;
     let (plan, loaded) = super::load_plan(&a.plan, &a.scenario, a.any_scenario)?;
     let (_, cfg) = load_config(&a.config)?;
     let overrides = ExecOverrides {

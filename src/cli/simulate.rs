@@ -1,9 +1,10 @@
 //! `prrt simulate`: drive a scenario's vehicle with fixed actions on the internal simulator.
 
 use crate::control::DriveCommand;
+use crate::planner::{MAX_CURVATURE, MAX_PLAN_SECONDS, MAX_SPEED};
 use crate::sim::script::{ScriptRun, ScriptStep, batch_frictions, run_script};
 use crate::sim::{BodyState, SimModel};
-use crate::terrain::io::write_atomic;
+use crate::source::write_atomic;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -23,8 +24,17 @@ pub fn parse_action(s: &str) -> Result<Action, String> {
         .map(|p| p.parse::<f64>().ok().filter(|x| x.is_finite()))
         .collect();
     match nums.as_deref() {
-        Some(&[v, curvature, seconds]) if seconds >= 0.0 => Ok(Action { v, curvature, seconds }),
-        _ => Err(format!("expected v,curvature,seconds (m/s, 1/m, s >= 0), got `{s}`")),
+        Some(&[v, curvature, seconds])
+            if v.abs() <= MAX_SPEED
+                && curvature.abs() <= MAX_CURVATURE
+                && (0.0..=MAX_PLAN_SECONDS).contains(&seconds) =>
+        {
+            Ok(Action { v, curvature, seconds })
+        }
+        _ => Err(format!(
+            "expected v,curvature,seconds with |v| <= {MAX_SPEED} m/s, |curvature| <= {MAX_CURVATURE} 1/m, \
+             0 <= seconds <= {MAX_PLAN_SECONDS}, got `{s}`"
+        )),
     }
 }
 
@@ -36,7 +46,7 @@ pub struct Args {
     #[arg(long = "action", required = true, allow_hyphen_values = true, value_parser = parse_action)]
     pub actions: Vec<Action>,
     /// Simulate one body with this friction (default: the scenario's nominal value).
-    #[arg(long, conflicts_with = "particles")]
+    #[arg(long, conflicts_with = "particles", allow_hyphen_values = true)]
     pub friction: Option<f64>,
     /// Simulate a Monte Carlo batch with frictions drawn from the scenario's prior.
     #[arg(long)]
@@ -52,19 +62,20 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> super::CliResult {
-    let (path, loaded) = super::load_or_report(a.scenario)?;
     let bad = super::bad_arg;
+    super::writable("--csv", a.csv.as_deref())?;
     if a.actions.is_empty() {
         return Err(bad("--action", "give at least one --action v,curvature,seconds".into()));
     }
-    if let Some(mu) = a.friction
-        && !(mu.is_finite() && mu >= 0.0)
-    {
-        return Err(bad("--friction", format!("expected a friction >= 0, got {mu}")));
+    let total: f64 = a.actions.iter().map(|act| act.seconds).sum();
+    super::flag_in("--action", total, 0.0, MAX_PLAN_SECONDS, "a total time, s,")?;
+    if let Some(mu) = a.friction {
+        super::friction_flag("--friction", mu)?;
     }
-    if a.particles == Some(0) {
-        return Err(bad("--particles", "expected at least 1".into()));
+    if let Some(n) = a.particles {
+        super::count_in("--particles", n, 1, crate::budget::MAX_PARTICLES)?;
     }
+    let (path, loaded) = super::load_or_report(a.scenario)?;
     let sc = &loaded.scenario;
     let frictions = batch_frictions(&loaded, a.friction, a.particles);
     let model = Arc::new(SimModel::from_loaded(&loaded));

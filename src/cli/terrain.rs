@@ -2,8 +2,9 @@
 
 use crate::diag::{Checker, Diagnostics, FieldMap};
 use crate::scenario::{TerrainSource, parse_ron};
+use crate::source::write_atomic;
 use crate::terrain::generate::{GeneratedTerrain, Layer, generate};
-use crate::terrain::io::{self, Format, write_atomic};
+use crate::terrain::io::{self, Format};
 use clap::{Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
 
@@ -18,7 +19,7 @@ pub enum TerrainCommand {
         #[arg(long)]
         spec: Option<PathBuf>,
         /// Extent WIDTHxDEPTH in metres.
-        #[arg(long, default_value = "20x20")]
+        #[arg(long, default_value = "20x20", allow_hyphen_values = true)]
         size: String,
         /// Sample spacing, m.
         #[arg(long, default_value_t = 0.05)]
@@ -91,6 +92,7 @@ pub fn run(cmd: TerrainCommand) -> super::CliResult {
         out,
     } = cmd;
     let arg = |field: &str, msg: String| Diagnostics::single(Path::new("<command line>"), None, Some(field), msg);
+    super::writable("--out", Some(&out))?;
     let spec = match spec {
         Some(p) => match parse_ron::<TerrainSource>(&p) {
             Ok((src, _, fields)) => {
@@ -123,7 +125,7 @@ pub fn run(cmd: TerrainCommand) -> super::CliResult {
                 layers: preset.layers(angle),
             };
             if let Err(d) = check_spec(Path::new("<command line>"), &g, &FieldMap::default()) {
-                return Err(d.into());
+                return Err(as_flags(d).into());
             }
             g
         }
@@ -175,6 +177,22 @@ fn check_spec(path: &Path, g: &GeneratedTerrain, fields: &FieldMap) -> Result<()
     let mut c = Checker::new(path, fields);
     crate::scenario::validate_generated_terrain(g, &mut c);
     c.finish().into_result(())
+}
+
+/// The spec checks name `terrain.*` fields; on the command line the user wrote flags.
+fn as_flags(mut d: Diagnostics) -> Diagnostics {
+    for x in &mut d.0 {
+        let flag = match x.field.as_deref() {
+            Some("terrain.resolution") if x.message.contains("samples") => "--size, --resolution",
+            Some("terrain.size") => "--size",
+            Some("terrain.resolution") => "--resolution",
+            Some("terrain.origin") => "--origin",
+            Some(f) if f.ends_with("angle_deg") => "--angle",
+            _ => continue,
+        };
+        x.field = Some(flag.to_owned());
+    }
+    d
 }
 
 fn parse_pair(s: &str, sep: char) -> Option<(f64, f64)> {

@@ -7,6 +7,8 @@
 //! `generator.amplitude`.
 
 use super::Pos;
+use crate::budget::MAX_NESTING;
+use std::collections::HashMap;
 
 #[derive(Clone, Debug)]
 struct Entry {
@@ -19,6 +21,8 @@ struct Entry {
 #[derive(Clone, Debug, Default)]
 pub struct FieldMap {
     entries: Vec<Entry>,
+    /// First entry of each path, so reporting n problems costs n lookups, not n scans.
+    index: HashMap<String, usize>,
 }
 
 impl FieldMap {
@@ -26,8 +30,8 @@ impl FieldMap {
     pub fn lookup(&self, path: &str) -> Option<Pos> {
         let mut p = path;
         loop {
-            if let Some(e) = self.entries.iter().find(|e| e.path == p) {
-                return Some(e.start);
+            if let Some(&i) = self.index.get(p) {
+                return Some(self.entries[i].start);
             }
             let cut = p.rfind(['.', '['])?;
             p = &p[..cut];
@@ -174,9 +178,12 @@ pub fn locate_fields(src: &str) -> FieldMap {
         let (tok, pos) = (&toks[k].0, toks[k].1);
         let next_is_colon = matches!(toks.get(k + 1), Some((Tok::Colon, _)));
         let depth = stack.len();
+        // Past the nesting budget nothing is recorded (the parser refuses such a file anyway),
+        // so the paths cannot grow with the depth and the map stays linear in the text.
+        let record = depth <= MAX_NESTING;
         let top = stack.last_mut().expect("root frame");
         // An array element starts at its first token.
-        if top.is_array && top.current.is_none() && !matches!(tok, Tok::Close | Tok::Comma) {
+        if record && top.is_array && top.current.is_none() && !matches!(tok, Tok::Close | Tok::Comma) {
             let path = format!("{}[{}]", top.path, top.index);
             map.entries.push(Entry {
                 path: path.clone(),
@@ -187,7 +194,7 @@ pub fn locate_fields(src: &str) -> FieldMap {
             top.child_path = path;
         }
         match tok {
-            Tok::Ident(name) | Tok::Str(name) if next_is_colon && !top.is_array => {
+            Tok::Ident(name) | Tok::Str(name) if record && next_is_colon && !top.is_array => {
                 close_current(&mut map, top, pos);
                 let path = join(&top.path, name);
                 map.entries.push(Entry {
@@ -200,7 +207,7 @@ pub fn locate_fields(src: &str) -> FieldMap {
                 k += 1; // skip the colon
             }
             Tok::Open(c) => {
-                let path = top.child_path.clone();
+                let path = if record { top.child_path.clone() } else { String::new() };
                 stack.push(Frame {
                     child_path: path.clone(),
                     path,
@@ -234,6 +241,9 @@ pub fn locate_fields(src: &str) -> FieldMap {
     }
     while let Some(mut f) = stack.pop() {
         close_current(&mut map, &mut f, end);
+    }
+    for (i, e) in map.entries.iter().enumerate() {
+        map.index.entry(e.path.clone()).or_insert(i);
     }
     map
 }
@@ -272,5 +282,17 @@ mod tests {
         let m = locate_fields(src);
         let paths: Vec<&str> = m.paths().collect();
         assert_eq!(paths, vec!["p", "r", "r[0]", "r[1]", "r[2]"]);
+    }
+
+    #[test]
+    fn deep_nesting_records_nothing_past_the_budget() {
+        let src = "[".repeat(40_000);
+        let m = locate_fields(&src);
+        assert_eq!(
+            m.paths().count(),
+            MAX_NESTING - 1,
+            "one element per level below the root"
+        );
+        assert!(m.paths().all(|p| p.len() <= 4 * MAX_NESTING), "paths stay short");
     }
 }

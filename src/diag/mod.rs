@@ -78,17 +78,26 @@ impl Diagnostics {
 
 impl fmt::Display for Diagnostics {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        for (i, d) in self.0.iter().enumerate() {
+        // A generated file can hold a problem per line; the first ones are what a user fixes.
+        for (i, d) in self.0.iter().take(crate::budget::MAX_REPORTED).enumerate() {
             if i > 0 {
                 writeln!(f)?;
             }
             write!(f, "error: {d}")?;
+        }
+        if let Some(rest) = self.0.len().checked_sub(crate::budget::MAX_REPORTED).filter(|&n| n > 0) {
+            write!(f, "\n... and {rest} more, not listed")?;
         }
         Ok(())
     }
 }
 
 impl std::error::Error for Diagnostics {}
+
+/// The widest range of any number prrt reads, in SI units, for fields with no narrower range
+/// of their own: products of two such numbers stay far from overflow, and a typo of `1e300`
+/// is refused rather than simulated.
+pub const MAX_MAGNITUDE: f64 = 1e9;
 
 /// Collects semantic problems of one RON file, resolving field paths to source positions.
 pub struct Checker<'a> {
@@ -140,25 +149,29 @@ impl<'a> Checker<'a> {
         });
     }
 
-    /// `value` must be finite and strictly positive.
+    /// `value` must be finite, > 0 and at most [`MAX_MAGNITUDE`].
     pub fn positive(&mut self, field: &str, value: f64) {
-        if !(value.is_finite() && value > 0.0) {
-            self.error(field, format!("expected a finite number > 0, got {}", num(value)));
+        if !(value.is_finite() && value > 0.0 && value <= MAX_MAGNITUDE) {
+            self.error(
+                field,
+                format!("expected a number in (0, {}], got {}", num(MAX_MAGNITUDE), num(value)),
+            );
         }
     }
 
-    /// `value` must be finite and >= 0.
+    /// `value` must lie in `[0, MAX_MAGNITUDE]`.
     pub fn non_negative(&mut self, field: &str, value: f64) {
-        if !(value.is_finite() && value >= 0.0) {
-            self.error(field, format!("expected a finite number >= 0, got {}", num(value)));
-        }
+        self.in_range(field, value, 0.0, MAX_MAGNITUDE);
     }
 
-    /// `value` must be finite.
+    /// `value` must lie in `[-MAX_MAGNITUDE, MAX_MAGNITUDE]`.
     pub fn finite(&mut self, field: &str, value: f64) {
-        if !value.is_finite() {
-            self.error(field, format!("expected a finite number, got {}", num(value)));
-        }
+        self.in_range(field, value, -MAX_MAGNITUDE, MAX_MAGNITUDE);
+    }
+
+    /// An angle a user writes, rad: one turn either way.
+    pub fn angle(&mut self, field: &str, value: f64) {
+        self.in_range(field, value, -std::f64::consts::TAU, std::f64::consts::TAU);
     }
 
     /// `value` must lie in `[lo, hi]`.

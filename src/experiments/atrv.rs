@@ -9,7 +9,7 @@ use crate::record::Recorder;
 use crate::rng;
 use crate::scenario::{Algorithm, Loaded, PlantKind, load_scenario};
 use crate::sim::SimModel;
-use crate::terrain::io::write_atomic;
+use crate::source::write_atomic;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;
 use std::path::Path;
@@ -139,6 +139,13 @@ impl Experiment for Atrv {
     fn prepare(cfg: AtrvConfig, config: &Path) -> Result<Atrv, crate::diag::Diagnostics> {
         let tests = load_tests(&cfg, config)?;
         Ok(Atrv { cfg, tests })
+    }
+
+    fn inputs(&self) -> Vec<(String, String)> {
+        self.tests
+            .iter()
+            .map(|(l, _)| super::experiment::scenario_input(l))
+            .collect()
     }
 
     fn config(&self) -> &AtrvConfig {

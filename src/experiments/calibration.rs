@@ -10,7 +10,7 @@ use crate::record::Recorder;
 use crate::rng;
 use crate::scenario::{Algorithm, Loaded, PlantKind};
 use crate::sim::SimModel;
-use crate::terrain::io::write_atomic;
+use crate::source::write_atomic;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;
 use std::path::Path;
@@ -80,6 +80,10 @@ impl Experiment for Calibration {
         let l = crate::scenario::load_scenario(&crate::source::resolve(config, &cfg.scenario))?;
         let model = Arc::new(SimModel::from_loaded(&l));
         Ok(Calibration { cfg, l, model })
+    }
+
+    fn inputs(&self) -> Vec<(String, String)> {
+        vec![super::experiment::scenario_input(&self.l)]
     }
 
     fn config(&self) -> &CalibrationConfig {

@@ -4,7 +4,7 @@
 //! as one run. Per-trial seeds derive from (campaign seed, trial index).
 
 use crate::record::{Recorder, Sink};
-use crate::terrain::io::write_atomic;
+use crate::source::write_atomic;
 use indicatif::{ProgressBar, ProgressDrawTarget};
 use rayon::prelude::*;
 use std::io::IsTerminal;
@@ -81,31 +81,46 @@ pub fn run_trials(
     if !std::io::stderr().is_terminal() {
         bar.set_draw_target(ProgressDrawTarget::hidden());
     }
-    let results: Vec<std::io::Result<()>> = todo
+    // (the trial file written, the recording's error if it could not be made or finished)
+    let results: Vec<(std::io::Result<()>, Option<String>)> = todo
         .par_iter()
         .map(|&t| {
-            let rec = recordings.and_then(|r| {
-                Recorder::open(&format!("trial {t}"), &r.sink(t))
-                    .map_err(|e| eprintln!("warning: trial {t}: {e}"))
-                    .ok()
-                    .flatten()
-            });
+            let (rec, mut rec_error) = match recordings.map(|r| Recorder::open(&format!("trial {t}"), &r.sink(t))) {
+                Some(Ok(r)) => (r, None),
+                Some(Err(e)) => (None, Some(e)),
+                None => (None, None),
+            };
             let rows = run(t, rec.as_ref());
             if let Some(r) = rec
                 && let Err(e) = r.finish()
             {
-                eprintln!("warning: trial {t}: {e}");
+                rec_error = Some(e);
             }
             let r = write_atomic(&trial_path(dir, t), rows.as_bytes());
             bar.inc(1);
-            r
+            (r, rec_error.map(|e| format!("trial {t}: {e}")))
         })
         .collect();
     bar.finish_and_clear();
-    for r in results {
+    let mut failed_recordings = Vec::new();
+    for (r, rec_error) in results {
         r?;
+        failed_recordings.extend(rec_error);
+    }
+    // The trials stand (a rerun resumes past them); the missing recordings fail the command.
+    if let Some(first) = failed_recordings.first() {
+        return Err(std::io::Error::other(format!(
+            "{} trial recording(s) could not be written, first: {first}",
+            failed_recordings.len()
+        )));
     }
     Ok(todo.len())
+}
+
+/// Whether `dir` holds any trial file.
+pub fn has_trials(dir: &Path) -> bool {
+    std::fs::read_dir(dir.join("trials"))
+        .is_ok_and(|mut it| it.any(|e| e.is_ok_and(|e| e.file_name().to_string_lossy().ends_with(".csv"))))
 }
 
 /// All trial rows in trial order, when every trial of the campaign is present.

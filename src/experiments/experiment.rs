@@ -6,7 +6,7 @@ use super::campaign::{self, Shard, TrialRecordings};
 use crate::diag::{Checker, Diagnostics};
 use crate::record::Recorder;
 use crate::scenario::parse_ron;
-use crate::terrain::io::write_atomic;
+use crate::source::write_atomic;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -24,6 +24,9 @@ pub trait Experiment: Sized + Sync {
     /// `config`; relative paths resolve against the config's folder.
     fn prepare(cfg: Self::Config, config: &Path) -> Result<Self, Diagnostics>;
     fn config(&self) -> &Self::Config;
+    /// What the results depend on besides the config text, as (name, SHA-256): the scenarios
+    /// with their vehicles and heightmaps, and any other vehicle file the config names.
+    fn inputs(&self) -> Vec<(String, String)>;
     /// How many trials the campaign has.
     fn trials(&self) -> usize;
     /// Trial `t`'s CSV rows (no header); with a recording, its tree, plan and executions.
@@ -33,13 +36,78 @@ pub trait Experiment: Sized + Sync {
     fn finish(cfg: &Self::Config, dir: &Path, trials: usize) -> std::io::Result<Option<String>>;
 }
 
-/// What a campaign folder holds, so `merge` can finish it.
-#[derive(Debug, Serialize, Deserialize)]
+/// What a campaign folder holds, so `merge` can finish it and nobody resumes or merges a
+/// folder of another campaign into it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename = "Campaign")]
 pub struct Manifest {
     pub experiment: String,
+    /// The config, relative to the campaign folder (or `<embedded>/...`).
     pub config: String,
     pub trials: usize,
+    /// The fingerprint: (name, SHA-256) of the prrt version, the config text and every input.
+    #[serde(default)]
+    pub inputs: Vec<(String, String)>,
+}
+
+impl Manifest {
+    /// What differs between the campaign that made a folder (`self`) and `other`, in words.
+    pub fn differences(&self, other: &Manifest) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.experiment != other.experiment {
+            out.push(format!("experiment `{}`, not `{}`", self.experiment, other.experiment));
+        }
+        if self.trials != other.trials {
+            out.push(format!("{} trials, not {}", self.trials, other.trials));
+        }
+        if self.inputs.is_empty() {
+            out.push("no fingerprint (made by an older prrt)".into());
+        }
+        for (name, hash) in &other.inputs {
+            match self.inputs.iter().find(|(n, _)| n == name) {
+                Some((_, h)) if h == hash => {}
+                Some(_) => out.push(format!("{name} differs")),
+                None if !self.inputs.is_empty() => out.push(format!("{name} is not among its inputs")),
+                None => {}
+            }
+        }
+        out
+    }
+
+    fn read(dir: &Path) -> Result<Option<Manifest>, String> {
+        match std::fs::read_to_string(dir.join("campaign.ron")) {
+            Ok(t) => ron::from_str(&t).map(Some).map_err(|e| e.to_string()),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(e.to_string()),
+        }
+    }
+}
+
+/// (path, SHA-256) of a file an experiment reads, for its fingerprint.
+pub fn file_input(path: &Path) -> (String, String) {
+    let bytes = crate::source::read_bytes(path).unwrap_or_default();
+    (path.display().to_string(), crate::scenario::digest(&[&bytes]))
+}
+
+/// (path, digest) of a loaded scenario: its text, vehicle and heightmap.
+pub fn scenario_input(l: &crate::scenario::Loaded) -> (String, String) {
+    (l.path.display().to_string(), l.digest.clone())
+}
+
+fn fingerprint(config: &Path, inputs: Vec<(String, String)>) -> Vec<(String, String)> {
+    let mut out = vec![
+        ("prrt version".to_owned(), env!("CARGO_PKG_VERSION").to_owned()),
+        ("config".to_owned(), file_input(config).1),
+    ];
+    // Named by position and file name, not path: the same campaign started from another
+    // working directory (or with an absolute --config) has the same fingerprint.
+    out.extend(inputs.into_iter().enumerate().map(|(i, (name, hash))| {
+        let file = Path::new(&name)
+            .file_name()
+            .map_or(name.clone(), |f| f.to_string_lossy().into_owned());
+        (format!("input {}: {file}", i + 1), hash)
+    }));
+    out
 }
 
 /// Why a campaign did not produce results.
@@ -75,13 +143,13 @@ pub fn count(c: &mut Checker, field: &str, n: usize, max: usize) {
 /// An optional pRRT batch size must be in the scenario field's range.
 pub fn particles(c: &mut Checker, n: Option<usize>) {
     if let Some(n) = n {
-        count(c, "particles", n, 1_000_000);
+        count(c, "particles", n, crate::budget::MAX_PARTICLES);
     }
 }
 
-/// The shipped config of experiment `name`, relative to the repository root.
+/// The shipped config of experiment `name`, as the binary holds it (works from any folder).
 pub fn default_config(name: &str) -> PathBuf {
-    PathBuf::from(format!("scenarios/experiments/{name}.ron"))
+    crate::source::shipped(&format!("scenarios/experiments/{name}.ron"))
 }
 
 /// Read and check the config at `config` and load what it names, without running anything
@@ -112,22 +180,25 @@ pub fn run<E: Experiment>(
     if trials == 0 {
         return Err(Diagnostics::single(config, None, None, "the campaign has no trials".into()).into());
     }
+    let output = |error| CampaignError::Output {
+        path: out.to_path_buf(),
+        error,
+    };
+    std::fs::create_dir_all(out).map_err(output)?;
     let manifest = Manifest {
         experiment: E::NAME.into(),
-        config: config.display().to_string(),
+        config: crate::source::relative_to(config, out).display().to_string(),
         trials,
+        inputs: fingerprint(config, e.inputs()),
     };
-    std::fs::create_dir_all(out)
-        .and_then(|_| {
-            write_atomic(
-                &out.join("campaign.ron"),
-                ron::ser::to_string(&manifest).unwrap_or_default().as_bytes(),
-            )
-        })
-        .map_err(|error| CampaignError::Output {
-            path: out.to_path_buf(),
-            error,
-        })?;
+    refuse_other_campaign(out, &manifest)?;
+    write_atomic(
+        &out.join("campaign.ron"),
+        ron::ser::to_string_pretty(&manifest, Default::default())
+            .unwrap_or_default()
+            .as_bytes(),
+    )
+    .map_err(output)?;
     let trials_failed = |error| CampaignError::Trials {
         path: out.to_path_buf(),
         error,
@@ -136,9 +207,48 @@ pub fn run<E: Experiment>(
     E::finish(e.config(), out, trials).map_err(trials_failed)
 }
 
+/// A folder that holds trials of another campaign is refused, naming what differs: resuming
+/// it would mix two campaigns' trials under one config's name.
+fn refuse_other_campaign(out: &Path, manifest: &Manifest) -> Result<(), CampaignError> {
+    let refuse = |why: String| {
+        CampaignError::BadInput(Diagnostics::single(
+            &out.join("campaign.ron"),
+            None,
+            None,
+            format!("{why}; give another --out, or delete the folder to start again"),
+        ))
+    };
+    match Manifest::read(out) {
+        Ok(Some(old)) => {
+            let d = old.differences(manifest);
+            if d.is_empty() {
+                Ok(())
+            } else {
+                Err(refuse(format!("holds trials of another campaign: {}", d.join("; "))))
+            }
+        }
+        Ok(None) if campaign::has_trials(out) => Err(refuse("holds trials but no campaign.ron".into())),
+        Ok(None) => Ok(()),
+        Err(e) => Err(refuse(format!("is not a campaign.ron prrt can read ({e})"))),
+    }
+}
+
 /// Finish merged slices of `E` in `dir` (the config is read again for what finishing needs).
 fn finish_merged<E: Experiment>(m: &Manifest, dir: &Path) -> Result<Option<String>, CampaignError> {
-    let (cfg, _, _) = parse_ron::<E::Config>(Path::new(&m.config))?;
+    let config = crate::source::resolve(&dir.join("campaign.ron"), &m.config);
+    let now = file_input(&config).1;
+    if m.inputs.iter().any(|(n, h)| n == "config" && *h != now) {
+        return Err(CampaignError::BadInput(Diagnostics::single(
+            &config,
+            None,
+            None,
+            format!(
+                "changed since the campaign in {} ran; its results would not match",
+                dir.display()
+            ),
+        )));
+    }
+    let (cfg, _, _) = parse_ron::<E::Config>(&config)?;
     E::finish(&cfg, dir, m.trials).map_err(|error| CampaignError::Trials {
         path: dir.to_path_buf(),
         error,
@@ -153,10 +263,12 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Option<String>, CampaignError> {
     let Some(first) = dirs.first() else {
         return Err(bad(Path::new("<command line>"), "expected campaign folders".into()));
     };
-    let m: Manifest = std::fs::read_to_string(first.join("campaign.ron"))
-        .map_err(|e| e.to_string())
-        .and_then(|t| ron::from_str(&t).map_err(|e| e.to_string()))
-        .map_err(|e| bad(first, format!("not a campaign folder ({e})")))?;
+    let manifest = |dir: &Path| {
+        Manifest::read(dir)
+            .and_then(|m| m.ok_or_else(|| "no campaign.ron".to_owned()))
+            .map_err(|e| bad(dir, format!("not a campaign folder ({e})")))
+    };
+    let m = manifest(first)?;
     let known = [Fig2::NAME, Calibration::NAME, Atrv::NAME, Table3::NAME];
     if !known.contains(&m.experiment.as_str()) {
         return Err(bad(
@@ -167,6 +279,19 @@ pub fn merge(dirs: &[PathBuf]) -> Result<Option<String>, CampaignError> {
                 known.join(", ")
             ),
         ));
+    }
+    for other in &dirs[1..] {
+        let d = manifest(other)?.differences(&m);
+        if !d.is_empty() {
+            return Err(bad(
+                &other.join("campaign.ron"),
+                format!(
+                    "is a slice of another campaign than {}: {}",
+                    first.display(),
+                    d.join("; ")
+                ),
+            ));
+        }
     }
     campaign::merge_into(first, &dirs[1..]).map_err(|e| bad(first, format!("cannot merge: {e}")))?;
     match m.experiment.as_str() {

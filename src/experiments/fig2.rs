@@ -10,7 +10,7 @@ use crate::record::Recorder;
 use crate::rng;
 use crate::scenario::{Algorithm, ExecMode, Loaded, PlantKind, load_scenario};
 use crate::sim::SimModel;
-use crate::terrain::io::write_atomic;
+use crate::source::write_atomic;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;
 use std::path::Path;
@@ -157,6 +157,10 @@ impl Experiment for Fig2 {
             executor,
             model,
         })
+    }
+
+    fn inputs(&self) -> Vec<(String, String)> {
+        vec![super::experiment::scenario_input(&self.l)]
     }
 
     fn config(&self) -> &Fig2Config {

@@ -10,12 +10,12 @@ use crate::physics::PhysicsPlant;
 use crate::record::Recorder;
 use crate::rng;
 use crate::scenario::{Algorithm, ExecMode, Loaded, load_scenario, load_vehicle};
-use crate::terrain::io::write_atomic;
+use crate::source::write_atomic;
 use crate::vehicle::VehicleSpec;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// `scenarios/experiments/table3.ron`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -62,6 +62,8 @@ pub struct Setup {
     pub executor: VehicleSpec,
     /// How case c is executed (its `execution` section on the executing vehicle).
     pub executors: Vec<Executor>,
+    /// The model and executor vehicle files, for the campaign's fingerprint.
+    pub vehicle_files: Vec<PathBuf>,
 }
 
 pub fn load(cfg: &Table3Config, config: &Path) -> Result<Setup, crate::diag::Diagnostics> {
@@ -95,6 +97,12 @@ pub fn load(cfg: &Table3Config, config: &Path) -> Result<Setup, crate::diag::Dia
         labels: models.iter().map(|v| v.control.label().to_owned()).collect(),
         executor,
         executors,
+        vehicle_files: cfg
+            .models
+            .iter()
+            .chain(std::iter::once(&cfg.executor))
+            .map(|m| crate::source::resolve(config, m))
+            .collect(),
     })
 }
 
@@ -179,6 +187,22 @@ impl Experiment for Table3 {
     fn prepare(cfg: Table3Config, config: &Path) -> Result<Table3, crate::diag::Diagnostics> {
         let setup = load(&cfg, config)?;
         Ok(Table3 { cfg, setup })
+    }
+
+    fn inputs(&self) -> Vec<(String, String)> {
+        let mut out: Vec<_> = self
+            .setup
+            .cases
+            .iter()
+            .map(|c| super::experiment::scenario_input(&c[0]))
+            .collect();
+        out.extend(
+            self.setup
+                .vehicle_files
+                .iter()
+                .map(|p| super::experiment::file_input(p)),
+        );
+        out
     }
 
     fn config(&self) -> &Table3Config {

@@ -23,7 +23,7 @@ pub mod timing;
 
 pub use components::{Best, Solution, Stats, Stop};
 pub use config::{Bias, Clustering, FrictionSource, GoalRegion, Overrides, Params};
-pub use plan::{Plan, PlanGoal, PlanNode, Timing};
+pub use plan::{MAX_CURVATURE, MAX_PLAN_SECONDS, MAX_SPEED, Plan, PlanGoal, PlanNode, Timing};
 pub use propagate::{Dynamic, Propagation, Propagator};
 pub use solver::{Outcome, Planner, plan};
 pub use steer::Action;

@@ -17,14 +17,16 @@ pub const MAX_CURVATURE: f64 = 100.0;
 /// Longest a plan's actions may last, s (a day).
 pub const MAX_PLAN_SECONDS: f64 = 86_400.0;
 
-fn pose_finite(c: &mut Checker, field: &str, p: Pose2) {
-    if !(p.x.is_finite() && p.y.is_finite() && p.yaw.is_finite()) {
-        c.error(
-            field,
-            format!("expected finite (x, y, yaw), got ({}, {}, {})", p.x, p.y, p.yaw),
-        );
-    }
+/// A pose the planner wrote: coordinates in the common range, the heading unwrapped (a long
+/// path may turn many times) but bounded.
+fn pose_in_range(c: &mut Checker, field: &str, p: Pose2) {
+    c.finite(&format!("{field}.x"), p.x);
+    c.finite(&format!("{field}.y"), p.y);
+    c.in_range(&format!("{field}.yaw"), p.yaw, -MAX_HEADING, MAX_HEADING);
 }
+
+/// Largest unwrapped heading in a plan, rad (about 160 turns).
+pub const MAX_HEADING: f64 = 1000.0;
 
 /// A node along the plan.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -126,8 +128,9 @@ impl Plan {
             // Reported above; a zero step makes every duration below meaningless.
             return;
         }
-        pose_finite(c, "start", self.start);
-        c.finite("goal", self.goal.x + self.goal.y);
+        pose_in_range(c, "start", self.start);
+        c.finite("goal.x", self.goal.x);
+        c.finite("goal.y", self.goal.y);
         c.positive("goal", self.goal.tolerance);
         for (i, a) in self.actions.iter().enumerate() {
             c.in_range(&format!("actions[{i}].v"), a.v, -MAX_SPEED, MAX_SPEED);
@@ -152,7 +155,7 @@ impl Plan {
             c.error("nodes", "expected the root node at least");
         }
         for (i, n) in self.nodes.iter().enumerate() {
-            pose_finite(c, &format!("nodes[{i}].mean"), n.mean);
+            pose_in_range(c, &format!("nodes[{i}].mean"), n.mean);
             c.in_range(&format!("nodes[{i}].p_reach"), n.p_reach, 0.0, 1.0);
             c.in_range(&format!("nodes[{i}].goal_fraction"), n.goal_fraction, 0.0, 1.0);
         }
@@ -162,12 +165,8 @@ impl Plan {
                 "expected the path from the start (pure pursuit follows it)",
             );
         }
-        if let Some(i) = self
-            .mean_path
-            .iter()
-            .position(|p| !(p.x.is_finite() && p.y.is_finite() && p.yaw.is_finite()))
-        {
-            c.error(&format!("mean_path[{i}]"), "expected finite (x, y, yaw)");
+        for (i, p) in self.mean_path.iter().enumerate() {
+            pose_in_range(c, &format!("mean_path[{i}]"), *p);
         }
     }
 

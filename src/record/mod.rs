@@ -74,22 +74,20 @@ pub const DEFAULT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
 pub struct Recorder {
     #[cfg(feature = "rerun")]
     pub(crate) rec: rerun::RecordingStream,
-    /// (temporary file being written, final path), when saving.
-    save: Option<(PathBuf, PathBuf)>,
+    /// (the recording held in memory, the file it goes to), when saving. The file is written
+    /// by us, atomically, at `finish`: rerun's own file sink logs a failed write (a full disk)
+    /// and leaves a truncated `.rrd`, or blocks on its flush; ours reports it.
+    #[cfg(feature = "rerun")]
+    save: Option<(rerun::sink::MemorySinkStorage, PathBuf)>,
 }
 
 impl std::fmt::Debug for Recorder {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Recorder").field("save", &self.save).finish()
+        let mut d = f.debug_struct("Recorder");
+        #[cfg(feature = "rerun")]
+        d.field("save", &self.save.as_ref().map(|(_, p)| p));
+        d.finish()
     }
-}
-
-/// The temporary name a recording is written under until it is complete.
-#[cfg(feature = "rerun")]
-fn partial(path: &std::path::Path) -> PathBuf {
-    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
-    name.push(".partial");
-    path.with_file_name(name)
 }
 
 impl Recorder {
@@ -112,13 +110,14 @@ impl Recorder {
                 if path.as_os_str().is_empty() || path.is_dir() {
                     return Err(format!("cannot write recording {}: not a file path", path.display()));
                 }
-                let tmp = partial(path);
-                let rec = builder
-                    .save(&tmp)
+                crate::source::probe_writable(path)
                     .map_err(|e| format!("cannot write recording {}: {e}", path.display()))?;
+                let (rec, storage) = builder
+                    .memory()
+                    .map_err(|e| format!("cannot start recording {}: {e}", path.display()))?;
                 Ok(Some(Recorder {
                     rec,
-                    save: Some((tmp, path.clone())),
+                    save: Some((storage, path.clone())),
                 }))
             }
             Sink::Connect(url) => {
@@ -140,33 +139,24 @@ impl Recorder {
         Err("this prrt was built without the `rerun` feature".into())
     }
 
-    /// Flush and close; a saved recording gets its footer and its final name.
-    pub fn finish(mut self) -> Result<(), String> {
+    /// Flush and close. A saved recording is encoded (with its footer) and written
+    /// atomically; a write that fails (full disk, folder gone) is an error, and leaves no file.
+    pub fn finish(self) -> Result<(), String> {
         #[cfg(feature = "rerun")]
         {
-            let _ = self.rec.flush_blocking();
-            // The footer is written when the last handle to the stream drops.
-            let rec = std::mem::replace(&mut self.rec, rerun::RecordingStream::disabled());
-            drop(rec);
-        }
-        if let Some((tmp, path)) = self.save.take() {
-            std::fs::rename(&tmp, &path).map_err(|e| format!("cannot write recording {}: {e}", path.display()))?;
+            let Recorder { rec, save } = self;
+            if let Some((storage, path)) = save {
+                let bytes = rerun::sink::MemorySinkStorage::concat_memory_sinks_as_bytes(&[&storage])
+                    .map_err(|e| format!("cannot encode recording {}: {e}", path.display()))?;
+                drop(storage);
+                drop(rec);
+                crate::source::write_atomic(&path, &bytes)
+                    .map_err(|e| format!("cannot write recording {}: {e}", path.display()))?;
+            } else if let Err(e) = rec.flush_blocking() {
+                eprintln!("warning: the viewer may not have everything: {e}");
+            }
         }
         Ok(())
-    }
-}
-
-impl Drop for Recorder {
-    /// A recording that was never finished (an error cut the run short) leaves nothing behind.
-    fn drop(&mut self) {
-        if let Some((tmp, _)) = self.save.take() {
-            #[cfg(feature = "rerun")]
-            {
-                let rec = std::mem::replace(&mut self.rec, rerun::RecordingStream::disabled());
-                drop(rec);
-            }
-            let _ = std::fs::remove_file(tmp);
-        }
     }
 }
 

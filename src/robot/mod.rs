@@ -78,8 +78,14 @@ impl RobotConfig {
                 out.push((format!("{field}.name"), "expected a message name".into()));
             }
         }
-        if !(self.odometry_rate_hz.is_finite() && self.odometry_rate_hz > 0.0) {
-            out.push(("odometry_rate_hz".into(), "expected a rate > 0".into()));
+        if !(self.odometry_rate_hz.is_finite() && self.odometry_rate_hz > 0.0 && self.odometry_rate_hz <= 1000.0) {
+            out.push((
+                "odometry_rate_hz".into(),
+                format!(
+                    "expected a rate in (0, 1000] Hz, got {}",
+                    crate::diag::num(self.odometry_rate_hz)
+                ),
+            ));
         }
         for (f, v) in [
             ("watchdog_ms", self.watchdog_ms),

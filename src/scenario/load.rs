@@ -3,7 +3,7 @@
 
 use super::validate::{check_placement, validate_scenario};
 use super::{Scenario, TerrainSource, VehicleSource};
-use crate::diag::{Checker, Diagnostics, FieldMap, from_ron_error, locate_fields};
+use crate::diag::{Checker, Diagnostics, FieldMap, field_at, from_ron_error, locate_fields};
 use crate::source;
 use crate::terrain::{Terrain, generate, io};
 use crate::vehicle::{VehicleSpec, validate_vehicle};
@@ -26,13 +26,22 @@ pub struct Loaded {
 
 /// RON as prrt reads it: `Some(..)` may be left out around optional values.
 pub fn ron_options() -> ron::Options {
-    ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+    ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .with_recursion_limit(crate::budget::MAX_NESTING)
 }
 
 /// Read and deserialise one RON file, with its field map for later semantic errors.
 pub fn parse_ron<T: DeserializeOwned>(path: &Path) -> Result<(T, String, FieldMap), Diagnostics> {
-    let src =
-        source::read_text(path).map_err(|e| Diagnostics::single(path, None, None, format!("cannot read file: {e}")))?;
+    let src = source::read_text(path).map_err(|e| match e.pos {
+        Some(pos) => {
+            // Name the field the bad byte sits in: the lossy text keeps every position.
+            let lossy = std::fs::read(path).map(|b| String::from_utf8_lossy(&b).into_owned());
+            let field = lossy.ok().and_then(|t| field_at(&locate_fields(&t), pos));
+            Diagnostics::single(path, Some(pos), field.as_deref(), e.message)
+        }
+        None => Diagnostics::single(path, None, None, format!("cannot read file: {}", e.message)),
+    })?;
     let value = ron_options()
         .from_str::<T>(&src)
         .map_err(|e| from_ron_error(path, &src, &e))?;
@@ -61,9 +70,12 @@ pub fn load_scenario(path: &Path) -> Result<Loaded, Diagnostics> {
             match load_vehicle(&vpath) {
                 Ok(v) => (Some(v), Some(vpath)),
                 Err(d) => {
-                    if d.0.iter().any(|x| x.message.starts_with("cannot read file")) {
+                    if let Some(why) = d.0.iter().find_map(|x| x.message.strip_prefix("cannot read file: ")) {
                         let mut c = Checker::new(path, &fields);
-                        c.error("vehicle", format!("cannot read vehicle file {}", vpath.display()));
+                        c.error(
+                            "vehicle",
+                            format!("cannot read vehicle file {}: {why}", vpath.display()),
+                        );
                         diags.extend(c.finish());
                     } else {
                         diags.extend(d);
@@ -109,8 +121,19 @@ pub fn load_scenario(path: &Path) -> Result<Loaded, Diagnostics> {
         return Err(diags);
     }
     let vehicle_text = vehicle_path.as_deref().and_then(|p| source::read_text(p).ok());
+    // A heightmap file is part of the scenario too: a plan made on another map is another plan.
+    let terrain_bytes = match &scenario.terrain {
+        TerrainSource::File { path: rel, .. } => source::read_bytes(&source::resolve(path, rel)).unwrap_or_default(),
+        _ => Vec::new(),
+    };
     Ok(Loaded {
-        digest: digest(&[text.as_bytes(), vehicle_text.as_deref().unwrap_or("").as_bytes()]),
+        digest: {
+            let mut parts = vec![text.as_bytes(), vehicle_text.as_deref().unwrap_or("").as_bytes()];
+            if !terrain_bytes.is_empty() {
+                parts.push(&terrain_bytes);
+            }
+            digest(&parts)
+        },
         path: path.to_path_buf(),
         scenario,
         vehicle: vehicle.expect("no diagnostics means the vehicle loaded"),
@@ -166,9 +189,12 @@ pub(crate) fn read_terrain_file(scenario: &Path, src: &TerrainSource) -> Result<
     let bytes = source::read_bytes(&tpath).map_err(|e| format!("cannot read terrain file {shown}: {e}"))?;
     let origin = origin.unwrap_or((0.0, 0.0));
     let result = match format {
-        io::Format::Asc => match String::from_utf8(bytes) {
+        io::Format::Asc => match source::decode_text(bytes) {
             Ok(text) => io::read_asc(&text),
-            Err(_) => Err(io::TerrainFileError::new("not a text file")),
+            Err(e) => Err(io::TerrainFileError {
+                pos: e.pos,
+                message: e.message,
+            }),
         },
         io::Format::Png => {
             let (Some(res), Some(range)) = (*resolution, *height_range) else {

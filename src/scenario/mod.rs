@@ -6,8 +6,8 @@ mod load;
 mod validate;
 
 pub use config::*;
-pub use load::{Loaded, load_scenario, load_vehicle, parse_ron, ron_options};
-pub use validate::validate_generated as validate_generated_terrain;
+pub use load::{Loaded, digest, load_scenario, load_vehicle, parse_ron, ron_options};
+pub use validate::{MAX_FRICTION, validate_generated as validate_generated_terrain};
 
 use crate::geom::Shape;
 use crate::prior::Prior;

@@ -54,15 +54,15 @@ pub fn validate_scenario(sc: &Scenario, c: &mut Checker) {
     }
     c.finite("start.x", sc.start.x);
     c.finite("start.y", sc.start.y);
-    c.finite("start.yaw", sc.start.yaw);
+    c.angle("start.yaw", sc.start.yaw);
     c.finite("goal.x", sc.goal.x);
     c.finite("goal.y", sc.goal.y);
     c.positive("goal.tolerance", sc.goal.tolerance);
     if let Some(h) = sc.goal.heading {
-        c.finite("goal.heading", h);
+        c.angle("goal.heading", h);
     }
     if let Some(t) = sc.goal.heading_tolerance {
-        c.positive("goal.heading_tolerance", t);
+        c.in_range("goal.heading_tolerance", t, 1e-6, std::f64::consts::PI);
     }
     validate_planner(sc, c);
     let s = &sc.simulator;
@@ -105,8 +105,9 @@ fn validate_shape(s: &Shape, f: &str, c: &mut Checker) {
                     format!("a polygon needs at least 3 points, got {}", points.len()),
                 );
             }
-            if points.iter().any(|p| !p.0.is_finite() || !p.1.is_finite()) {
-                c.error(&format!("{f}.points"), "every point must be finite");
+            for (i, p) in points.iter().enumerate() {
+                c.finite(&format!("{f}.points[{i}]"), p.0);
+                c.finite(&format!("{f}.points[{i}]"), p.1);
             }
         }
     }
@@ -216,22 +217,25 @@ pub fn validate_generated(g: &GeneratedTerrain, c: &mut Checker) {
     }
 }
 
+/// Friction coefficients above this are no soil (rubber on dry concrete is about 1).
+pub const MAX_FRICTION: f64 = 10.0;
+
 fn validate_friction(sc: &Scenario, c: &mut Checker) {
     let fr = &sc.friction;
-    c.non_negative("friction.nominal", fr.nominal);
+    c.in_range("friction.nominal", fr.nominal, 0.0, MAX_FRICTION);
     match &fr.prior {
         Prior::Uniform { lo, hi } => {
-            c.non_negative("friction.prior.lo", *lo);
-            c.finite("friction.prior.hi", *hi);
+            c.in_range("friction.prior.lo", *lo, 0.0, MAX_FRICTION);
+            c.in_range("friction.prior.hi", *hi, 0.0, MAX_FRICTION);
             if lo > hi {
                 c.error("friction.prior.lo", format!("lo ({lo}) must not exceed hi ({hi})"));
             }
         }
         Prior::TruncatedNormal { mean, std, lo, hi } => {
-            c.finite("friction.prior.mean", *mean);
-            c.positive("friction.prior.std", *std);
-            c.non_negative("friction.prior.lo", *lo);
-            c.finite("friction.prior.hi", *hi);
+            c.in_range("friction.prior.mean", *mean, 0.0, MAX_FRICTION);
+            c.in_range("friction.prior.std", *std, 1e-9, MAX_FRICTION);
+            c.in_range("friction.prior.lo", *lo, 0.0, MAX_FRICTION);
+            c.in_range("friction.prior.hi", *hi, 0.0, MAX_FRICTION);
             if lo >= hi {
                 c.error("friction.prior.lo", format!("lo ({lo}) must be below hi ({hi})"));
             } else if *std > 0.0 && fr.prior.truncated_mass() < 1e-4 {
@@ -252,7 +256,7 @@ fn validate_friction(sc: &Scenario, c: &mut Checker) {
                 );
             }
             for (i, v) in values.iter().enumerate() {
-                c.non_negative(&format!("friction.prior.values[{i}]"), *v);
+                c.in_range(&format!("friction.prior.values[{i}]"), *v, 0.0, MAX_FRICTION);
             }
             for (i, w) in weights.iter().enumerate() {
                 c.non_negative(&format!("friction.prior.weights[{i}]"), *w);
@@ -270,7 +274,7 @@ fn validate_friction(sc: &Scenario, c: &mut Checker) {
 
 fn validate_planner(sc: &Scenario, c: &mut Checker) {
     let p = &sc.planner;
-    if p.particles == 0 || p.particles > 1_000_000 {
+    if p.particles == 0 || p.particles > crate::budget::MAX_PARTICLES {
         c.error(
             "planner.particles",
             format!("expected 1..=1000000 particles, got {}", p.particles),
@@ -326,22 +330,29 @@ fn validate_planner(sc: &Scenario, c: &mut Checker) {
     }
     if let super::PropagatorKind::KinematicCar(k) = p.propagator {
         c.positive("planner.propagator.step", k.step);
-        if !(k.speed.0 > 0.0 && k.speed.0 <= k.speed.1 && k.speed.1.is_finite()) {
+        use crate::planner::{MAX_CURVATURE, MAX_SPEED};
+        if !(k.speed.0 > 0.0 && k.speed.0 <= k.speed.1 && k.speed.1 <= MAX_SPEED) {
             c.error(
                 "planner.propagator.speed",
-                format!("expected (low, high) with 0 < low <= high, got {:?}", k.speed),
+                format!(
+                    "expected (low, high) with 0 < low <= high <= {MAX_SPEED} m/s, got {:?}",
+                    k.speed
+                ),
             );
         }
-        if !(k.curvature.0 <= k.curvature.1 && k.curvature.0.is_finite() && k.curvature.1.is_finite()) {
+        if !(k.curvature.0 <= k.curvature.1 && k.curvature.0 >= -MAX_CURVATURE && k.curvature.1 <= MAX_CURVATURE) {
             c.error(
                 "planner.propagator.curvature",
-                format!("expected (low, high) with low <= high, got {:?}", k.curvature),
+                format!(
+                    "expected (low, high) with -{MAX_CURVATURE} <= low <= high <= {MAX_CURVATURE} 1/m, got {:?}",
+                    k.curvature
+                ),
             );
         }
-        if !(k.steps.0 >= 1 && k.steps.0 <= k.steps.1) {
+        if !(k.steps.0 >= 1 && k.steps.0 <= k.steps.1 && k.steps.1 <= 10_000) {
             c.error(
                 "planner.propagator.steps",
-                format!("expected (low, high) with 1 <= low <= high, got {:?}", k.steps),
+                format!("expected (low, high) with 1 <= low <= high <= 10000, got {:?}", k.steps),
             );
         }
         if sc

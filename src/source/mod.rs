@@ -1,31 +1,16 @@
-//! Where input text comes from: the file system, or the files compiled into the binary (the
-//! default scenario and the paper's vehicles) under the `<embedded>/` prefix, so `prrt plan`
-//! works from any directory with no files at all.
+//! Where input comes from and output goes to: the file system, or the shipped files compiled
+//! into the binary (everything under `scenarios/` and `assets/`) under the `<embedded>/`
+//! prefix, so every default works from any directory with no files at all; and atomic writes.
 
+use crate::budget;
+use crate::diag::Pos;
 use std::path::{Component, Path, PathBuf};
 
 /// Path prefix of compiled-in files.
 pub const EMBEDDED: &str = "<embedded>";
 
-static FILES: &[(&str, &str)] = &[
-    ("scenarios/default.ron", include_str!("../../scenarios/default.ron")),
-    (
-        "scenarios/vehicles/4wb.ron",
-        include_str!("../../scenarios/vehicles/4wb.ron"),
-    ),
-    (
-        "scenarios/vehicles/6wb.ron",
-        include_str!("../../scenarios/vehicles/6wb.ron"),
-    ),
-    (
-        "scenarios/vehicles/6wrb.ron",
-        include_str!("../../scenarios/vehicles/6wrb.ron"),
-    ),
-    (
-        "scenarios/vehicles/atrv_jr.ron",
-        include_str!("../../scenarios/vehicles/atrv_jr.ron"),
-    ),
-];
+/// Every file under `scenarios/` and `assets/`, by its path in the repository (build.rs).
+static FILES: &[(&str, &[u8])] = include!(concat!(env!("OUT_DIR"), "/embedded.rs"));
 
 /// The path of the embedded default scenario.
 pub fn default_scenario() -> PathBuf {
@@ -37,24 +22,129 @@ fn embedded_key(path: &Path) -> Option<String> {
     Some(rest.to_string_lossy().replace('\\', "/"))
 }
 
-/// Read a text file, from the binary when the path is under `<embedded>/`.
-pub fn read_text(path: &Path) -> std::io::Result<String> {
-    if let Some(key) = embedded_key(path) {
-        return FILES
-            .iter()
-            .find(|(k, _)| *k == key)
-            .map(|(_, v)| v.to_string())
-            .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::NotFound, "no such embedded file"));
-    }
-    std::fs::read_to_string(path)
+/// Why an input file could not be read as what prrt expects; `pos` when the bytes themselves
+/// are at fault (not UTF-8).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct ReadError {
+    pub pos: Option<Pos>,
+    pub message: String,
 }
 
-/// Read a binary file (terrain images); embedded files hold text only.
-pub fn read_bytes(path: &Path) -> std::io::Result<Vec<u8>> {
-    if embedded_key(path).is_some() {
-        return read_text(path).map(String::into_bytes);
+impl ReadError {
+    fn io(e: std::io::Error) -> ReadError {
+        ReadError {
+            pos: None,
+            message: e.to_string(),
+        }
     }
-    std::fs::read(path)
+}
+
+/// Read a text file, from the binary when the path is under `<embedded>/`. A UTF-8 byte-order
+/// mark is dropped (editors on Windows write one); bytes that are not UTF-8 are reported at
+/// their line:column.
+pub fn read_text(path: &Path) -> Result<String, ReadError> {
+    decode_text(read_bytes_limited(path, budget::MAX_TEXT_BYTES)?)
+}
+
+/// `bytes` as text: BOM dropped, the first byte that is not UTF-8 located.
+pub fn decode_text(mut bytes: Vec<u8>) -> Result<String, ReadError> {
+    if bytes.starts_with(b"\xEF\xBB\xBF") {
+        bytes.drain(..3);
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        let text = std::str::from_utf8(good).unwrap_or_default();
+        let line = text.matches('\n').count() + 1;
+        let col = text.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        ReadError {
+            pos: Some(Pos { line, col }),
+            message: format!(
+                "not UTF-8 text: byte 0x{:02X} cannot start or continue a character",
+                e.as_bytes()[good.len()]
+            ),
+        }
+    })
+}
+
+/// Read a binary file (terrain images), from the binary when the path is under `<embedded>/`.
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>, ReadError> {
+    read_bytes_limited(path, budget::MAX_BINARY_BYTES)
+}
+
+fn read_bytes_limited(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
+    match embedded_key(path) {
+        Some(key) => FILES
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, v)| v.to_vec())
+            .ok_or_else(|| ReadError {
+                pos: None,
+                message: "no such embedded file".into(),
+            }),
+        None => read_file(path, limit),
+    }
+}
+
+/// Whether `path` names a file that exists (on disk or embedded).
+pub fn exists(path: &Path) -> bool {
+    match embedded_key(path) {
+        Some(key) => FILES.iter().any(|(k, _)| *k == key),
+        None => path.is_file(),
+    }
+}
+
+/// A shipped file, `rel` to the repository root (`scenarios/...`), as the binary holds it.
+pub fn shipped(rel: &str) -> PathBuf {
+    Path::new(EMBEDDED).join(rel)
+}
+
+/// The bytes of a regular file no larger than `limit`, checked before anything is read.
+fn read_file(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
+    let meta = std::fs::metadata(path).map_err(ReadError::io)?;
+    let refuse = |message: String| ReadError { pos: None, message };
+    if meta.is_dir() {
+        return Err(refuse("it is a directory, not a file".into()));
+    }
+    if meta.len() > limit {
+        return Err(refuse(format!(
+            "file is {} bytes, more than the limit of {limit} (docs/BUDGETS.md)",
+            meta.len()
+        )));
+    }
+    std::fs::read(path).map_err(ReadError::io)
+}
+
+/// Write `bytes` to `path` atomically (temporary file in the same folder, then rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    // A failed write (a full disk) or rename leaves neither a partial file nor the temporary.
+    let written = std::fs::File::create(&tmp).and_then(|mut f| {
+        std::io::Write::write_all(&mut f, bytes)?;
+        f.sync_all()
+    });
+    written.and_then(|_| std::fs::rename(&tmp, path)).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
+}
+
+/// Fail now, before any work, when `path`'s folder cannot take a new file (missing, read-only,
+/// not a folder), so a long run does not end in an error about its output.
+pub fn probe_writable(path: &Path) -> std::io::Result<()> {
+    if path.is_dir() {
+        return Err(std::io::Error::other("it is a directory, not a file"));
+    }
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let probe = dir.join(format!(".prrt-probe-{}", std::process::id()));
+    std::fs::write(&probe, b"").and_then(|_| std::fs::remove_file(&probe))
 }
 
 /// Resolve `rel` against the folder of `file` (absolute `rel` stays as it is), folding `..`.
@@ -111,5 +201,15 @@ mod tests {
         assert!(read_text(&v).is_ok());
         assert_eq!(resolve(Path::new("a/b/c.ron"), "../d.ron"), Path::new("a/d.ron"));
         assert!(read_text(Path::new("<embedded>/nope.ron")).is_err());
+    }
+
+    #[test]
+    fn bom_is_dropped_and_bad_bytes_are_located() {
+        assert_eq!(decode_text(b"\xEF\xBB\xBF(a: 1)".to_vec()).unwrap(), "(a: 1)");
+        let e = decode_text(b"(\n  na\xFFme: 1)".to_vec()).unwrap_err();
+        assert_eq!(e.pos, Some(Pos { line: 2, col: 5 }));
+        assert!(e.message.contains("0xFF"), "{}", e.message);
+        let dir = read_text(Path::new("src")).unwrap_err();
+        assert!(dir.message.contains("directory"), "{}", dir.message);
     }
 }

@@ -44,12 +44,12 @@ pub fn validate_vehicle(spec: &VehicleSpec, c: &mut Checker) {
 
     let s = &spec.suspension;
     c.non_negative("suspension.upper_limit", s.upper_limit);
-    if !(s.lower_limit.is_finite() && s.lower_limit <= 0.0) {
-        c.error(
-            "suspension.lower_limit",
-            format!("expected a finite number <= 0, got {}", s.lower_limit),
-        );
-    }
+    c.in_range(
+        "suspension.lower_limit",
+        s.lower_limit,
+        -crate::diag::MAX_MAGNITUDE,
+        0.0,
+    );
     c.positive("suspension.stiffness", s.stiffness);
     c.non_negative("suspension.damping", s.damping);
     c.non_negative("suspension.softness", s.softness);
@@ -86,6 +86,17 @@ pub fn validate_vehicle(spec: &VehicleSpec, c: &mut Checker) {
     for (i, w) in spec.wheels.iter().enumerate() {
         c.finite(&format!("wheels[{i}].x"), w.x);
         c.finite(&format!("wheels[{i}].y"), w.y);
+        // A mount further out than a body length is no part of this vehicle: the physics
+        // plant would build joints the chassis cannot carry.
+        let reach = spec.body.length.max(spec.body.width);
+        for (axis, v) in [("x", w.x), ("y", w.y)] {
+            if v.is_finite() && v.abs() > reach {
+                c.error(
+                    &format!("wheels[{i}].{axis}"),
+                    format!("{v} m lies more than a body length or width ({reach} m) from the body centre"),
+                );
+            }
+        }
         if !expected.contains(&w.role) {
             c.error(
                 &format!("wheels[{i}].role"),

@@ -4,9 +4,14 @@ use std::process::Command;
 
 /// Run `prrt ARGS` from the repository root: (exit code, stdout, stderr).
 pub fn prrt(args: &[&str]) -> (i32, String, String) {
+    prrt_in(std::path::Path::new(env!("CARGO_MANIFEST_DIR")), args)
+}
+
+/// Run `prrt ARGS` from `dir`: (exit code, stdout, stderr).
+pub fn prrt_in(dir: &std::path::Path, args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_prrt"))
         .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .current_dir(dir)
         .output()
         .expect("run prrt");
     (

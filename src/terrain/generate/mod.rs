@@ -139,8 +139,10 @@ pub struct GeneratedTerrain {
     pub layers: Vec<Layer>,
 }
 
-/// Upper bound on samples so a typo in `size` cannot exhaust memory (about 1 GB of f32).
-pub const MAX_SAMPLES: usize = 250_000_000;
+/// Upper bound on heightmap samples, generated or read, so a typo in `size` or a forged file
+/// header cannot exhaust memory: 2^26 (8192 x 8192, 256 MB of f32 heights, about 1 GB with
+/// the physics plant's copy and the decoders' buffers).
+pub const MAX_SAMPLES: usize = 1 << 26;
 
 /// Number of samples along an extent.
 pub fn samples(extent: f64, resolution: f64) -> usize {

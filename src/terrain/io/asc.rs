@@ -101,10 +101,11 @@ pub fn read_asc(text: &str) -> Result<Heightmap, TerrainFileError> {
             let v: f64 = tok
                 .parse()
                 .map_err(|_| TerrainFileError::at(pos, format!("expected a height, got `{tok}`")))?;
-            if !v.is_finite() {
+            // Heights are stored as f32: 1e39 is finite here and infinite there.
+            if !(v as f32).is_finite() {
                 return Err(TerrainFileError::at(
                     pos,
-                    format!("height is not a finite number: `{tok}`"),
+                    format!("height is not a finite number within ±3.4e38: `{tok}`"),
                 ));
             }
             if nodata == Some(v) {
@@ -167,5 +168,8 @@ mod tests {
         assert!(e.message.contains("truncated"), "{}", e.message);
         let e = read_asc("ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 nan\n3 4\n").unwrap_err();
         assert_eq!(e.pos, Some(Pos { line: 6, col: 3 }));
+        // Finite as f64, infinite as the f32 the map stores: still reported where it is.
+        let e = read_asc("ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n3 1e39\n").unwrap_err();
+        assert_eq!(e.pos, Some(Pos { line: 7, col: 3 }));
     }
 }

@@ -71,9 +71,9 @@ pub(crate) fn check_grid(nx: usize, ny: usize, values: &[f32]) -> Result<(), Ter
     }
     if let Some(k) = values.iter().position(|v| !v.is_finite()) {
         return Err(TerrainFileError::new(format!(
-            "sample at column {}, row {} (from the top) is not a finite number",
-            k % nx,
-            k / nx
+            "sample at column {}, row {} (1-based, row 1 at the top) is not a finite number",
+            k % nx + 1,
+            k / nx + 1
         )));
     }
     Ok(())
@@ -86,18 +86,4 @@ pub(crate) fn flip_rows<T: Copy>(nx: usize, ny: usize, top_down: &[T]) -> Vec<T>
         out.extend_from_slice(&top_down[r * nx..(r + 1) * nx]);
     }
     out
-}
-
-/// Write `bytes` to `path` atomically (temporary file in the same folder, then rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path).inspect_err(|_| {
-        let _ = std::fs::remove_file(&tmp);
-    })
 }

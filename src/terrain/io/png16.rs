@@ -16,6 +16,14 @@ pub fn read_png16(
     let mut reader = dec
         .read_info()
         .map_err(|e| TerrainFileError::new(format!("not a readable PNG: {e}")))?;
+    // The header alone says how large the image claims to be: refuse before allocating for it.
+    let (w, h) = (reader.info().width as usize, reader.info().height as usize);
+    if w.saturating_mul(h) > crate::terrain::generate::MAX_SAMPLES {
+        return Err(TerrainFileError::new(format!(
+            "PNG header claims {w} x {h} pixels, more than the limit of {} samples (docs/BUDGETS.md)",
+            crate::terrain::generate::MAX_SAMPLES
+        )));
+    }
     let size = reader
         .output_buffer_size()
         .ok_or_else(|| TerrainFileError::new("PNG is too large"))?;
@@ -31,19 +39,20 @@ pub fn read_png16(
     }
     let (nx, ny) = (info.width as usize, info.height as usize);
     let (lo, hi) = height_range;
-    let raw: Vec<f64> = match info.bit_depth {
+    let height = |t: f64| (lo + t * (hi - lo)) as f32;
+    let values: Vec<f32> = match info.bit_depth {
         png::BitDepth::Sixteen => buf[..nx * ny * 2]
             .chunks_exact(2)
-            .map(|c| u16::from_be_bytes([c[0], c[1]]) as f64 / 65535.0)
+            .map(|c| height(u16::from_be_bytes([c[0], c[1]]) as f64 / 65535.0))
             .collect(),
-        png::BitDepth::Eight => buf[..nx * ny].iter().map(|&b| b as f64 / 255.0).collect(),
+        png::BitDepth::Eight => buf[..nx * ny].iter().map(|&b| height(b as f64 / 255.0)).collect(),
         other => {
             return Err(TerrainFileError::new(format!(
                 "expected 16-bit (or 8-bit) samples, got {other:?}"
             )));
         }
     };
-    let values: Vec<f32> = raw.iter().map(|t| (lo + t * (hi - lo)) as f32).collect();
+    drop(buf);
     check_grid(nx, ny, &values)?;
     Ok(Heightmap::new(nx, ny, origin, resolution, flip_rows(nx, ny, &values)))
 }
@@ -91,5 +100,17 @@ mod tests {
             assert!((a - b).abs() < 1e-4, "{a} vs {b}");
         }
         assert!(read_png16(&bytes[..bytes.len() / 2], 0.25, range, (0.0, 0.0)).is_err());
+    }
+
+    #[test]
+    fn a_header_claiming_a_huge_image_is_refused_before_allocation() {
+        let mut bytes = write_png16(&Heightmap::flat(2, 2, (0.0, 0.0), 1.0)).unwrap().0;
+        // IHDR data starts at byte 16: width, height (big-endian), then the chunk's CRC at 29.
+        bytes[16..20].copy_from_slice(&200_000u32.to_be_bytes());
+        bytes[20..24].copy_from_slice(&200_000u32.to_be_bytes());
+        let crc = crc32fast::hash(&bytes[12..29]);
+        bytes[29..33].copy_from_slice(&crc.to_be_bytes());
+        let e = read_png16(&bytes, 1.0, (0.0, 1.0), (0.0, 0.0)).unwrap_err();
+        assert!(e.message.contains("200000 x 200000"), "{}", e.message);
     }
 }
