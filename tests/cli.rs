@@ -154,6 +154,21 @@ fn simulate_prints_bodies_and_writes_the_trajectory_csv() {
 }
 
 #[test]
+fn a_failed_body_s_trajectory_ends_where_it_failed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let csv = tmp.path().join("fail.csv");
+    // The default scenario's rock stops the body within seconds; 300 s were commanded.
+    let (code, out, err) = prrt(&["simulate", "--action", "1,0,300", "--csv", csv.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("1 of 1 failed"), "{out}");
+    let rows = std::fs::read_to_string(&csv).unwrap().lines().count() - 1;
+    assert!(
+        rows > 0 && rows < 300 * 200 / 10,
+        "{rows} rows: the track ran on after the failure"
+    );
+}
+
+#[test]
 fn simulate_rejects_a_bad_action() {
     let (code, _, err) = prrt(&["simulate", "--action", "1.0,abc,2"]);
     assert_eq!(code, 2, "{err}");

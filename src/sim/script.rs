@@ -54,6 +54,10 @@ pub fn run_script(
     let mut out = vec![Vec::new(); if tracks { frictions.len() } else { 0 }];
     let mut steps = 0;
     for step in script {
+        // A failed body does not move again: once every body has failed, nothing is left to run.
+        if states.iter().all(|s| s.health.failure.is_some()) {
+            break;
+        }
         let n = model.steps_for(step.seconds);
         let r = runner.run(&states, frictions, step.cmd, n, tracks.then_some(1));
         for (track, path) in out.iter_mut().zip(&r.paths) {
@@ -61,6 +65,12 @@ pub fn run_script(
         }
         states = r.states;
         steps += n;
+    }
+    // A track ends where its body failed (the runner repeats the final pose after that).
+    for (track, s) in out.iter_mut().zip(&states) {
+        if s.health.failure.is_some() {
+            track.truncate(s.health.steps as usize);
+        }
     }
     ScriptRun {
         states,
