@@ -424,13 +424,20 @@ fn calibration_campaign_runs_end_to_end() {
     ]);
     assert_eq!(code, 0, "{err}");
     assert!(stdout.contains("| predicted bin |"), "{stdout}");
+    assert!(stdout.contains("ECE ") && stdout.contains("Brier "), "{stdout}");
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 4);
+    assert!(csv.starts_with("trial,p_succ,executions,successes,brier\n"), "{csv}");
     for line in csv.lines().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
-        let (n, k): (usize, usize) = (f[2].parse().unwrap(), f[3].parse().unwrap());
+        let (p, n, k): (f64, usize, usize) = (f[1].parse().unwrap(), f[2].parse().unwrap(), f[3].parse().unwrap());
         assert!(k <= n && n == 6, "{line}");
+        // The trial's Brier score from its own columns.
+        let brier = (k as f64 * (1.0 - p).powi(2) + (n - k) as f64 * p * p) / n as f64;
+        assert!((f[4].parse::<f64>().unwrap() - brier).abs() < 1e-5, "{line}");
     }
+    let bins = std::fs::read_to_string(out.join("reliability.csv")).unwrap();
+    assert!(bins.lines().last().unwrap().starts_with("all,,4,24,"), "{bins}");
     assert!(
         std::fs::read_to_string(out.join("calibration.svg"))
             .unwrap()

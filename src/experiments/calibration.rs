@@ -4,6 +4,7 @@
 
 use super::campaign;
 use super::experiment::Experiment;
+use super::reliability::{Outcome, reliability};
 use super::svg::{Series, line_chart};
 use crate::exec::run_open_loop;
 use crate::record::Recorder;
@@ -34,7 +35,9 @@ pub struct CalibrationConfig {
     pub plant: PlantKind,
 }
 
-pub const HEADER: &str = "trial,p_succ,executions,successes\n";
+/// results.csv: what a trial writes (trial, p_succ, executions, successes), then the trial's
+/// own Brier score.
+pub const RESULTS_HEADER: &str = "trial,p_succ,executions,successes,brier\n";
 
 pub fn trial(cfg: &CalibrationConfig, l: &Loaded, model: &Arc<SimModel>, t: usize, rec: Option<&Recorder>) -> String {
     let seed = rng::derive(cfg.seed, &[rng::purpose::EXPERIMENT, 0xca1, t as u64]);
@@ -103,59 +106,123 @@ impl Experiment for Calibration {
     }
 }
 
-/// results.csv, summary.md and calibration.svg (reliability diagram), once all trials exist.
+/// results.csv, summary.md, reliability.csv and calibration.svg (reliability diagram), once
+/// all trials exist.
 pub fn finish(dir: &Path, trials: usize, bins: usize) -> std::io::Result<Option<String>> {
     let Some(rows) = campaign::collect(dir, trials)? else {
         return Ok(None);
     };
-    write_atomic(&dir.join("results.csv"), format!("{HEADER}{rows}").as_bytes())?;
-    let bins = bins.max(1);
-    let mut acc = vec![(0.0f64, 0usize, 0usize, 0usize); bins]; // (sum p, plans, executions, successes)
+    let outcomes: Vec<Outcome> = rows
+        .lines()
+        .filter_map(|line| {
+            let f: Vec<&str> = line.split(',').collect();
+            Some((
+                f.get(1)?.parse().ok()?,
+                f.get(2)?.parse().ok()?,
+                f.get(3)?.parse().ok()?,
+            ))
+        })
+        .collect();
+    let (table, s) = reliability(&outcomes, bins);
+    let mut csv = String::from(RESULTS_HEADER);
     for line in rows.lines() {
+        // A trial's own Brier score, over its executions (empty when it found no plan).
         let f: Vec<&str> = line.split(',').collect();
-        let (Some(p), Some(n), Some(k)) = (
-            f.get(1).and_then(|v| v.parse::<f64>().ok()),
-            f.get(2).and_then(|v| v.parse::<usize>().ok()),
-            f.get(3).and_then(|v| v.parse::<usize>().ok()),
-        ) else {
-            continue;
+        let brier = match (f.get(1).and_then(|v| v.parse::<f64>().ok()), f.get(2), f.get(3)) {
+            (Some(p), Some(n), Some(k)) => match (n.parse::<usize>(), k.parse::<usize>()) {
+                (Ok(n), Ok(k)) if n > 0 => format!("{:.6}", reliability(&[(p, n, k)], 1).1.brier),
+                _ => String::new(),
+            },
+            _ => String::new(),
         };
-        let b = ((p * bins as f64) as usize).min(bins - 1);
-        acc[b].0 += p;
-        acc[b].1 += 1;
-        acc[b].2 += n;
-        acc[b].3 += k;
+        let _ = writeln!(csv, "{line},{brier}");
     }
+    write_atomic(&dir.join("results.csv"), csv.as_bytes())?;
+    let mut bins_csv =
+        String::from("bin_lo,bin_hi,plans,executions,successes,predicted,observed,ci_lo,ci_hi,consistent\n");
+    for b in &table {
+        let _ = writeln!(
+            bins_csv,
+            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{}",
+            b.lo,
+            b.hi,
+            b.plans,
+            b.executions,
+            b.successes,
+            b.predicted,
+            b.observed,
+            b.interval.0,
+            b.interval.1,
+            b.consistent()
+        );
+    }
+    let _ = writeln!(
+        bins_csv,
+        "all,,{},{},,{:.6},{:.6},ece={:.6},brier={:.6},brier_constant={:.6}",
+        outcomes.len(),
+        s.executions,
+        s.predicted,
+        s.observed,
+        s.ece,
+        s.brier,
+        s.brier_constant
+    );
+    write_atomic(&dir.join("reliability.csv"), bins_csv.as_bytes())?;
     let mut md = String::from(
         "# Calibration: predicted P_succ against observed success (open loop, friction from the prior)\n\n",
     );
-    md.push_str("| predicted bin | plans | mean predicted | observed | executions |\n|---|---|---|---|---|\n");
-    let mut points = Vec::new();
-    for (i, &(sp, plans, n, k)) in acc.iter().enumerate() {
-        if plans == 0 || n == 0 {
-            continue;
-        }
-        let (pred, obs) = (sp / plans as f64, k as f64 / n as f64);
-        let half = 1.96 * (obs * (1.0 - obs) / n as f64).sqrt();
+    md.push_str(
+        "| predicted bin | plans | mean predicted | observed | 95 % interval (Wilson) | inside | executions |\n|---|---|---|---|---|---|---|\n",
+    );
+    for b in &table {
         let _ = writeln!(
             md,
-            "| [{:.1}, {:.1}) | {plans} | {pred:.3} | {obs:.3} | {n} |",
-            i as f64 / bins as f64,
-            (i + 1) as f64 / bins as f64
+            "| [{:.1}, {:.1}) | {} | {:.3} | {:.3} | [{:.3}, {:.3}] | {} | {} |",
+            b.lo,
+            b.hi,
+            b.plans,
+            b.predicted,
+            b.observed,
+            b.interval.0,
+            b.interval.1,
+            if b.consistent() { "yes" } else { "no" },
+            b.executions
         );
-        points.push((pred, obs, half));
     }
+    let _ = writeln!(
+        md,
+        "\nOver {} executions of {} plans: mean predicted {:.3}, observed {:.3}; \
+         ECE {:.4}; Brier {:.4} against {:.4} for always predicting the observed rate \
+         (skill {:.3}; above 0 means better than that); {} of {} bins inside their interval.",
+        s.executions,
+        outcomes.len(),
+        s.predicted,
+        s.observed,
+        s.ece,
+        s.brier,
+        s.brier_constant,
+        if s.brier_constant > 0.0 {
+            1.0 - s.brier / s.brier_constant
+        } else {
+            0.0
+        },
+        table.iter().filter(|b| b.consistent()).count(),
+        table.len()
+    );
     write_atomic(&dir.join("summary.md"), md.as_bytes())?;
     let series = [
         Series {
-            label: "observed (95% CI)".into(),
+            label: "observed (95% Wilson interval)".into(),
             colour: "#1f77b4",
-            points,
+            points: table
+                .iter()
+                .map(|b| (b.predicted, b.observed, b.interval.0, b.interval.1))
+                .collect(),
         },
         Series {
             label: "perfect".into(),
             colour: "#999999",
-            points: vec![(0.0, 0.0, 0.0), (1.0, 1.0, 0.0)],
+            points: vec![(0.0, 0.0, 0.0, 0.0), (1.0, 1.0, 1.0, 1.0)],
         },
     ];
     let svg = line_chart(

@@ -221,10 +221,10 @@ pub fn finish(dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
         for (mu, errs) in by_mu {
             let (m, sd) = stats(errs);
             let _ = writeln!(md, "| {planner} | {mode} | {mu} | {m:.2} | {sd:.2} | {} |", errs.len());
-            points.push((mu.parse::<f64>().unwrap_or(0.0), m, sd));
+            points.push(super::svg::sym(mu.parse::<f64>().unwrap_or(0.0), m, sd));
         }
         series.push(Series {
-            label: format!("{planner} {mode}"),
+            label: format!("{planner} {mode} (± 1 sd)"),
             colour: colours[i % 4],
             points,
         });

@@ -8,6 +8,7 @@ pub mod calibration;
 pub mod campaign;
 pub mod experiment;
 pub mod fig2;
+pub mod reliability;
 mod svg;
 pub mod table3;
 

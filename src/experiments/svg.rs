@@ -3,11 +3,18 @@
 
 use std::fmt::Write;
 
-/// One curve: label, colour, and (x, mean, half-width of the error bar) points.
+/// One curve: label, colour, and (x, mean, low, high) points: the error bar runs from low to
+/// high (± 1 sd, or an interval that need not be symmetric, such as a binomial one). The
+/// series label says which.
 pub struct Series {
     pub label: String,
     pub colour: &'static str,
-    pub points: Vec<(f64, f64, f64)>,
+    pub points: Vec<(f64, f64, f64, f64)>,
+}
+
+/// A point with a symmetric error bar of half-width `e`.
+pub fn sym(x: f64, m: f64, e: f64) -> (f64, f64, f64, f64) {
+    (x, m, m - e, m + e)
 }
 
 /// Chart size and margins (px).
@@ -116,10 +123,10 @@ fn legend(s: &mut String, i: usize, colour: &str, label: &str, bar: bool) {
 pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) -> String {
     let pts = series.iter().flat_map(|s| s.points.iter());
     let (mut x0, mut x1, mut y_max) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
-    for &(x, m, e) in pts {
+    for &(x, m, _, hi) in pts {
         x0 = x0.min(x);
         x1 = x1.max(x);
-        y_max = y_max.max(m + e);
+        y_max = y_max.max(m.max(hi));
     }
     if !x0.is_finite() || x1 <= x0 {
         x0 = 0.0;
@@ -128,8 +135,15 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) 
     let (mut s, y1) = frame(title, x_label, y_label, y_max);
     let px = |x: f64| LEFT + (x - x0) / (x1 - x0) * (W - LEFT - RIGHT);
     let py = |y: f64| H - BOTTOM - y / y1 * (H - TOP - BOTTOM);
-    for k in 0..=5 {
-        let xv = x0 + (x1 - x0) * k as f64 / 5.0;
+    // Ticks at the data's x values when there are few (the frictions a sweep ran at), else
+    // evenly spaced.
+    let mut xs: Vec<f64> = series.iter().flat_map(|s| s.points.iter().map(|p| p.0)).collect();
+    xs.sort_by(f64::total_cmp);
+    xs.dedup_by(|a, b| (*a - *b).abs() < 1e-9 * (x1 - x0));
+    if xs.len() > 12 {
+        xs = (0..=5).map(|k| x0 + (x1 - x0) * k as f64 / 5.0).collect();
+    }
+    for xv in xs {
         let _ = writeln!(
             s,
             r#"<text x="{:.1}" y="{}" text-anchor="middle">{xv:.2}</text>"#,
@@ -141,7 +155,7 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) 
         let path: Vec<String> = se
             .points
             .iter()
-            .map(|&(x, m, _)| format!("{:.1},{:.1}", px(x), py(m)))
+            .map(|&(x, m, _, _)| format!("{:.1},{:.1}", px(x), py(m)))
             .collect();
         let _ = writeln!(
             s,
@@ -149,14 +163,14 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) 
             se.colour,
             path.join(" ")
         );
-        for &(x, m, e) in &se.points {
+        for &(x, m, lo, hi) in &se.points {
             let _ = writeln!(
                 s,
                 r#"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{}"/>"#,
                 px(x),
-                py((m - e).max(0.0)),
+                py(lo.max(0.0)),
                 px(x),
-                py(m + e),
+                py(hi),
                 se.colour
             );
             let _ = writeln!(
@@ -174,12 +188,12 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[Series]) 
 }
 
 /// Grouped bars with error bars: `groups` along x (e.g. the cases), one bar per series in each
-/// group; series points are (group index, mean, half-width).
+/// group; series points are (group index, mean, low, high).
 pub fn bar_chart(title: &str, groups: &[String], y_label: &str, series: &[Series]) -> String {
     let y_max = series
         .iter()
         .flat_map(|s| s.points.iter())
-        .map(|&(_, m, e)| m + e)
+        .map(|&(_, m, _, hi)| m.max(hi))
         .fold(0.0f64, f64::max);
     let (mut s, y1) = frame(title, "", y_label, y_max);
     let py = |y: f64| H - BOTTOM - y / y1 * (H - TOP - BOTTOM);
@@ -194,7 +208,7 @@ pub fn bar_chart(title: &str, groups: &[String], y_label: &str, series: &[Series
         );
     }
     for (i, se) in series.iter().enumerate() {
-        for &(g, m, e) in &se.points {
+        for &(g, m, lo, hi) in &se.points {
             let x = LEFT + slot * (g + 0.1) + bar * i as f64;
             let _ = writeln!(
                 s,
@@ -208,8 +222,8 @@ pub fn bar_chart(title: &str, groups: &[String], y_label: &str, series: &[Series
             let _ = writeln!(
                 s,
                 r#"<line x1="{cx:.1}" y1="{:.1}" x2="{cx:.1}" y2="{:.1}" stroke="black"/>"#,
-                py((m - e).max(0.0)),
-                py(m + e)
+                py(lo.max(0.0)),
+                py(hi)
             );
         }
         legend(&mut s, i, se.colour, &se.label, true);

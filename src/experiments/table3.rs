@@ -350,7 +350,7 @@ pub fn finish(dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
             .iter()
             .enumerate()
             .map(|(i, m)| Series {
-                label: m.clone(),
+                label: format!("{m} (± 1 sd)"),
                 colour: colours[i % colours.len()],
                 points: cases
                     .iter()
@@ -358,7 +358,7 @@ pub fn finish(dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
                     .filter_map(|(g, &c)| {
                         let v = cells.get(&(c, m.clone()))?;
                         let (mean, sd) = mean_sd(if raw { &v.0 } else { &v.1 });
-                        Some((g as f64, mean, sd))
+                        Some(super::svg::sym(g as f64, mean, sd))
                     })
                     .collect(),
             })
