@@ -11,6 +11,22 @@ use std::path::{Path, PathBuf};
 
 pub fn run(file: Option<PathBuf>) -> super::CliResult {
     let path = file.unwrap_or_else(source::default_scenario);
+    if source::read_text(&path).is_ok_and(|t| t.starts_with(crate::exec::log::MAGIC)) {
+        let log = crate::exec::log::Log::read(&path)?;
+        let (first, last) = (log.rows[0], log.rows[log.rows.len() - 1]);
+        println!(
+            "execution log {}: ok\n  {} samples over {:.3} s, from ({:.3}, {:.3}) to ({:.3}, {:.3}); {}",
+            path.display(),
+            log.rows.len(),
+            last.t - first.t,
+            first.x,
+            first.y,
+            last.x,
+            last.y,
+            log.meta.iter().map(|(k, v)| format!("{k}: {v}")).collect::<Vec<_>>().join(", ")
+        );
+        return Ok(());
+    }
     if source::read_text(&path).is_ok_and(|t| top_level_name(&t).as_deref() == Some("Robot")) {
         let (_, c) = super::robot::load_config(&Some(path.clone()))?;
         println!(

@@ -48,6 +48,10 @@ pub struct Args {
     /// Write every run's metrics as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Write each run's execution log (commands and measured poses, docs/EXECUTION_LOG.md)
+    /// into this folder as run-NNN.csv.
+    #[arg(long, value_name = "DIR")]
+    pub log: Option<PathBuf>,
     #[command(flatten)]
     pub record: crate::record::RecordArgs,
 }
@@ -58,6 +62,11 @@ pub fn run(a: Args) -> super::CliResult {
         super::friction_flag("--friction", mu)?;
     }
     super::writable("--csv", a.csv.as_deref())?;
+    if let Some(dir) = &a.log {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| super::bad_arg("--log", format!("cannot create {}: {e}", dir.display())))?;
+        super::writable("--log", Some(&crate::exec::log::run_path(dir, 0)))?;
+    }
     let (plan, loaded) = super::load_plan(&a.plan, &a.scenario, a.any_scenario)?;
     let sc = &loaded.scenario;
     let ex = &sc.execution;
@@ -109,6 +118,19 @@ pub fn run(a: Args) -> super::CliResult {
             {
                 return Err(super::bad_arg("--rerun", err));
             }
+        }
+        if let Some(dir) = &a.log {
+            let meta = vec![
+                ("vehicle".to_owned(), vehicle.name.clone()),
+                ("plant".to_owned(), format!("{:?}", a.plant)),
+                ("friction".to_owned(), format!("{mu}")),
+                ("scenario".to_owned(), loaded.path.display().to_string()),
+                ("run".to_owned(), i.to_string()),
+            ];
+            let path = crate::exec::log::run_path(dir, i);
+            write_atomic(&path, crate::exec::log::Log::of(&e, meta).to_csv().as_bytes()).map_err(|err| {
+                super::CliError::unsuccessful(format!("error: cannot write {}: {err}", path.display()))
+            })?;
         }
         rows.push((i, mu, e, t0.elapsed().as_secs_f64()));
     }

@@ -218,11 +218,15 @@ pub struct DriveArgs {
     /// Write the §V report (Markdown) here.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write the execution log (commands and odometry, docs/EXECUTION_LOG.md) here.
+    #[arg(long)]
+    pub log: Option<PathBuf>,
 }
 
 pub fn run_drive(a: DriveArgs) -> super::CliResult {
     catch_interrupts();
     super::writable("--out", a.out.as_deref())?;
+    super::writable("--log", a.log.as_deref())?;
     let (plan, loaded) = super::load_plan(&a.plan, &a.scenario, a.any_scenario)?;
     let (_, cfg) = load_config(&a.config)?;
     let overrides = ExecOverrides {
@@ -245,6 +249,17 @@ pub fn run_drive(a: DriveArgs) -> super::CliResult {
     }
     let text = report(&a.plan, &plan, stopped, e.endpoint_error, failed.as_deref());
     print!("{text}");
+    if let Some(path) = &a.log {
+        // Even a drive cut short is data: the log holds what was measured up to the cut.
+        let meta = vec![
+            ("vehicle".to_owned(), loaded.vehicle.name.clone()),
+            ("plant".to_owned(), format!("robot over IPC at {central}")),
+            ("friction".to_owned(), "unknown".to_owned()),
+            ("scenario".to_owned(), loaded.path.display().to_string()),
+        ];
+        write_atomic(path, crate::exec::log::Log::of(&e, meta).to_csv().as_bytes())
+            .map_err(|err| super::CliError::unsuccessful(format!("error: cannot write {}: {err}", path.display())))?;
+    }
     if let Some(out) = &a.out
         && let Err(err) = write_atomic(out, text.as_bytes())
     {

@@ -2,6 +2,7 @@
 //! (Coulter 1992) on the plan's mean path, both at a control rate, as a staged schedule
 //! ([`schedule`]: Sense -> Control -> Actuate -> Observe). Metrics follow ALGORITHM.md §6.
 
+pub mod log;
 mod pursuit;
 pub mod schedule;
 
@@ -34,6 +35,9 @@ pub struct Execution {
     pub trajectory: Vec<(f64, f64, f64, f64)>,
     /// The chassis in 3D at the same instants: (t, CoM position, orientation x, y, z, w).
     pub poses: Vec<(f64, [f64; 3], [f64; 4])>,
+    /// The command (v, curvature) in force from each `trajectory` instant to the next: with
+    /// the trajectory, the data a model is fitted to (`log`).
+    pub commands: Vec<(f64, f64)>,
     /// Plant time, s.
     pub sim_seconds: f64,
 }
@@ -55,12 +59,20 @@ pub type ExecResult = Result<Execution, Box<Aborted>>;
 struct Trace {
     trajectory: Vec<(f64, f64, f64, f64)>,
     poses: Vec<(f64, [f64; 3], [f64; 4])>,
+    commands: Vec<(f64, f64)>,
+    /// The last command sent (a plant keeps it until the next).
+    current: (f64, f64),
 }
 
-fn record_trace(sensed: Res<Sensed>, mut trace: ResMut<Trace>) {
+fn record_trace(sensed: Res<Sensed>, cmd: Res<schedule::Command>, mut trace: ResMut<Trace>) {
     let s = &sensed.0;
+    if let Some(c) = cmd.send {
+        trace.current = (c.v, c.curvature);
+    }
     trace.trajectory.push((s.t, s.pose.x, s.pose.y, s.pose.yaw));
     trace.poses.push((s.t, s.body.0, s.body.1));
+    let current = trace.current;
+    trace.commands.push(current);
 }
 
 fn finish(plan: &Plan, plant: &dyn Plant, trace: Trace, broke: Option<&PlantError>) -> Execution {
@@ -77,6 +89,7 @@ fn finish(plan: &Plan, plant: &dyn Plant, trace: Trace, broke: Option<&PlantErro
         failure: s.failure,
         trajectory: trace.trajectory,
         poses: trace.poses,
+        commands: trace.commands,
         sim_seconds: s.t,
     }
 }
