@@ -23,7 +23,11 @@ pub fn run(file: Option<PathBuf>) -> super::CliResult {
             first.y,
             last.x,
             last.y,
-            log.meta.iter().map(|(k, v)| format!("{k}: {v}")).collect::<Vec<_>>().join(", ")
+            log.meta
+                .iter()
+                .map(|(k, v)| format!("{k}: {v}"))
+                .collect::<Vec<_>>()
+                .join(", ")
         );
         return Ok(());
     }

@@ -63,8 +63,27 @@ pub const PAPER: [PaperRow; 3] = [
     },
 ];
 
-pub const HEADER: &str =
-    "trial,test,repetition,friction,build_s,path_m,planned_x,planned_y,reached_x,reached_y,error_m,failure,plant\n";
+pub const HEADER: &str = "trial,test,repetition,friction,build_s,path_m,planned_x,planned_y,reached_x,reached_y,error_m,failure,plant,outcome\n";
+
+/// A trial's outcome in words: `goal` (ended inside the goal), `unsolved` (no plan), a vehicle
+/// failure (`tip-over`, `keep-out`, ...), `plan-ends-in-keep-out` (the plan itself was unsafe)
+/// or `missed` (ended outside the goal, no failure).
+fn outcome(l: &Loaded, plan_end: (f64, f64), e: &crate::exec::Execution) -> String {
+    if l.scenario
+        .obstacles
+        .keep_out
+        .iter()
+        .any(|z| z.contains(plan_end.0, plan_end.1))
+    {
+        "plan-ends-in-keep-out".into()
+    } else if let Some(f) = e.failure {
+        f.label().into()
+    } else if e.success {
+        "goal".into()
+    } else {
+        "missed".into()
+    }
+}
 
 pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize, rec: Option<&Recorder>) -> String {
     let (test, rep) = (t % tests.len(), t / tests.len());
@@ -73,7 +92,7 @@ pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize, rec:
     let out = super::plan_for(l, Algorithm::Prrt, seed, None, rec);
     let Some(p) = out.plan else {
         return format!(
-            "{t},{},{rep},,{:.6},,,,,,,unsolved,{:?}\n",
+            "{t},{},{rep},,{:.6},,,,,,,unsolved,{:?},unsolved\n",
             test + 1,
             out.timing.build_seconds,
             cfg.plant
@@ -96,7 +115,7 @@ pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize, rec:
     );
     let end = p.end();
     format!(
-        "{t},{},{rep},{mu:.4},{:.6},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{},{:?}\n",
+        "{t},{},{rep},{mu:.4},{:.6},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{},{:?},{}\n",
         test + 1,
         out.timing.build_seconds,
         p.path_length,
@@ -106,7 +125,8 @@ pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize, rec:
         e.end.y,
         e.endpoint_error,
         e.failure.map_or("none", |f| f.label()),
-        cfg.plant
+        cfg.plant,
+        outcome(l, (end.x, end.y), &e)
     )
 }
 
@@ -165,46 +185,72 @@ impl Experiment for Atrv {
     }
 }
 
-/// results.csv and summary.md (medians per test next to the paper), once all trials exist.
+/// results.csv and summary.md, once all trials exist: per test, every trial's outcome counted
+/// and named, and the median trial (by endpoint error, among those with a plan) with its own
+/// planned and reached ends next to the paper's, then every trial.
 pub fn finish(dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
     let Some(rows) = campaign::collect(dir, trials)? else {
         return Ok(None);
     };
     write_atomic(&dir.join("results.csv"), format!("{HEADER}{rows}").as_bytes())?;
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        if v.is_empty() { f64::NAN } else { v[v.len() / 2] }
-    };
-    let plant = rows.lines().next().and_then(|l| l.rsplit(',').next()).unwrap_or("?");
+    let rows: Vec<Vec<&str>> = rows
+        .lines()
+        .map(|l| l.split(',').collect())
+        .filter(|f: &Vec<&str>| f.len() >= 14)
+        .collect();
+    let plant = rows.first().map_or("?", |f| f[12]);
     let mut md = format!(
         "# Paper §V: ATRV-Jr tests (pRRT, 4WB model with Table IV sizes; executed open loop on the {} plant)\n\n",
         plant.to_lowercase()
     );
-    md.push_str("| test | | build time (s) | path length (m) | planned end | reached end | endpoint error (m) |\n|---|---|---|---|---|---|---|\n");
+    md.push_str("| test | | build time (s) | path length (m) | planned end | reached end | endpoint error (m) | outcomes |\n|---|---|---|---|---|---|---|---|\n");
+    let num = |v: &str| v.parse::<f64>().unwrap_or(f64::NAN);
     for (i, paper) in PAPER.iter().enumerate() {
-        let mine: Vec<Vec<f64>> = rows
-            .lines()
-            .map(|l| l.split(',').collect::<Vec<_>>())
-            .filter(|f| f.len() >= 12 && f[1] == (i + 1).to_string() && f[11] != "unsolved")
-            .map(|f| f[4..11].iter().map(|v| v.parse().unwrap_or(f64::NAN)).collect())
-            .collect();
-        let col = |k: usize| median(mine.iter().map(|r| r[k]).collect());
+        let test: Vec<&Vec<&str>> = rows.iter().filter(|f| f[1] == (i + 1).to_string()).collect();
+        let mut counts: Vec<(&str, usize)> = Vec::new();
+        for f in &test {
+            match counts.iter_mut().find(|(k, _)| *k == f[13]) {
+                Some(c) => c.1 += 1,
+                None => counts.push((f[13], 1)),
+            }
+        }
+        counts.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(b.0)));
+        let outcomes = counts
+            .iter()
+            .map(|(k, n)| format!("{n} {k}"))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let mut solved: Vec<&&Vec<&str>> = test.iter().filter(|f| f[13] != "unsolved").collect();
+        solved.sort_by(|a, b| num(a[10]).total_cmp(&num(b[10])));
+        match solved.get(solved.len().saturating_sub(1) / 2) {
+            Some(f) => {
+                let _ = writeln!(
+                    md,
+                    "| {} | ours: trial {}, the median of {} | {:.4} | {:.4} | ({:.3}, {:.3}) | ({:.3}, {:.3}) | {:.4} | {outcomes} |",
+                    i + 1,
+                    f[0],
+                    test.len(),
+                    num(f[4]),
+                    num(f[5]),
+                    num(f[6]),
+                    num(f[7]),
+                    num(f[8]),
+                    num(f[9]),
+                    num(f[10])
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    md,
+                    "| {} | ours: no plan in {} trials | | | | | | {outcomes} |",
+                    i + 1,
+                    test.len()
+                );
+            }
+        }
         let _ = writeln!(
             md,
-            "| {} | ours (median of {}) | {:.4} | {:.4} | ({:.3}, {:.3}) | ({:.3}, {:.3}) | {:.4} |",
-            i + 1,
-            mine.len(),
-            col(0),
-            col(1),
-            col(2),
-            col(3),
-            col(4),
-            col(5),
-            col(6)
-        );
-        let _ = writeln!(
-            md,
-            "| {} | paper | {} | {} | ({}, {}) | ({}, {}) | {} |",
+            "| {} | paper | {} | {} | ({}, {}) | ({}, {}) | {} | one run |",
             i + 1,
             paper.build_s,
             paper.path_m,
@@ -213,6 +259,14 @@ pub fn finish(dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
             paper.reached.0,
             paper.reached.1,
             paper.error_m
+        );
+    }
+    md.push_str("\nEvery trial:\n\n| trial | test | friction | build time (s) | endpoint error (m) | outcome |\n|---|---|---|---|---|---|\n");
+    for f in &rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} |",
+            f[0], f[1], f[3], f[4], f[10], f[13]
         );
     }
     write_atomic(&dir.join("summary.md"), md.as_bytes())?;
