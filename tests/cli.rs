@@ -471,12 +471,27 @@ fn atrv_campaign_reports_next_to_the_paper() {
     assert!(!csv.contains("unsolved"), "{csv}");
     // Each trial's outcome is named, in the table and the summary; the median trial's ends are
     // its own (the row's planned end is that trial's).
-    let known = ["goal", "missed", "plan-ends-in-keep-out", "tip-over", "keep-out", "rock-collision", "stuck"];
+    let known = [
+        "goal",
+        "missed",
+        "plan-ends-in-keep-out",
+        "tip-over",
+        "keep-out",
+        "rock-collision",
+        "stuck",
+    ];
     for line in csv.lines().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
         assert!(known.contains(&f[13]) || f[13].contains('-'), "{line}");
-        assert!(stdout.contains(&format!("| {} | {} | {} |", f[0], f[1], f[3])), "{stdout}");
-        let planned = format!("({:.3}, {:.3})", f[6].parse::<f64>().unwrap(), f[7].parse::<f64>().unwrap());
+        assert!(
+            stdout.contains(&format!("| {} | {} | {} |", f[0], f[1], f[3])),
+            "{stdout}"
+        );
+        let planned = format!(
+            "({:.3}, {:.3})",
+            f[6].parse::<f64>().unwrap(),
+            f[7].parse::<f64>().unwrap()
+        );
         assert!(stdout.contains(&planned), "{planned} not in\n{stdout}");
     }
 }

@@ -82,3 +82,35 @@ fn a_broken_log_is_refused_with_its_line_and_column() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains(":5:10: field `y`"), "{err}");
 }
+
+#[test]
+fn campaign_trials_write_one_log_per_execution() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (out, logs) = (tmp.path().join("cal"), tmp.path().join("logs"));
+    let (code, _, err) = prrt(&[
+        "experiment",
+        "calibration",
+        "--config",
+        "tests/data/calibration_small.ron",
+        "--out",
+        out.to_str().unwrap(),
+        "--logs",
+        logs.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let mut files: Vec<_> = std::fs::read_dir(&logs).unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    // 4 plans x 6 executions (a trial without a plan would log nothing).
+    let results = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let executions: usize = results
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).unwrap().parse::<usize>().unwrap())
+        .sum();
+    assert_eq!(files.len(), executions, "{files:?}");
+    for f in &files {
+        let log = Log::read(f).unwrap();
+        let mu: f64 = log.meta("friction").unwrap().parse().unwrap();
+        assert!((0.0..=2.0).contains(&mu) && log.meta("plant").is_some() && log.rows.len() > 10);
+    }
+}

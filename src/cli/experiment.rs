@@ -33,6 +33,10 @@ pub struct CampaignArgs {
     /// Stream every trial, as its own recording, to a running Rerun viewer.
     #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "")]
     pub rerun_connect: Option<String>,
+    /// Also write every execution's log here (trial-NNNNN-KK.csv, docs/EXECUTION_LOG.md), for
+    /// the trials this run executes (a resumed campaign does not rerun finished ones).
+    #[arg(long, value_name = "DIR")]
+    pub logs: Option<PathBuf>,
 }
 
 impl CampaignArgs {
@@ -85,7 +89,13 @@ fn campaign<E: Experiment>(a: &CampaignArgs) -> super::CliResult {
         .unwrap_or(Shard::ALL);
     let pool = super::worker_pool(a.threads)?;
     let recordings = a.recordings();
-    let summary = pool.install(|| experiment::run::<E>(&config, &a.out, shard, recordings.as_ref()))?;
+    if let Some(d) = &a.logs {
+        std::fs::create_dir_all(d)
+            .map_err(|e| super::bad_arg("--logs", format!("cannot create {}: {e}", d.display())))?;
+        super::writable("--logs", Some(&d.join("trial-00000-00.csv")))?;
+    }
+    let summary =
+        pool.install(|| experiment::run::<E>(&config, &a.out, shard, recordings.as_ref(), a.logs.as_deref()))?;
     report(summary, &a.out);
     Ok(())
 }

@@ -5,7 +5,6 @@
 use super::campaign;
 use super::experiment::Experiment;
 use crate::exec::run_open_loop;
-use crate::record::Recorder;
 use crate::rng;
 use crate::scenario::{Algorithm, Loaded, PlantKind, load_scenario};
 use crate::sim::SimModel;
@@ -85,11 +84,11 @@ fn outcome(l: &Loaded, plan_end: (f64, f64), e: &crate::exec::Execution) -> Stri
     }
 }
 
-pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize, rec: Option<&Recorder>) -> String {
+pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize, sinks: &super::Sinks) -> String {
     let (test, rep) = (t % tests.len(), t / tests.len());
     let (l, model) = &tests[test];
     let seed = rng::derive(cfg.seed, &[rng::purpose::EXPERIMENT, 0xa7, rep as u64]);
-    let out = super::plan_for(l, Algorithm::Prrt, seed, None, rec);
+    let out = super::plan_for(l, Algorithm::Prrt, seed, None, sinks.rec);
     let Some(p) = out.plan else {
         return format!(
             "{t},{},{rep},,{:.6},,,,,,,unsolved,{:?},unsolved\n",
@@ -106,12 +105,14 @@ pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize, rec:
     let mut plant = crate::plant::build(cfg.plant, l, &l.vehicle, model);
     plant.set_friction(mu);
     let e = run_open_loop(plant, &p).1.unwrap_or_else(|a| a.partial);
-    super::record_run(
-        rec,
+    sinks.run(
         0,
         &e,
         &l.vehicle,
         &format!("mu {mu:.3}, error {:.3} m", e.endpoint_error),
+        l,
+        mu,
+        cfg.plant,
     );
     let end = p.end();
     format!(
@@ -176,8 +177,8 @@ impl Experiment for Atrv {
         self.tests.len() * self.cfg.repetitions
     }
 
-    fn run_one(&self, t: usize, rec: Option<&Recorder>) -> String {
-        trial(&self.cfg, &self.tests, t, rec)
+    fn run_one(&self, t: usize, sinks: &super::Sinks) -> String {
+        trial(&self.cfg, &self.tests, t, sinks)
     }
 
     fn finish(_: &AtrvConfig, dir: &Path, trials: usize) -> std::io::Result<Option<String>> {

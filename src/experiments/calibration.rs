@@ -7,7 +7,6 @@ use super::experiment::Experiment;
 use super::reliability::{Outcome, reliability};
 use super::svg::{Series, line_chart};
 use crate::exec::run_open_loop;
-use crate::record::Recorder;
 use crate::rng;
 use crate::scenario::{Algorithm, Loaded, PlantKind};
 use crate::sim::SimModel;
@@ -39,9 +38,9 @@ pub struct CalibrationConfig {
 /// own Brier score.
 pub const RESULTS_HEADER: &str = "trial,p_succ,executions,successes,brier\n";
 
-pub fn trial(cfg: &CalibrationConfig, l: &Loaded, model: &Arc<SimModel>, t: usize, rec: Option<&Recorder>) -> String {
+pub fn trial(cfg: &CalibrationConfig, l: &Loaded, model: &Arc<SimModel>, t: usize, sinks: &super::Sinks) -> String {
     let seed = rng::derive(cfg.seed, &[rng::purpose::EXPERIMENT, 0xca1, t as u64]);
-    let out = super::plan_for(l, Algorithm::Prrt, seed, None, rec);
+    let out = super::plan_for(l, Algorithm::Prrt, seed, None, sinks.rec);
     let Some(p) = out.plan else {
         return format!("{t},,0,0\n");
     };
@@ -55,7 +54,8 @@ pub fn trial(cfg: &CalibrationConfig, l: &Loaded, model: &Arc<SimModel>, t: usiz
         let (back, r) = run_open_loop(plant, &p);
         plant = back;
         let e = r.unwrap_or_else(|a| a.partial);
-        super::record_run(rec, k, &e, &l.vehicle, &format!("mu {mu:.3}, success {}", e.success));
+        let label = format!("mu {mu:.3}, success {}", e.success);
+        sinks.run(k, &e, &l.vehicle, &label, l, mu, cfg.plant);
         ok += e.success as usize;
     }
     format!("{t},{:.6},{},{ok}\n", p.p_succ, cfg.executions)
@@ -97,8 +97,8 @@ impl Experiment for Calibration {
         if self.cfg.executions == 0 { 0 } else { self.cfg.plans }
     }
 
-    fn run_one(&self, t: usize, rec: Option<&Recorder>) -> String {
-        trial(&self.cfg, &self.l, &self.model, t, rec)
+    fn run_one(&self, t: usize, sinks: &super::Sinks) -> String {
+        trial(&self.cfg, &self.l, &self.model, t, sinks)
     }
 
     fn finish(cfg: &CalibrationConfig, dir: &Path, trials: usize) -> std::io::Result<Option<String>> {

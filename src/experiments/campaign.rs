@@ -3,6 +3,7 @@
 //! (`--shard K/N` takes the trials with index % N == K), and slices merge into the same result
 //! as one run. Per-trial seeds derive from (campaign seed, trial index).
 
+use super::Sinks;
 use crate::record::{Recorder, Sink};
 use crate::source::write_atomic;
 use indicatif::{ProgressBar, ProgressDrawTarget};
@@ -68,9 +69,13 @@ pub fn run_trials(
     trials: usize,
     shard: Shard,
     recordings: Option<&TrialRecordings>,
-    run: impl Fn(usize, Option<&Recorder>) -> String + Sync,
+    logs: Option<&Path>,
+    run: impl Fn(usize, &Sinks) -> String + Sync,
 ) -> std::io::Result<usize> {
     if let Some(TrialRecordings::Files(d)) = recordings {
+        std::fs::create_dir_all(d)?;
+    }
+    if let Some(d) = logs {
         std::fs::create_dir_all(d)?;
     }
     std::fs::create_dir_all(dir.join("trials"))?;
@@ -90,12 +95,18 @@ pub fn run_trials(
                 Some(Err(e)) => (None, Some(e)),
                 None => (None, None),
             };
-            let rows = run(t, rec.as_ref());
+            let sinks = Sinks::new(t, rec.as_ref(), logs);
+            let rows = run(t, &sinks);
+            let mut errors = sinks.errors();
             if let Some(r) = rec
                 && let Err(e) = r.finish()
             {
                 rec_error = Some(e);
             }
+            if let Some(e) = rec_error.take() {
+                errors.push(e);
+            }
+            let rec_error = errors.first().cloned();
             let r = write_atomic(&trial_path(dir, t), rows.as_bytes());
             bar.inc(1);
             (r, rec_error.map(|e| format!("trial {t}: {e}")))
@@ -107,10 +118,10 @@ pub fn run_trials(
         r?;
         failed_recordings.extend(rec_error);
     }
-    // The trials stand (a rerun resumes past them); the missing recordings fail the command.
+    // The trials stand (a rerun resumes past them); missing recordings or logs fail the command.
     if let Some(first) = failed_recordings.first() {
         return Err(std::io::Error::other(format!(
-            "{} trial recording(s) could not be written, first: {first}",
+            "the recordings or logs of {} trial(s) could not be written, first: {first}",
             failed_recordings.len()
         )));
     }
@@ -176,18 +187,18 @@ mod tests {
     fn resume_shard_and_merge() {
         let a = tempfile::tempdir().unwrap();
         let b = tempfile::tempdir().unwrap();
-        let run = |t: usize, _: Option<&Recorder>| format!("{t},x\n");
+        let run = |t: usize, _: &Sinks| format!("{t},x\n");
         assert_eq!(
-            run_trials(a.path(), 5, Shard { index: 0, count: 2 }, None, run).unwrap(),
+            run_trials(a.path(), 5, Shard { index: 0, count: 2 }, None, None, run).unwrap(),
             3
         );
         assert_eq!(
-            run_trials(a.path(), 5, Shard { index: 0, count: 2 }, None, run).unwrap(),
+            run_trials(a.path(), 5, Shard { index: 0, count: 2 }, None, None, run).unwrap(),
             0,
             "resumes"
         );
         assert!(collect(a.path(), 5).unwrap().is_none());
-        run_trials(b.path(), 5, Shard { index: 1, count: 2 }, None, run).unwrap();
+        run_trials(b.path(), 5, Shard { index: 1, count: 2 }, None, None, run).unwrap();
         assert_eq!(merge_into(a.path(), &[b.path().to_path_buf()]).unwrap(), 2);
         assert_eq!(collect(a.path(), 5).unwrap().unwrap(), "0,x\n1,x\n2,x\n3,x\n4,x\n");
     }

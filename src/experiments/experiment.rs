@@ -4,7 +4,6 @@
 
 use super::campaign::{self, Shard, TrialRecordings};
 use crate::diag::{Checker, Diagnostics};
-use crate::record::Recorder;
 use crate::scenario::parse_ron;
 use crate::source::write_atomic;
 use serde::de::DeserializeOwned;
@@ -29,8 +28,9 @@ pub trait Experiment: Sized + Sync {
     fn inputs(&self) -> Vec<(String, String)>;
     /// How many trials the campaign has.
     fn trials(&self) -> usize;
-    /// Trial `t`'s CSV rows (no header); with a recording, its tree, plan and executions.
-    fn run_one(&self, t: usize, rec: Option<&Recorder>) -> String;
+    /// Trial `t`'s CSV rows (no header); its tree, plan and executions also go to `sinks`
+    /// (a recording, execution logs) when asked for.
+    fn run_one(&self, t: usize, sinks: &super::Sinks) -> String;
     /// Write the results from the trial files in `dir` when all `trials` are there; returns
     /// the summary, or `None` while some are missing.
     fn finish(cfg: &Self::Config, dir: &Path, trials: usize) -> std::io::Result<Option<String>>;
@@ -174,6 +174,7 @@ pub fn run<E: Experiment>(
     out: &Path,
     shard: Shard,
     recordings: Option<&TrialRecordings>,
+    logs: Option<&Path>,
 ) -> Result<Option<String>, CampaignError> {
     let e = load::<E>(config)?;
     let trials = e.trials();
@@ -203,7 +204,8 @@ pub fn run<E: Experiment>(
         path: out.to_path_buf(),
         error,
     };
-    campaign::run_trials(out, trials, shard, recordings, |t, rec| e.run_one(t, rec)).map_err(trials_failed)?;
+    campaign::run_trials(out, trials, shard, recordings, logs, |t, sinks| e.run_one(t, sinks))
+        .map_err(trials_failed)?;
     E::finish(e.config(), out, trials).map_err(trials_failed)
 }
 

@@ -6,7 +6,6 @@ use super::experiment::Experiment;
 use super::svg::{Series, line_chart};
 use crate::diag::Diagnostics;
 use crate::exec::{ExecOverrides, Executor};
-use crate::record::Recorder;
 use crate::rng;
 use crate::scenario::{Algorithm, ExecMode, Loaded, PlantKind, load_scenario};
 use crate::sim::SimModel;
@@ -64,7 +63,7 @@ pub fn trial(
     executor: &Executor,
     model: &Arc<SimModel>,
     t: usize,
-    rec: Option<&Recorder>,
+    sinks: &super::Sinks,
 ) -> String {
     let (alg, name) = if t.is_multiple_of(2) {
         (Algorithm::Rrt, "RRT")
@@ -73,7 +72,7 @@ pub fn trial(
     };
     let rep = t / 2;
     let seed = rng::derive(cfg.seed, &[rng::purpose::EXPERIMENT, rep as u64]);
-    let out = super::plan_for(l, alg, seed, cfg.particles, rec);
+    let out = super::plan_for(l, alg, seed, cfg.particles, sinks.rec);
     let mut rows = String::new();
     let Some(p) = out.plan else {
         let _ = writeln!(rows, "{t},{name},{rep},,none,,false,unsolved");
@@ -98,12 +97,14 @@ pub fn trial(
             } else {
                 "pure-pursuit"
             };
-            super::record_run(
-                rec,
+            sinks.run(
                 2 * j + (mode == "pure-pursuit") as usize,
                 &e,
                 &l.vehicle,
                 &format!("{name} {mode}, mu {mu:.3}, error {:.3} m", e.endpoint_error),
+                l,
+                mu,
+                cfg.plant,
             );
             let _ = writeln!(
                 rows,
@@ -175,8 +176,8 @@ impl Experiment for Fig2 {
         }
     }
 
-    fn run_one(&self, t: usize, rec: Option<&Recorder>) -> String {
-        trial(&self.cfg, &self.l, &self.executor, &self.model, t, rec)
+    fn run_one(&self, t: usize, sinks: &super::Sinks) -> String {
+        trial(&self.cfg, &self.l, &self.executor, &self.model, t, sinks)
     }
 
     fn finish(_: &Fig2Config, dir: &Path, trials: usize) -> std::io::Result<Option<String>> {

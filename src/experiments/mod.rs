@@ -50,9 +50,49 @@ pub fn plan_for(
     out
 }
 
-/// Add execution `k` of a trial to its recording.
-pub fn record_run(rec: Option<&Recorder>, k: usize, e: &Execution, v: &VehicleSpec, label: &str) {
-    if let Some(r) = rec {
-        let _ = record::log_execution(r, k, &e.poses, v, label);
+/// Where a trial's executions go besides its CSV rows: its Rerun recording and its execution
+/// logs (`--logs DIR`: `trial-NNNNN-KK.csv`, docs/EXECUTION_LOG.md). Errors are kept for the
+/// campaign to report: a trial's rows stand even when its log could not be written.
+pub struct Sinks<'a> {
+    pub trial: usize,
+    pub rec: Option<&'a Recorder>,
+    pub logs: Option<&'a std::path::Path>,
+    errors: std::cell::RefCell<Vec<String>>,
+}
+
+impl<'a> Sinks<'a> {
+    pub fn new(trial: usize, rec: Option<&'a Recorder>, logs: Option<&'a std::path::Path>) -> Sinks<'a> {
+        Sinks {
+            trial,
+            rec,
+            logs,
+            errors: Default::default(),
+        }
+    }
+
+    /// Execution `k` of the trial on `l` at friction `mu`: into the recording, and its log.
+    pub fn run(&self, k: usize, e: &Execution, v: &VehicleSpec, label: &str, l: &Loaded, mu: f64, plant: PlantKind) {
+        if let Some(r) = self.rec {
+            let _ = record::log_execution(r, k, &e.poses, v, label);
+        }
+        if let Some(dir) = self.logs {
+            let meta = vec![
+                ("vehicle".to_owned(), v.name.clone()),
+                ("plant".to_owned(), format!("{plant:?}")),
+                ("friction".to_owned(), format!("{mu}")),
+                ("scenario".to_owned(), l.path.display().to_string()),
+                ("trial".to_owned(), format!("{} execution {k}: {label}", self.trial)),
+            ];
+            let path = dir.join(format!("trial-{:05}-{k:02}.csv", self.trial));
+            if let Err(err) = crate::source::write_atomic(&path, crate::exec::log::Log::of(e, meta).to_csv().as_bytes())
+            {
+                self.errors.borrow_mut().push(format!("{}: {err}", path.display()));
+            }
+        }
+    }
+
+    /// The logs that could not be written.
+    pub fn errors(&self) -> Vec<String> {
+        self.errors.borrow().clone()
     }
 }

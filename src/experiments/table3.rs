@@ -7,7 +7,6 @@ use super::experiment::Experiment;
 use super::svg::{Series, bar_chart};
 use crate::exec::Executor;
 use crate::physics::PhysicsPlant;
-use crate::record::Recorder;
 use crate::rng;
 use crate::scenario::{Algorithm, ExecMode, Loaded, load_scenario, load_vehicle};
 use crate::source::write_atomic;
@@ -112,7 +111,7 @@ pub fn trials(cfg: &Table3Config) -> usize {
 
 /// Trial `t`: model `t % M`, case `(t / M) % C`, iteration `t / (M C)`. The three models of one
 /// (case, iteration) meet the same true friction, so their errors compare pairwise.
-pub fn trial(cfg: &Table3Config, s: &Setup, t: usize, rec: Option<&Recorder>) -> String {
+pub fn trial(cfg: &Table3Config, s: &Setup, t: usize, sinks: &super::Sinks) -> String {
     let (nm, nc) = (cfg.models.len(), cfg.cases.len());
     let (m, c, it) = (t % nm, (t / nm) % nc, t / (nm * nc));
     let l = &s.cases[c][m];
@@ -123,7 +122,7 @@ pub fn trial(cfg: &Table3Config, s: &Setup, t: usize, rec: Option<&Recorder>) ->
         .prior
         .sample(&mut rng::stream(pair, &[rng::purpose::EXECUTE]));
     let seed = rng::derive(pair, &[rng::purpose::PLANNER, m as u64]);
-    let out = super::plan_for(l, Algorithm::Prrt, seed, cfg.particles, rec);
+    let out = super::plan_for(l, Algorithm::Prrt, seed, cfg.particles, sinks.rec);
     let sc = &l.scenario;
     let dist = ((sc.goal.x - sc.start.x).powi(2) + (sc.goal.y - sc.start.y).powi(2)).sqrt();
     let label = &s.labels[m];
@@ -137,8 +136,7 @@ pub fn trial(cfg: &Table3Config, s: &Setup, t: usize, rec: Option<&Recorder>) ->
     let plant = PhysicsPlant::new(&s.executor, l);
     let t0 = std::time::Instant::now();
     let (_, e) = s.executors[c].with_mode(cfg.mode).run_simulated(plant, &p, mu);
-    super::record_run(
-        rec,
+    sinks.run(
         0,
         &e,
         &s.executor,
@@ -146,6 +144,9 @@ pub fn trial(cfg: &Table3Config, s: &Setup, t: usize, rec: Option<&Recorder>) ->
             "{} on {label}'s plan, mu {mu:.3}, error {:.3} m",
             s.executor.name, e.endpoint_error
         ),
+        l,
+        mu,
+        crate::scenario::PlantKind::Physics,
     );
     let end = p.end();
     format!(
@@ -213,8 +214,8 @@ impl Experiment for Table3 {
         trials(&self.cfg)
     }
 
-    fn run_one(&self, t: usize, rec: Option<&Recorder>) -> String {
-        trial(&self.cfg, &self.setup, t, rec)
+    fn run_one(&self, t: usize, sinks: &super::Sinks) -> String {
+        trial(&self.cfg, &self.setup, t, sinks)
     }
 
     fn finish(_: &Table3Config, dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
