@@ -105,15 +105,15 @@ pub fn trial(cfg: &AtrvConfig, tests: &[(Loaded, Arc<SimModel>)], t: usize, sink
     let mut plant = crate::plant::build(cfg.plant, l, &l.vehicle, model);
     plant.set_friction(mu);
     let e = run_open_loop(plant, &p).1.unwrap_or_else(|a| a.partial);
-    sinks.run(
-        0,
-        &e,
-        &l.vehicle,
-        &format!("mu {mu:.3}, error {:.3} m", e.endpoint_error),
-        l,
-        mu,
-        cfg.plant,
-    );
+    sinks.run(super::Executed {
+        k: 0,
+        execution: &e,
+        vehicle: &l.vehicle,
+        label: format!("mu {mu:.3}, error {:.3} m", e.endpoint_error),
+        scenario: l,
+        friction: mu,
+        plant: cfg.plant,
+    });
     let end = p.end();
     format!(
         "{t},{},{rep},{mu:.4},{:.6},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{},{:?},{}\n",

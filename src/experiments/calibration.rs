@@ -54,8 +54,15 @@ pub fn trial(cfg: &CalibrationConfig, l: &Loaded, model: &Arc<SimModel>, t: usiz
         let (back, r) = run_open_loop(plant, &p);
         plant = back;
         let e = r.unwrap_or_else(|a| a.partial);
-        let label = format!("mu {mu:.3}, success {}", e.success);
-        sinks.run(k, &e, &l.vehicle, &label, l, mu, cfg.plant);
+        sinks.run(super::Executed {
+            k,
+            execution: &e,
+            vehicle: &l.vehicle,
+            label: format!("mu {mu:.3}, success {}", e.success),
+            scenario: l,
+            friction: mu,
+            plant: cfg.plant,
+        });
         ok += e.success as usize;
     }
     format!("{t},{:.6},{},{ok}\n", p.p_succ, cfg.executions)

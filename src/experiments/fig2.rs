@@ -97,15 +97,15 @@ pub fn trial(
             } else {
                 "pure-pursuit"
             };
-            sinks.run(
-                2 * j + (mode == "pure-pursuit") as usize,
-                &e,
-                &l.vehicle,
-                &format!("{name} {mode}, mu {mu:.3}, error {:.3} m", e.endpoint_error),
-                l,
-                mu,
-                cfg.plant,
-            );
+            sinks.run(super::Executed {
+                k: 2 * j + (mode == "pure-pursuit") as usize,
+                execution: &e,
+                vehicle: &l.vehicle,
+                label: format!("{name} {mode}, mu {mu:.3}, error {:.3} m", e.endpoint_error),
+                scenario: l,
+                friction: mu,
+                plant: cfg.plant,
+            });
             let _ = writeln!(
                 rows,
                 "{t},{name},{rep},{mu:.4},{mode},{:.4},{},{}",

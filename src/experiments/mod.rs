@@ -60,6 +60,18 @@ pub struct Sinks<'a> {
     errors: std::cell::RefCell<Vec<String>>,
 }
 
+/// One execution of a trial, as [`Sinks::run`] takes it: the `k`-th of the trial, by
+/// `vehicle` on `scenario` at true `friction` on `plant`, with a label for the viewer.
+pub struct Executed<'a> {
+    pub k: usize,
+    pub execution: &'a Execution,
+    pub vehicle: &'a VehicleSpec,
+    pub label: String,
+    pub scenario: &'a Loaded,
+    pub friction: f64,
+    pub plant: PlantKind,
+}
+
 impl<'a> Sinks<'a> {
     pub fn new(trial: usize, rec: Option<&'a Recorder>, logs: Option<&'a std::path::Path>) -> Sinks<'a> {
         Sinks {
@@ -70,22 +82,25 @@ impl<'a> Sinks<'a> {
         }
     }
 
-    /// Execution `k` of the trial on `l` at friction `mu`: into the recording, and its log.
-    pub fn run(&self, k: usize, e: &Execution, v: &VehicleSpec, label: &str, l: &Loaded, mu: f64, plant: PlantKind) {
+    /// One execution of the trial: into the recording, and its log.
+    pub fn run(&self, x: Executed) {
         if let Some(r) = self.rec {
-            let _ = record::log_execution(r, k, &e.poses, v, label);
+            let _ = record::log_execution(r, x.k, &x.execution.poses, x.vehicle, &x.label);
         }
         if let Some(dir) = self.logs {
             let meta = vec![
-                ("vehicle".to_owned(), v.name.clone()),
-                ("plant".to_owned(), format!("{plant:?}")),
-                ("friction".to_owned(), format!("{mu}")),
-                ("scenario".to_owned(), l.path.display().to_string()),
-                ("trial".to_owned(), format!("{} execution {k}: {label}", self.trial)),
+                ("vehicle".to_owned(), x.vehicle.name.clone()),
+                ("plant".to_owned(), format!("{:?}", x.plant)),
+                ("friction".to_owned(), format!("{}", x.friction)),
+                ("scenario".to_owned(), x.scenario.path.display().to_string()),
+                (
+                    "trial".to_owned(),
+                    format!("{} execution {}: {}", self.trial, x.k, x.label),
+                ),
             ];
-            let path = dir.join(format!("trial-{:05}-{k:02}.csv", self.trial));
-            if let Err(err) = crate::source::write_atomic(&path, crate::exec::log::Log::of(e, meta).to_csv().as_bytes())
-            {
+            let path = dir.join(format!("trial-{:05}-{:02}.csv", self.trial, x.k));
+            let text = crate::exec::log::Log::of(x.execution, meta).to_csv();
+            if let Err(err) = crate::source::write_atomic(&path, text.as_bytes()) {
                 self.errors.borrow_mut().push(format!("{}: {err}", path.display()));
             }
         }

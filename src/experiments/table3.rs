@@ -136,18 +136,18 @@ pub fn trial(cfg: &Table3Config, s: &Setup, t: usize, sinks: &super::Sinks) -> S
     let plant = PhysicsPlant::new(&s.executor, l);
     let t0 = std::time::Instant::now();
     let (_, e) = s.executors[c].with_mode(cfg.mode).run_simulated(plant, &p, mu);
-    sinks.run(
-        0,
-        &e,
-        &s.executor,
-        &format!(
+    sinks.run(super::Executed {
+        k: 0,
+        execution: &e,
+        vehicle: &s.executor,
+        label: format!(
             "{} on {label}'s plan, mu {mu:.3}, error {:.3} m",
             s.executor.name, e.endpoint_error
         ),
-        l,
-        mu,
-        crate::scenario::PlantKind::Physics,
-    );
+        scenario: l,
+        friction: mu,
+        plant: crate::scenario::PlantKind::Physics,
+    });
     let end = p.end();
     format!(
         "{t},{},{label},{it},{mu:.4},{dist:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.5},{:.5},{},{},{:.2},{:.3}\n",
