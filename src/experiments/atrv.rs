@@ -150,6 +150,7 @@ pub struct Atrv {
 
 impl Experiment for Atrv {
     const NAME: &'static str = "atrv";
+    const COLUMNS: &'static str = HEADER;
     type Config = AtrvConfig;
 
     fn check(cfg: &AtrvConfig, c: &mut crate::diag::Checker) {

@@ -77,6 +77,7 @@ pub struct Calibration {
 
 impl Experiment for Calibration {
     const NAME: &'static str = "calibration";
+    const COLUMNS: &'static str = RESULTS_HEADER;
     type Config = CalibrationConfig;
 
     fn check(cfg: &CalibrationConfig, c: &mut crate::diag::Checker) {

@@ -14,6 +14,9 @@ use std::path::{Path, PathBuf};
 pub trait Experiment: Sized + Sync {
     /// The name on the command line and in `campaign.ron`.
     const NAME: &'static str;
+    /// The columns of a trial file: part of the fingerprint, so a folder of trials written in
+    /// an older format is not resumed or merged as if it were this one.
+    const COLUMNS: &'static str;
     /// The experiment's config file (RON).
     type Config: DeserializeOwned + Sync;
 
@@ -94,9 +97,13 @@ pub fn scenario_input(l: &crate::scenario::Loaded) -> (String, String) {
     (l.path.display().to_string(), l.digest.clone())
 }
 
-fn fingerprint(config: &Path, inputs: Vec<(String, String)>) -> Vec<(String, String)> {
+fn fingerprint(config: &Path, columns: &str, inputs: Vec<(String, String)>) -> Vec<(String, String)> {
     let mut out = vec![
         ("prrt version".to_owned(), env!("CARGO_PKG_VERSION").to_owned()),
+        (
+            "trial columns".to_owned(),
+            crate::scenario::digest(&[columns.as_bytes()]),
+        ),
         ("config".to_owned(), file_input(config).1),
     ];
     // Named by position and file name, not path: the same campaign started from another
@@ -190,7 +197,7 @@ pub fn run<E: Experiment>(
         experiment: E::NAME.into(),
         config: crate::source::relative_to(config, out).display().to_string(),
         trials,
-        inputs: fingerprint(config, e.inputs()),
+        inputs: fingerprint(config, E::COLUMNS, e.inputs()),
     };
     refuse_other_campaign(out, &manifest)?;
     write_atomic(

@@ -128,6 +128,7 @@ pub struct Fig2 {
 
 impl Experiment for Fig2 {
     const NAME: &'static str = "fig2";
+    const COLUMNS: &'static str = HEADER;
     type Config = Fig2Config;
 
     fn check(cfg: &Fig2Config, c: &mut crate::diag::Checker) {

@@ -175,6 +175,7 @@ pub struct Table3 {
 
 impl Experiment for Table3 {
     const NAME: &'static str = "table3";
+    const COLUMNS: &'static str = HEADER;
     type Config = Table3Config;
 
     fn check(cfg: &Table3Config, c: &mut crate::diag::Checker) {
