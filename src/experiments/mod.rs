@@ -1,6 +1,7 @@
-//! The paper's experiments as campaigns (`prrt experiment NAME`): `fig2`, `calibration` and
-//! `atrv` execute on the internal plant; `table3` on the physics plant, as the paper's Table III
-//! executes on a different simulator than the one that planned. Each is an
+//! The paper's experiments as campaigns (`prrt experiment NAME`). Each config names the plant
+//! its plans execute on: the shipped `fig2`, `atrv` and `table3` use the physics plant, as the
+//! paper executed on a different simulator than the one that planned; `calibration` the
+//! internal one (its training-log variant the physics plant). Each is an
 //! [`experiment::Experiment`]; [`experiment::run`] and [`experiment::merge`] drive any of them.
 
 pub mod atrv;
