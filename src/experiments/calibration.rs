@@ -32,6 +32,9 @@ pub struct CalibrationConfig {
     /// Plant the plans execute on (default: the internal simulator).
     #[serde(default = "super::internal")]
     pub plant: PlantKind,
+    /// pRRT batch size N (default: the scenario's): the particle-count sweep varies it.
+    #[serde(default)]
+    pub particles: Option<usize>,
 }
 
 /// results.csv: what a trial writes (trial, p_succ, executions, successes), then the trial's
@@ -40,7 +43,7 @@ pub const RESULTS_HEADER: &str = "trial,p_succ,executions,successes,brier\n";
 
 pub fn trial(cfg: &CalibrationConfig, l: &Loaded, model: &Arc<SimModel>, t: usize, sinks: &super::Sinks) -> String {
     let seed = rng::derive(cfg.seed, &[rng::purpose::EXPERIMENT, 0xca1, t as u64]);
-    let out = super::plan_for(l, Algorithm::Prrt, seed, None, sinks.rec);
+    let out = super::plan_for(l, Algorithm::Prrt, seed, cfg.particles, sinks.rec);
     let Some(p) = out.plan else {
         return format!("{t},,0,0\n");
     };
@@ -85,6 +88,7 @@ impl Experiment for Calibration {
         count(c, "plans", cfg.plans, MAX_TRIALS);
         count(c, "executions", cfg.executions, 10_000);
         count(c, "bins", cfg.bins, 100);
+        super::experiment::particles(c, cfg.particles);
     }
 
     fn prepare(cfg: CalibrationConfig, config: &Path) -> Result<Calibration, crate::diag::Diagnostics> {
