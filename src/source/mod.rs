@@ -143,7 +143,10 @@ pub fn probe_writable(path: &Path) -> std::io::Result<()> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    let probe = dir.join(format!(".prrt-probe-{}", std::process::id()));
+    // Unique per call: trials probe their folders in parallel.
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let probe = dir.join(format!(".prrt-probe-{}-{k}", std::process::id()));
     std::fs::write(&probe, b"").and_then(|_| std::fs::remove_file(&probe))
 }
 
