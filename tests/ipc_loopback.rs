@@ -606,7 +606,9 @@ fn probe_reports_what_central_is_and_round_trips_a_message() {
 
 #[test]
 fn central_drops_silent_connections_and_keeps_room_for_healthy_modules() {
-    let (_central, addr) = central_with(&["--handshake-timeout", "0.3", "--max-connections", "3"]);
+    // 1 s, not less: under a loaded CI machine a healthy module took over 0.3 s to send its
+    // connect request and was dropped as silent.
+    let (_central, addr) = central_with(&["--handshake-timeout", "1.0", "--max-connections", "3"]);
     let silent = || {
         let s = TcpStream::connect(&addr).unwrap();
         s.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
@@ -618,7 +620,7 @@ fn central_drops_silent_connections_and_keeps_room_for_healthy_modules() {
     let mut rest = Vec::new();
     assert!(s.read_to_end(&mut rest).is_ok(), "central kept a silent connection");
     let waited = t0.elapsed().as_secs_f64();
-    assert!((0.25..2.0).contains(&waited), "dropped after {waited:.3} s");
+    assert!((0.9..4.0).contains(&waited), "dropped after {waited:.3} s");
     // Full of silent connections, a healthy module still gets in: it takes the place of the
     // oldest connection that never sent its connect request.
     let mut a = Client::connect(&addr, "test_a", Duration::from_secs(3)).unwrap();
@@ -627,7 +629,7 @@ fn central_drops_silent_connections_and_keeps_room_for_healthy_modules() {
     rest.clear();
     assert!(s1.read_to_end(&mut rest).is_ok());
     // A connected module may stay quiet longer than the timeout.
-    std::thread::sleep(Duration::from_millis(600));
+    std::thread::sleep(Duration::from_millis(1500));
     assert!(a.lookup("test_not_defined").unwrap().is_none());
     assert!(b.lookup("test_not_defined").unwrap().is_none());
     // With every place taken by a connected module, a newcomer is refused, not left hanging.
