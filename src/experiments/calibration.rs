@@ -4,7 +4,7 @@
 
 use super::campaign;
 use super::experiment::Experiment;
-use super::reliability::{Outcome, reliability};
+use super::reliability::{Outcome, brier, reliability};
 use super::svg::{Series, line_chart};
 use crate::exec::run_open_loop;
 use crate::rng;
@@ -124,27 +124,28 @@ pub fn finish(dir: &Path, trials: usize, bins: usize) -> std::io::Result<Option<
     let Some(rows) = campaign::collect(dir, trials)? else {
         return Ok(None);
     };
-    let outcomes: Vec<Outcome> = rows
+    // Each row parsed once: (the row, its outcome when it found a plan).
+    let parsed: Vec<(&str, Option<Outcome>)> = rows
         .lines()
-        .filter_map(|line| {
+        .map(|line| {
             let f: Vec<&str> = line.split(',').collect();
-            Some((
-                f.get(1)?.parse().ok()?,
-                f.get(2)?.parse().ok()?,
-                f.get(3)?.parse().ok()?,
-            ))
+            let outcome = (|| {
+                Some((
+                    f.get(1)?.parse().ok()?,
+                    f.get(2)?.parse().ok()?,
+                    f.get(3)?.parse().ok()?,
+                ))
+            })();
+            (line, outcome)
         })
         .collect();
+    let outcomes: Vec<Outcome> = parsed.iter().filter_map(|(_, o)| *o).collect();
     let (table, s) = reliability(&outcomes, bins);
     let mut csv = String::from(RESULTS_HEADER);
-    for line in rows.lines() {
+    for (line, outcome) in &parsed {
         // A trial's own Brier score, over its executions (empty when it found no plan).
-        let f: Vec<&str> = line.split(',').collect();
-        let brier = match (f.get(1).and_then(|v| v.parse::<f64>().ok()), f.get(2), f.get(3)) {
-            (Some(p), Some(n), Some(k)) => match (n.parse::<usize>(), k.parse::<usize>()) {
-                (Ok(n), Ok(k)) if n > 0 => format!("{:.6}", reliability(&[(p, n, k)], 1).1.brier),
-                _ => String::new(),
-            },
+        let brier = match outcome {
+            Some(o) if o.1 > 0 => format!("{:.6}", brier(o)),
             _ => String::new(),
         };
         let _ = writeln!(csv, "{line},{brier}");

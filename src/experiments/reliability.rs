@@ -59,6 +59,17 @@ pub fn wilson(k: usize, n: usize) -> (f64, f64) {
     ((centre - half).max(0.0), (centre + half).min(1.0))
 }
 
+/// Sum over executions of (prediction - outcome)^2 for one plan: k successes at (1 - p)^2,
+/// n - k failures at p^2.
+fn squared_error(&(p, n, k): &Outcome) -> f64 {
+    k as f64 * (1.0 - p).powi(2) + (n - k) as f64 * p * p
+}
+
+/// One plan's Brier score over its executions.
+pub fn brier(o: &Outcome) -> f64 {
+    squared_error(o) / o.1.max(1) as f64
+}
+
 /// Bin `outcomes` into `bins` equal bins of predicted probability and score them. Bins with
 /// no executions are left out.
 pub fn reliability(outcomes: &[Outcome], bins: usize) -> (Vec<Bin>, Scores) {
@@ -72,7 +83,7 @@ pub fn reliability(outcomes: &[Outcome], bins: usize) -> (Vec<Bin>, Scores) {
         acc[b].1 += 1;
         acc[b].2 += n;
         acc[b].3 += k;
-        sq += k as f64 * (1.0 - p).powi(2) + (n - k) as f64 * p * p;
+        sq += squared_error(&(p, n, k));
         n_all += n;
         k_all += k;
         p_all += p * n as f64;
