@@ -7,6 +7,7 @@ pub mod control;
 pub mod diag;
 pub mod exec;
 pub mod experiments;
+pub mod fit;
 pub mod geom;
 pub mod ipc;
 pub mod physics;

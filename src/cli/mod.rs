@@ -6,6 +6,7 @@ mod check;
 pub mod error;
 mod execute;
 mod experiment;
+mod fit;
 mod plan;
 mod robot;
 mod simulate;
@@ -46,6 +47,8 @@ pub enum Command {
         #[command(subcommand)]
         command: experiment::ExperimentCommand,
     },
+    /// Fit the planning model's parameters to execution logs and write the fitted vehicle.
+    Fit(fit::Args),
     /// Planner benchmarks as medians over seeds.
     Bench {
         /// Seeds per figure.
@@ -113,6 +116,7 @@ pub fn run(cli: Cli) -> CliResult {
             root: root.unwrap_or_else(|| PathBuf::from(crate::source::EMBEDDED)),
         }),
         Command::Simulate(a) => simulate::run(a),
+        Command::Fit(a) => fit::run(a),
         Command::Execute(a) => execute::run(a),
         Command::Experiment { command } => experiment::run(command),
         Command::Ipc { command } => robot::run_ipc(command),

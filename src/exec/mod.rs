@@ -69,6 +69,11 @@ fn record_trace(sensed: Res<Sensed>, cmd: Res<schedule::Command>, mut trace: Res
     if let Some(c) = cmd.send {
         trace.current = (c.v, c.curvature);
     }
+    // A plant whose vehicle failed stops its clock; the schedule runs on to the plan's end,
+    // but the trace (and so a log) ends where the vehicle did.
+    if trace.trajectory.last().is_some_and(|l| l.0 >= s.t) {
+        return;
+    }
     trace.trajectory.push((s.t, s.pose.x, s.pose.y, s.pose.yaw));
     trace.poses.push((s.t, s.body.0, s.body.1));
     let current = trace.current;

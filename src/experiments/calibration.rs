@@ -35,15 +35,31 @@ pub struct CalibrationConfig {
     /// pRRT batch size N (default: the scenario's): the particle-count sweep varies it.
     #[serde(default)]
     pub particles: Option<usize>,
+    /// A vehicle file to plan with instead of the scenario's (a `prrt fit` result), relative
+    /// to the config. The plant still builds the scenario's vehicle: it is the truth.
+    #[serde(default)]
+    pub model: Option<String>,
+    /// Model terms each planning particle draws besides friction, added to the scenario's
+    /// (the spreads `prrt fit` prints).
+    #[serde(default)]
+    pub uncertainty: Vec<crate::scenario::Uncertain>,
 }
 
 /// results.csv: what a trial writes (trial, p_succ, executions, successes), then the trial's
 /// own Brier score.
 pub const RESULTS_HEADER: &str = "trial,p_succ,executions,successes,brier\n";
 
-pub fn trial(cfg: &CalibrationConfig, l: &Loaded, model: &Arc<SimModel>, t: usize, sinks: &super::Sinks) -> String {
+/// One trial: plan on `planning` (the scenario, or the fitted model on its terrain), execute
+/// on the plant built from `l`, the scenario as it is.
+pub fn trial(
+    cfg: &CalibrationConfig,
+    (l, planning): (&Loaded, &Loaded),
+    model: &Arc<SimModel>,
+    t: usize,
+    sinks: &super::Sinks,
+) -> String {
     let seed = rng::derive(cfg.seed, &[rng::purpose::EXPERIMENT, 0xca1, t as u64]);
-    let out = super::plan_for(l, Algorithm::Prrt, seed, cfg.particles, sinks.rec);
+    let out = super::plan_for(planning, Algorithm::Prrt, seed, cfg.particles, sinks.rec);
     let Some(p) = out.plan else {
         return format!("{t},,0,0\n");
     };
@@ -75,6 +91,10 @@ pub fn trial(cfg: &CalibrationConfig, l: &Loaded, model: &Arc<SimModel>, t: usiz
 pub struct Calibration {
     cfg: CalibrationConfig,
     l: Loaded,
+    /// What the planner plans with: `l`, or `l` with the config's model and uncertainty.
+    planning: Loaded,
+    /// The config's model file, resolved.
+    model_path: Option<std::path::PathBuf>,
     model: Arc<SimModel>,
 }
 
@@ -89,16 +109,33 @@ impl Experiment for Calibration {
         count(c, "executions", cfg.executions, 10_000);
         count(c, "bins", cfg.bins, 100);
         super::experiment::particles(c, cfg.particles);
+        crate::scenario::validate_uncertainty(&cfg.uncertainty, c);
     }
 
     fn prepare(cfg: CalibrationConfig, config: &Path) -> Result<Calibration, crate::diag::Diagnostics> {
         let l = crate::scenario::load_scenario(&crate::source::resolve(config, &cfg.scenario))?;
         let model = Arc::new(SimModel::from_loaded(&l));
-        Ok(Calibration { cfg, l, model })
+        let mut planning = l.clone();
+        let model_path = cfg.model.as_ref().map(|rel| crate::source::resolve(config, rel));
+        if let Some(path) = &model_path {
+            planning.vehicle = crate::scenario::load_vehicle(path)?;
+        }
+        planning.scenario.uncertainty.extend(cfg.uncertainty.iter().cloned());
+        Ok(Calibration {
+            cfg,
+            l,
+            planning,
+            model_path,
+            model,
+        })
     }
 
     fn inputs(&self) -> Vec<(String, String)> {
-        vec![super::experiment::scenario_input(&self.l)]
+        let mut out = vec![super::experiment::scenario_input(&self.l)];
+        if let Some(path) = &self.model_path {
+            out.push(super::experiment::file_input(path));
+        }
+        out
     }
 
     fn config(&self) -> &CalibrationConfig {
@@ -110,17 +147,72 @@ impl Experiment for Calibration {
     }
 
     fn run_one(&self, t: usize, sinks: &super::Sinks) -> String {
-        trial(&self.cfg, &self.l, &self.model, t, sinks)
+        trial(&self.cfg, (&self.l, &self.planning), &self.model, t, sinks)
     }
 
     fn finish(cfg: &CalibrationConfig, dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
-        finish(dir, trials, cfg.bins)
+        finish(dir, trials, cfg.bins, &setup(cfg, dir))
     }
 }
 
 /// results.csv, summary.md, reliability.csv and calibration.svg (reliability diagram), once
 /// all trials exist.
-pub fn finish(dir: &Path, trials: usize, bins: usize) -> std::io::Result<Option<String>> {
+/// What the campaign ran, for its summary: the plant, the planning model and its uncertain
+/// terms, the particle count and how a plan is chosen (the scenario's mode and budget).
+fn setup(cfg: &CalibrationConfig, dir: &Path) -> String {
+    let scenario = super::experiment::Manifest::config_of(dir)
+        .and_then(|config| crate::scenario::load_scenario(&crate::source::resolve(&config, &cfg.scenario)).ok());
+    let choice = scenario.as_ref().map_or("the scenario's mode".to_owned(), |l| {
+        let p = &l.scenario.planner;
+        match p.mode {
+            crate::scenario::Mode::Anytime => format!(
+                "anytime: the most probable plan found within the budget ({})",
+                budget_text(&p.budget)
+            ),
+            crate::scenario::Mode::FirstSolution => "first solution: the first plan that reaches the goal".to_owned(),
+        }
+    });
+    let mut terms: Vec<String> = scenario
+        .iter()
+        .flat_map(|l| l.scenario.uncertainty.iter())
+        .chain(&cfg.uncertainty)
+        .map(|u| format!("{:?}", u.term))
+        .collect();
+    if terms.is_empty() {
+        terms.push("none".into());
+    }
+    let n = cfg
+        .particles
+        .or(scenario.as_ref().map(|l| l.scenario.planner.particles));
+    format!(
+        "Plant: {:?}. Planning model: {}. Uncertain besides friction: {}. Particles: {}. Plan choice: {}.\n\n",
+        cfg.plant,
+        cfg.model.as_deref().unwrap_or("the scenario's vehicle"),
+        terms.join(", "),
+        n.map_or("the scenario's".into(), |n| n.to_string()),
+        choice
+    )
+}
+
+fn budget_text(b: &crate::scenario::Budget) -> String {
+    let mut parts = Vec::new();
+    if let Some(i) = b.iterations {
+        parts.push(format!("{i} iterations"));
+    }
+    if let Some(n) = b.nodes {
+        parts.push(format!("{n} nodes"));
+    }
+    if let Some(s) = b.seconds {
+        parts.push(format!("{s} s"));
+    }
+    if parts.is_empty() {
+        "unbounded".into()
+    } else {
+        parts.join(", ")
+    }
+}
+
+pub fn finish(dir: &Path, trials: usize, bins: usize, setup: &str) -> std::io::Result<Option<String>> {
     let Some(rows) = campaign::collect(dir, trials)? else {
         return Ok(None);
     };
@@ -184,6 +276,7 @@ pub fn finish(dir: &Path, trials: usize, bins: usize) -> std::io::Result<Option<
     let mut md = String::from(
         "# Calibration: predicted P_succ against observed success (open loop, friction from the prior)\n\n",
     );
+    md.push_str(setup);
     md.push_str(
         "| predicted bin | plans | mean predicted | observed | 95 % interval (Wilson) | inside | executions |\n|---|---|---|---|---|---|---|\n",
     );

@@ -77,6 +77,12 @@ impl Manifest {
         out
     }
 
+    /// The config file of the campaign in `dir`, from its `campaign.ron`.
+    pub fn config_of(dir: &Path) -> Option<std::path::PathBuf> {
+        let m = Manifest::read(dir).ok()??;
+        Some(crate::source::resolve(&dir.join("campaign.ron"), &m.config))
+    }
+
     fn read(dir: &Path) -> Result<Option<Manifest>, String> {
         match std::fs::read_to_string(dir.join("campaign.ron")) {
             Ok(t) => ron::from_str(&t).map(Some).map_err(|e| e.to_string()),

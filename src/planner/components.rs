@@ -51,6 +51,8 @@ pub struct Segment(pub Vec<Pose2>);
 pub struct Particle {
     pub pose: Pose2,
     pub friction: f64,
+    /// The model terms it drove on (the vehicle's unless the scenario makes them uncertain).
+    pub response: crate::vehicle::Response,
     pub weight: f64,
 }
 
@@ -157,6 +159,7 @@ pub struct Extension {
 pub struct Batch<S: Send + Sync + 'static> {
     pub node: Option<u32>,
     pub frictions: Vec<f64>,
+    pub responses: Vec<crate::vehicle::Response>,
     pub out: Option<Propagation<S>>,
 }
 
@@ -165,6 +168,7 @@ impl<S: Send + Sync + 'static> Default for Batch<S> {
         Batch {
             node: None,
             frictions: Vec::new(),
+            responses: Vec::new(),
             out: None,
         }
     }

@@ -4,7 +4,8 @@
 
 use crate::geom::Pose2;
 use crate::prior::Prior;
-use crate::scenario::{Algorithm, Budget, FrictionMode, Loaded, Mode, Selection};
+use crate::scenario::{Algorithm, Budget, FrictionMode, Loaded, Mode, Selection, Term};
+use crate::vehicle::Response;
 use bevy_ecs::prelude::*;
 use rand::Rng;
 
@@ -21,6 +22,44 @@ pub struct Overrides {
     /// Skip the goal test (tree-growth benchmarks).
     pub disable_goal: bool,
     pub budget_seconds: Option<f64>,
+}
+
+/// Where each particle's response terms come from: the vehicle's, with the scenario's
+/// uncertain terms drawn per particle, at the root and then as friction is (per lineage or
+/// per extension). With no uncertain term no random number is drawn, so friction-only
+/// scenarios plan exactly as before the terms existed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResponseSource {
+    pub base: Response,
+    pub terms: Vec<(Term, Prior)>,
+    pub per_extension: bool,
+}
+
+impl ResponseSource {
+    /// The vehicle's terms for every particle.
+    pub fn fixed(base: Response) -> ResponseSource {
+        ResponseSource {
+            base,
+            terms: Vec::new(),
+            per_extension: false,
+        }
+    }
+
+    pub fn at_root(&self, rng: &mut impl Rng) -> Response {
+        let mut r = self.base;
+        for (term, prior) in &self.terms {
+            term.set(&mut r, prior.sample(rng));
+        }
+        r
+    }
+
+    pub fn for_child(&self, parent: Response, rng: &mut impl Rng) -> Response {
+        if self.per_extension && !self.terms.is_empty() {
+            self.at_root(rng)
+        } else {
+            parent
+        }
+    }
 }
 
 /// Where each particle's friction comes from when it is propagated.
@@ -117,6 +156,8 @@ pub struct Params {
     pub goal_bias: f64,
     pub w_yaw: f64,
     pub friction: FrictionSource,
+    /// The particles' response terms (model uncertainty besides friction).
+    pub response: ResponseSource,
     pub bias: Bias,
     pub clustering: Clustering,
     pub p_prune: f64,
@@ -148,6 +189,16 @@ impl Params {
             (false, FrictionMode::PerLineage) => FrictionSource::PerLineage(prior),
             (false, FrictionMode::PerExtension) => FrictionSource::PerExtension(prior),
         };
+        // RRT plans on the vehicle's own terms, as it plans on the nominal friction.
+        let response = ResponseSource {
+            base: l.vehicle.response,
+            terms: if rrt {
+                Vec::new()
+            } else {
+                sc.uncertainty.iter().map(|u| (u.term, u.prior.clone())).collect()
+            },
+            per_extension: p.friction_mode == FrictionMode::PerExtension,
+        };
         let (bias, clustering) = if rrt {
             (Bias::None, Clustering::None)
         } else {
@@ -178,6 +229,7 @@ impl Params {
             goal_bias: p.goal_bias,
             w_yaw: p.w_yaw,
             friction,
+            response,
             bias,
             clustering,
             p_prune: p.p_prune,
@@ -221,5 +273,42 @@ mod tests {
         assert!(draws.iter().all(|mu| (0.2..=0.4).contains(mu)));
         assert!(draws.iter().any(|&mu| mu != 0.3), "drawn again, not inherited");
         assert_eq!(redrawn.support(), (0.2, 0.4));
+    }
+
+    #[test]
+    fn each_particle_draws_every_uncertain_term_and_nothing_else() {
+        let base = Response::NEUTRAL;
+        let src = ResponseSource {
+            base,
+            terms: vec![
+                (Term::CurvatureGain, Prior::Uniform { lo: 0.8, hi: 1.2 }),
+                (Term::SpeedGain, Prior::Uniform { lo: 0.9, hi: 0.95 }),
+            ],
+            per_extension: false,
+        };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        let a = src.at_root(&mut rng);
+        let b = src.at_root(&mut rng);
+        assert!(a != b, "two particles, two draws");
+        for r in [a, b] {
+            assert!((0.8..=1.2).contains(&r.curvature_gain) && (0.9..=0.95).contains(&r.speed_gain));
+            assert_eq!(
+                (r.friction_scale, r.slip_stiffness, r.rolling_resistance),
+                (1.0, 5.0, 0.0)
+            );
+        }
+        // Per lineage: a child keeps its parent's draw; per extension: drawn again.
+        assert_eq!(src.for_child(a, &mut rng), a);
+        let again = ResponseSource {
+            per_extension: true,
+            ..src.clone()
+        };
+        assert_ne!(again.for_child(a, &mut rng), a);
+        // No uncertain term: the vehicle's terms and not one random number used.
+        let fixed = ResponseSource::fixed(base);
+        let mut r1 = Xoshiro256PlusPlus::seed_from_u64(3);
+        let r2 = r1.clone();
+        assert_eq!(fixed.at_root(&mut r1), base);
+        assert_eq!(r1, r2);
     }
 }

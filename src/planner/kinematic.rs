@@ -85,7 +85,13 @@ impl Propagator for Kinematic {
 
     /// Integrate step by step, cutting the edge at the first invalid state; an edge with no
     /// valid step fails.
-    fn propagate(&mut self, starts: &[CarState], _frictions: &[f64], action: &Action) -> Propagation<CarState> {
+    fn propagate(
+        &mut self,
+        starts: &[CarState],
+        _frictions: &[f64],
+        _responses: &[crate::vehicle::Response],
+        action: &Action,
+    ) -> Propagation<CarState> {
         let (mut ends, mut failed, mut paths) = (Vec::new(), Vec::new(), Vec::new());
         let mut applied = action.steps;
         let mut sim_steps = 0;

@@ -8,6 +8,7 @@ use super::steer::{Action, arc_to};
 use crate::control::DriveCommand;
 use crate::geom::Pose2;
 use crate::sim::{BatchRunner, BodyState, SimModel};
+use crate::vehicle::Response;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::sync::Arc;
 
@@ -35,8 +36,14 @@ pub trait Propagator: Send + Sync + 'static {
     fn pose(&self, s: &Self::State) -> Pose2;
     /// The action to try from `from` towards `target`; `None` when there is nothing to do.
     fn choose(&self, from: Pose2, target: &Target, rng: &mut Xoshiro256PlusPlus) -> Option<Action>;
-    /// Simulate every start with its friction under `action`.
-    fn propagate(&mut self, starts: &[Self::State], frictions: &[f64], action: &Action) -> Propagation<Self::State>;
+    /// Simulate every start with its friction and response terms under `action`.
+    fn propagate(
+        &mut self,
+        starts: &[Self::State],
+        frictions: &[f64],
+        responses: &[Response],
+        action: &Action,
+    ) -> Propagation<Self::State>;
     /// Seconds per action step.
     fn step_seconds(&self) -> f64;
 }
@@ -97,14 +104,20 @@ impl Propagator for Dynamic {
         })
     }
 
-    fn propagate(&mut self, starts: &[BodyState], frictions: &[f64], action: &Action) -> Propagation<BodyState> {
+    fn propagate(
+        &mut self,
+        starts: &[BodyState],
+        frictions: &[f64],
+        responses: &[Response],
+        action: &Action,
+    ) -> Propagation<BodyState> {
         let cmd = DriveCommand {
             v: action.v,
             curvature: action.curvature,
         };
         let out = self
             .runner
-            .run(starts, frictions, cmd, action.steps, Some(self.record_every));
+            .run_drawn(starts, frictions, responses, cmd, action.steps, Some(self.record_every));
         let failed = out.states.iter().map(|s| s.health.failure.is_some()).collect();
         let paths = out
             .paths

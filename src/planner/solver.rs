@@ -101,6 +101,7 @@ impl Planner {
                 let p = Particle {
                     pose: root_pose,
                     friction: params.friction.at_root(&mut rng),
+                    response: params.response.at_root(&mut rng),
                     weight: 1.0,
                 };
                 (p, ParticleState(root_state))

@@ -171,6 +171,7 @@ pub fn propagate<P: Propagator>(
     out.node = None;
     out.out = None;
     out.frictions.clear();
+    out.responses.clear();
     let (Some(id), Some(action)) = (ext.node, ext.action) else {
         return;
     };
@@ -191,8 +192,10 @@ pub fn propagate<P: Propagator>(
         starts.push(pool[j].1.0);
         let mu = params.friction.for_child(pool[j].0.friction, &mut rng);
         out.frictions.push(mu);
+        let r = params.response.for_child(pool[j].0.response, &mut rng);
+        out.responses.push(r);
     }
-    let res = prop.0.propagate(&starts, &out.frictions, &action);
+    let res = prop.0.propagate(&starts, &out.frictions, &out.responses, &action);
     stats.particles_simulated += n as u64;
     stats.simulator_steps += res.sim_steps;
     stats.failed_particles += res.failed.iter().filter(|f| **f).count() as u64;
@@ -304,6 +307,7 @@ pub fn insert<P: Propagator>(
                 let p = Particle {
                     pose: clusters.poses[i],
                     friction: batch.frictions[i],
+                    response: batch.responses[i],
                     weight: 1.0,
                 };
                 (p, ParticleState(res.ends[i]))

@@ -7,7 +7,7 @@ mod validate;
 
 pub use config::*;
 pub use load::{Loaded, digest, load_scenario, load_vehicle, parse_ron, ron_options};
-pub use validate::{MAX_FRICTION, validate_generated as validate_generated_terrain};
+pub use validate::{MAX_FRICTION, validate_generated as validate_generated_terrain, validate_uncertainty};
 
 use crate::geom::Shape;
 use crate::prior::Prior;
@@ -123,6 +123,44 @@ pub struct Goal {
     pub heading_tolerance: Option<f64>,
 }
 
+/// One uncertain model term and the prior each particle draws it from.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Uncertain {
+    pub term: Term,
+    pub prior: Prior,
+}
+
+/// A vehicle response term a particle may draw (the fields of [`crate::vehicle::Response`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Term {
+    FrictionScale,
+    SlipStiffness,
+    RollingResistance,
+    SpeedGain,
+    CurvatureGain,
+}
+
+impl Term {
+    /// The values `check` accepts for the vehicle field (`vehicle::RESPONSE_RANGES`).
+    pub fn range(self) -> (f64, f64) {
+        let r = crate::vehicle::RESPONSE_RANGES[self as usize];
+        (r.2, r.3)
+    }
+
+    /// `response` with this term set to `x`.
+    pub fn set(self, response: &mut crate::vehicle::Response, x: f64) {
+        let slot = match self {
+            Term::FrictionScale => &mut response.friction_scale,
+            Term::SlipStiffness => &mut response.slip_stiffness,
+            Term::RollingResistance => &mut response.rolling_resistance,
+            Term::SpeedGain => &mut response.speed_gain,
+            Term::CurvatureGain => &mut response.curvature_gain,
+        };
+        *slot = x;
+    }
+}
+
 /// A scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -132,6 +170,9 @@ pub struct Scenario {
     pub seed: u64,
     pub terrain: TerrainSource,
     pub friction: Friction,
+    /// Model terms besides friction that each particle draws (fitted spreads, docs/FITTING.md).
+    #[serde(default)]
+    pub uncertainty: Vec<Uncertain>,
     #[serde(default)]
     pub obstacles: Obstacles,
     pub vehicle: VehicleSource,

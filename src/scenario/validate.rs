@@ -1,7 +1,7 @@
 //! Field checks of a scenario (before anything is built) and placement checks (after the map
 //! exists): goal on the map, start clear of obstacles.
 
-use super::{Budget, Scenario, Selection, TerrainSource};
+use super::{Budget, Scenario, Selection, TerrainSource, Uncertain};
 use crate::diag::Checker;
 use crate::geom::Shape;
 use crate::prior::Prior;
@@ -42,6 +42,7 @@ pub fn validate_scenario(sc: &Scenario, c: &mut Checker) {
         }
     }
     validate_friction(sc, c);
+    validate_uncertainty(&sc.uncertainty, c);
     for (i, r) in sc.obstacles.rocks.iter().enumerate() {
         let f = format!("obstacles.rocks[{i}]");
         c.finite(&format!("{f}.x"), r.x);
@@ -223,52 +224,73 @@ pub const MAX_FRICTION: f64 = 10.0;
 fn validate_friction(sc: &Scenario, c: &mut Checker) {
     let fr = &sc.friction;
     c.in_range("friction.nominal", fr.nominal, 0.0, MAX_FRICTION);
-    match &fr.prior {
+    validate_prior(&fr.prior, "friction.prior", (0.0, MAX_FRICTION), c);
+    for (i, p) in fr.patches.iter().enumerate() {
+        validate_shape(&p.shape, &format!("friction.patches[{i}].shape"), c);
+        c.non_negative(&format!("friction.patches[{i}].scale"), p.scale);
+    }
+}
+
+/// A prior's shape, with every value it can produce inside `range` (`at` names its field).
+fn validate_prior(prior: &Prior, at: &str, (min, max): (f64, f64), c: &mut Checker) {
+    let f = |name: &str| format!("{at}.{name}");
+    match prior {
         Prior::Uniform { lo, hi } => {
-            c.in_range("friction.prior.lo", *lo, 0.0, MAX_FRICTION);
-            c.in_range("friction.prior.hi", *hi, 0.0, MAX_FRICTION);
+            c.in_range(&f("lo"), *lo, min, max);
+            c.in_range(&f("hi"), *hi, min, max);
             if lo > hi {
-                c.error("friction.prior.lo", format!("lo ({lo}) must not exceed hi ({hi})"));
+                c.error(&f("lo"), format!("lo ({lo}) must not exceed hi ({hi})"));
             }
         }
         Prior::TruncatedNormal { mean, std, lo, hi } => {
-            c.in_range("friction.prior.mean", *mean, 0.0, MAX_FRICTION);
-            c.in_range("friction.prior.std", *std, 1e-9, MAX_FRICTION);
-            c.in_range("friction.prior.lo", *lo, 0.0, MAX_FRICTION);
-            c.in_range("friction.prior.hi", *hi, 0.0, MAX_FRICTION);
+            c.in_range(&f("mean"), *mean, min, max);
+            c.in_range(&f("std"), *std, 1e-9, max - min);
+            c.in_range(&f("lo"), *lo, min, max);
+            c.in_range(&f("hi"), *hi, min, max);
             if lo >= hi {
-                c.error("friction.prior.lo", format!("lo ({lo}) must be below hi ({hi})"));
-            } else if *std > 0.0 && fr.prior.truncated_mass() < 1e-4 {
+                c.error(&f("lo"), format!("lo ({lo}) must be below hi ({hi})"));
+            } else if *std > 0.0 && prior.truncated_mass() < 1e-4 {
                 c.error(
-                    "friction.prior",
+                    at,
                     "[lo, hi] holds almost none of the normal's mass; move mean or widen the interval",
                 );
             }
         }
         Prior::Discrete { values, weights } => {
             if values.is_empty() {
-                c.error("friction.prior.values", "expected at least one value");
+                c.error(&f("values"), "expected at least one value");
             }
             if values.len() != weights.len() {
                 c.error(
-                    "friction.prior.weights",
+                    &f("weights"),
                     format!("{} weights for {} values", weights.len(), values.len()),
                 );
             }
             for (i, v) in values.iter().enumerate() {
-                c.in_range(&format!("friction.prior.values[{i}]"), *v, 0.0, MAX_FRICTION);
+                c.in_range(&format!("{at}.values[{i}]"), *v, min, max);
             }
             for (i, w) in weights.iter().enumerate() {
-                c.non_negative(&format!("friction.prior.weights[{i}]"), *w);
+                c.non_negative(&format!("{at}.weights[{i}]"), *w);
             }
             if weights.iter().sum::<f64>() <= 0.0 {
-                c.error("friction.prior.weights", "weights must sum to more than 0");
+                c.error(&f("weights"), "weights must sum to more than 0");
             }
         }
     }
-    for (i, p) in fr.patches.iter().enumerate() {
-        validate_shape(&p.shape, &format!("friction.patches[{i}].shape"), c);
-        c.non_negative(&format!("friction.patches[{i}].scale"), p.scale);
+}
+
+/// Model uncertainty: each term at most once, its prior inside the range `check` accepts for
+/// the vehicle field it stands for.
+pub fn validate_uncertainty(list: &[Uncertain], c: &mut Checker) {
+    for (i, u) in list.iter().enumerate() {
+        let at = format!("uncertainty[{i}]");
+        if list[..i].iter().any(|v| v.term == u.term) {
+            c.error(
+                &format!("{at}.term"),
+                format!("{:?} is already uncertain earlier in the list", u.term),
+            );
+        }
+        validate_prior(&u.prior, &format!("{at}.prior"), u.term.range(), c);
     }
 }
 

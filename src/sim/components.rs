@@ -75,6 +75,11 @@ impl Chassis {
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct Friction(pub f64);
 
+/// The traction and actuation terms this body is simulated with: the vehicle's, or a
+/// particle's draw when the scenario makes them uncertain.
+#[derive(Component, Clone, Copy, Debug, PartialEq)]
+pub struct BodyResponse(pub crate::vehicle::Response);
+
 /// The body-level command; systems react when it changes.
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct BodyCommand(pub DriveCommand);

@@ -13,5 +13,6 @@ mod world;
 
 pub use components::Failure;
 pub use model::{SimModel, VehicleModel};
+pub use physics::SLIP_STIFFNESS;
 pub use systems::SimSet;
 pub use world::{BatchResult, BatchRunner, BodyState, MAX_WHEELS, SimWorld, WheelState};

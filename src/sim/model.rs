@@ -5,7 +5,7 @@ use super::physics::Linkage;
 use crate::geom::Shape;
 use crate::scenario::{Loaded, SimulatorConfig};
 use crate::terrain::Terrain;
-use crate::vehicle::{ControlLaw, Geometry, Limits, VehicleSpec, WheelRole};
+use crate::vehicle::{ControlLaw, Geometry, Limits, Response, VehicleSpec, WheelRole};
 use glam::DVec3;
 use std::sync::Arc;
 
@@ -45,6 +45,8 @@ pub struct VehicleModel {
     pub underside: f64,
     /// Compression of every spring at rest on flat ground, m*g/(k*n).
     pub static_compression: f64,
+    /// The vehicle's traction and actuation terms: every body's unless a particle drew its own.
+    pub response: Response,
 }
 
 impl VehicleModel {
@@ -71,15 +73,20 @@ impl VehicleModel {
             }
         });
         let slots = linkage.and(linkage_slots(&wheels));
+        // The wheels' mass rides with the chassis; the softness is a compliance in series
+        // with the spring. Both are exact no-ops at their defaults (0).
+        let mass = v.body.mass + n * v.wheel.mass;
+        let k = v.suspension.stiffness;
+        let stiffness = k / (1.0 + k * v.suspension.softness);
         VehicleModel {
             name: v.name.clone(),
             law: v.control,
             geometry: v.geometry(),
             limits: v.limits,
-            mass: v.body.mass,
+            mass,
             inertia: DVec3::new(v.body.inertia.0, v.body.inertia.1, v.body.inertia.2),
             wheel_radius: v.wheel.radius,
-            stiffness: v.suspension.stiffness,
+            stiffness,
             damping: v.suspension.damping,
             upper: v.suspension.upper_limit,
             lower: v.suspension.lower_limit,
@@ -91,7 +98,8 @@ impl VehicleModel {
             half_length: v.body.length / 2.0,
             half_width: v.body.width / 2.0,
             underside: -v.body.height / 2.0,
-            static_compression: v.body.mass * super::physics::GRAVITY / (v.suspension.stiffness * n),
+            static_compression: mass * super::physics::GRAVITY / (stiffness * n),
+            response: v.response,
         }
     }
 

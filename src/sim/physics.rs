@@ -141,23 +141,30 @@ pub fn traction(
 /// slip velocity within one step, however light the chassis is about that direction.
 #[inline]
 pub fn slip_stiffness(load: f64, m_eff: f64, wheels: f64, dt: f64) -> f64 {
-    implicit_stiffness(load, wheels * dt / m_eff)
+    implicit_stiffness(SLIP_STIFFNESS * load, wheels * dt / m_eff)
 }
 
-/// [`slip_stiffness`] with `wheels * dt / m_eff` precomputed as `k`.
+/// [`slip_stiffness`] of a tyre whose explicit slip stiffness is `c` (N per m/s), with
+/// `wheels * dt / m_eff` precomputed as `k`.
 #[inline]
-pub fn implicit_stiffness(load: f64, k: f64) -> f64 {
-    let c = SLIP_STIFFNESS * load;
+pub fn implicit_stiffness(c: f64, k: f64) -> f64 {
     c / (1.0 + c * k)
 }
 
-/// [`implicit_stiffness`] along and across the wheel with one division.
+/// [`implicit_stiffness`] along and across the wheel with one division; `c` is the explicit
+/// slip stiffness (the vehicle's slip law times the load).
 #[inline]
-pub fn implicit_stiffness_pair(load: f64, (k_long, k_lat): (f64, f64)) -> (f64, f64) {
-    let c = SLIP_STIFFNESS * load;
+pub fn implicit_stiffness_pair(c: f64, (k_long, k_lat): (f64, f64)) -> (f64, f64) {
     let (a, b) = (1.0 + c * k_long, 1.0 + c * k_lat);
     let inv = c / (a * b);
     (inv * b, inv * a)
+}
+
+/// Rolling resistance of a wheel with `load` rolling at `v_long`: a drag of `coefficient *
+/// load` against the motion, ramped linearly below 5 cm/s so a wheel at rest feels none.
+#[inline]
+pub fn rolling_drag(coefficient: f64, load: f64, v_long: f64) -> f64 {
+    -coefficient * load.max(0.0) * (v_long / 0.05).clamp(-1.0, 1.0)
 }
 
 /// Effective mass of a rigid body at offset `r` from its CoM along unit direction `d`.

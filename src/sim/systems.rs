@@ -27,12 +27,16 @@ pub enum SimSet {
 /// Control law, only for bodies whose command changed.
 pub fn apply_control(
     model: Res<Model>,
-    bodies: Query<(&BodyCommand, &Wheels), Changed<BodyCommand>>,
+    // A body's response is only ever set together with its command (`SimWorld::load`).
+    bodies: Query<(&BodyCommand, &BodyResponse, &Wheels), Changed<BodyCommand>>,
     mut wheels: Query<(&WheelSlot, &mut WheelDrive)>,
 ) {
     let v = &model.0.vehicle;
-    for (cmd, body_wheels) in &bodies {
-        let cmd = clamp_command(cmd.0, &v.limits);
+    for (cmd, response, body_wheels) in &bodies {
+        let mut cmd = clamp_command(cmd.0, &v.limits);
+        // What the drive makes of the command (exact no-ops at the neutral gains of 1).
+        cmd.v *= response.0.speed_gain;
+        cmd.curvature *= response.0.curvature_gain;
         for w in body_wheels.iter() {
             if let Ok((slot, mut drive)) = wheels.get_mut(w) {
                 let c = wheel_command(&v.law, &v.geometry, v.wheels[slot.0].role, cmd);
@@ -144,7 +148,7 @@ pub fn rocker_bogie(
 /// Suspension load and friction-limited tyre force of every wheel of a live body.
 pub fn wheel_traction(
     model: Res<Model>,
-    bodies: Query<(&Chassis, &Friction)>,
+    bodies: Query<(&Chassis, &Friction, &BodyResponse)>,
     mut wheels: Query<(&WheelOf, &WheelDrive, &mut WheelContact, &mut WheelForce)>,
 ) {
     let m = &model.0;
@@ -155,7 +159,7 @@ pub fn wheel_traction(
     let patches = !m.terrain.friction.is_uniform();
     let mut body = BodyCache::default();
     for (of, drive, mut contact, mut out) in &mut wheels {
-        let Some((frame, friction)) = body.get(of.0, |e| bodies.get(e).ok()) else {
+        let Some((frame, friction, response)) = body.get(of.0, |e| bodies.get(e).ok()) else {
             continue;
         };
         if !frame.alive {
@@ -176,15 +180,21 @@ pub fn wheel_traction(
         let (fwd, lat) = physics::wheel_axes(&frame.rotation, drive.steer_sin_cos, n);
         let vel = s.v + s.w.cross(contact.point - s.p);
         let (v_long, v_lat) = (vel.dot(fwd), vel.dot(lat));
+        let r = &response.0;
+        let body_mu = friction.0 * r.friction_scale;
         let mu = if patches {
-            friction.0 * m.terrain.friction.scale_at(contact.point.x, contact.point.y)
+            body_mu * m.terrain.friction.scale_at(contact.point.x, contact.point.y)
         } else {
-            friction.0
+            body_mu
         };
-        let stiffness = physics::implicit_stiffness_pair(load, drive.implicit);
+        let stiffness = physics::implicit_stiffness_pair(r.slip_stiffness * load, drive.implicit);
         let t = physics::traction(drive.rim_speed, v_long, v_lat, load, mu, max_force, stiffness);
+        let mut along = t.longitudinal;
+        if r.rolling_resistance != 0.0 {
+            along += physics::rolling_drag(r.rolling_resistance, load, v_long);
+        }
         *out = WheelForce {
-            force: n * load + fwd * t.longitudinal + lat * t.lateral,
+            force: n * load + fwd * along + lat * t.lateral,
             point: contact.point,
             load,
             rim_speed: t.rim_speed,

@@ -7,6 +7,7 @@ use super::model::SimModel;
 use super::physics::RigidState;
 use super::systems::*;
 use crate::control::DriveCommand;
+use crate::vehicle::Response;
 use bevy_ecs::prelude::*;
 use bevy_ecs::relationship::RelationshipTarget;
 use bevy_ecs::schedule::{ScheduleLabel, SingleThreadedExecutor};
@@ -183,6 +184,7 @@ impl SimWorld {
             Body { index },
             Chassis::new(rest.rigid, v.inertia, true),
             Friction(1.0),
+            BodyResponse(v.response),
             BodyCommand(DriveCommand { v: 0.0, curvature: 0.0 }),
             rest.health,
         ));
@@ -205,6 +207,12 @@ impl SimWorld {
     /// Put `states` (with their frictions) into the world, spawning or removing bodies so the
     /// world holds exactly that many; every body gets `cmd`.
     pub fn load(&mut self, states: &[BodyState], frictions: &[f64], cmd: DriveCommand) {
+        self.load_drawn(states, frictions, &[], cmd)
+    }
+
+    /// [`load`](Self::load) with each body's own traction and actuation terms (a particle's
+    /// draw); bodies past the end of `responses` get the vehicle's.
+    pub fn load_drawn(&mut self, states: &[BodyState], frictions: &[f64], responses: &[Response], cmd: DriveCommand) {
         while self.bodies.len() < states.len() {
             let b = self.spawn_body(self.bodies.len());
             self.bodies.push(b);
@@ -232,7 +240,8 @@ impl SimWorld {
                 health.failure = Some(Failure::NonFinite);
             }
             let chassis = Chassis::new(s.rigid, self.model.vehicle.inertia, health.alive());
-            e.insert((chassis, Friction(*mu), health, BodyCommand(cmd)));
+            let response = responses.get(i).copied().unwrap_or(self.model.vehicle.response);
+            e.insert((chassis, Friction(*mu), BodyResponse(response), health, BodyCommand(cmd)));
             if e.contains::<LinkageAngles>() {
                 e.insert(s.linkage);
             }
@@ -368,17 +377,43 @@ impl BatchRunner {
         steps: u64,
         record_every: Option<u64>,
     ) -> BatchResult {
+        self.run_drawn(states, frictions, &[], cmd, steps, record_every)
+    }
+
+    /// [`run`](Self::run) with each body's own response terms (empty: the vehicle's).
+    pub fn run_drawn(
+        &mut self,
+        states: &[BodyState],
+        frictions: &[f64],
+        responses: &[Response],
+        cmd: DriveCommand,
+        steps: u64,
+        record_every: Option<u64>,
+    ) -> BatchResult {
         let threads = rayon::current_num_threads().max(1).min(states.len().max(1));
         while self.worlds.len() < threads {
             self.worlds.push(SimWorld::new(self.model.clone()));
         }
         let chunk = states.len().div_ceil(threads).max(1);
-        let shards: Vec<(&[BodyState], &[f64])> = states.chunks(chunk).zip(frictions.chunks(chunk)).collect();
+        let shards: Vec<(&[BodyState], &[f64], &[Response])> = states
+            .chunks(chunk)
+            .zip(frictions.chunks(chunk))
+            .enumerate()
+            .map(|(k, (s, f))| {
+                (
+                    s,
+                    f,
+                    responses
+                        .get(k * chunk..(k * chunk + s.len()).min(responses.len()))
+                        .unwrap_or(&[]),
+                )
+            })
+            .collect();
         let results: Vec<BatchResult> = self.worlds[..shards.len()]
             .par_iter_mut()
             .zip(shards.par_iter())
-            .map(|(world, &(s, f))| {
-                world.load(s, f, cmd);
+            .map(|(world, &(s, f, r))| {
+                world.load_drawn(s, f, r, cmd);
                 let mut paths = vec![Vec::new(); if record_every.is_some() { world.len() } else { 0 }];
                 for k in 0..steps {
                     world.step();

@@ -6,7 +6,7 @@
 
 mod validate;
 
-pub use validate::validate_vehicle;
+pub use validate::{RESPONSE_RANGES, validate_vehicle};
 
 use serde::{Deserialize, Serialize};
 
@@ -88,6 +88,10 @@ pub struct Wheel {
     pub radius: f64,
     /// kg*m^2 about the axle (assumption).
     pub inertia: f64,
+    /// kg per wheel. The internal simulator's wheels are massless discs; this mass rides with
+    /// the chassis (0 by default: the paper's vehicles give none). `prrt fit` finds it.
+    #[serde(default)]
+    pub mass: f64,
 }
 
 /// Suspension per wheel (Table I). Travel is measured from the unloaded position:
@@ -103,8 +107,8 @@ pub struct Suspension {
     pub stiffness: f64,
     /// N*s/m.
     pub damping: f64,
-    /// Constraint softness as in Vortex (Table I: 0); kept for completeness, unused by the
-    /// internal simulator.
+    /// Constraint softness as in Vortex (Table I: 0), m/N: a compliance in series with the
+    /// spring, so the internal simulator's spring rate is `k / (1 + k * softness)`.
     pub softness: f64,
 }
 
@@ -205,6 +209,47 @@ pub struct VehicleSpec {
     #[serde(default)]
     pub rocker_bogie: Option<RockerBogie>,
     pub tip_over: TipOver,
+    /// How ground and drive answer a command beyond the ideal model: the terms `prrt fit` finds
+    /// from executions (neutral when absent).
+    #[serde(default)]
+    pub response: Response,
+}
+
+/// Traction and actuation terms of the internal simulator that the paper's ideal model leaves
+/// out. The neutral values reproduce it exactly; fitted values (`prrt fit`) say how a real
+/// plant's soil and drive differ. A scenario may make any of them uncertain per particle.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Response {
+    /// Multiplies the terrain's friction coefficient (soil weaker or stronger than mapped).
+    pub friction_scale: f64,
+    /// Tyre force per unit load per m/s of slip velocity, 1/(m/s): the slope of the slip law
+    /// below the friction cap.
+    pub slip_stiffness: f64,
+    /// Rolling-resistance coefficient: a drag of `c * load` against each wheel's rolling
+    /// (sinkage, bulldozing, bearing losses).
+    pub rolling_resistance: f64,
+    /// Rim speed reached per commanded speed (wheel-speed calibration, tyre radius).
+    pub speed_gain: f64,
+    /// Path curvature steered per commanded curvature (steering compliance, scrub).
+    pub curvature_gain: f64,
+}
+
+impl Response {
+    /// The ideal model: every term neutral.
+    pub const NEUTRAL: Response = Response {
+        friction_scale: 1.0,
+        slip_stiffness: crate::sim::SLIP_STIFFNESS,
+        rolling_resistance: 0.0,
+        speed_gain: 1.0,
+        curvature_gain: 1.0,
+    };
+}
+
+impl Default for Response {
+    fn default() -> Self {
+        Response::NEUTRAL
+    }
 }
 
 /// Quantities the control laws use, derived from the spec as PAPER.md §2 defines them.

@@ -3,6 +3,23 @@
 use super::{ControlLaw, VehicleSpec, WheelRole};
 use crate::diag::Checker;
 
+/// The ranges of the response terms (`prrt fit` searches inside them): a gain outside [0.2,
+/// 2] or a friction scale beyond 10 is a different vehicle, not a calibration.
+/// (field, how to read it, lowest, highest).
+pub type ResponseRange = (&'static str, fn(&super::Response) -> f64, f64, f64);
+
+pub const RESPONSE_RANGES: [ResponseRange; 5] = [
+    ("response.friction_scale", |r| r.friction_scale, 0.05, 10.0),
+    ("response.slip_stiffness", |r| r.slip_stiffness, 0.1, 100.0),
+    ("response.rolling_resistance", |r| r.rolling_resistance, 0.0, 1.0),
+    ("response.speed_gain", |r| r.speed_gain, 0.2, 2.0),
+    ("response.curvature_gain", |r| r.curvature_gain, 0.2, 2.0),
+];
+
+fn n_wheels(spec: &VehicleSpec) -> f64 {
+    spec.wheels.len().max(1) as f64
+}
+
 /// Check `spec`; `c` resolves field paths (prefix `vehicle` when inline in a scenario).
 pub fn validate_vehicle(spec: &VehicleSpec, c: &mut Checker) {
     if spec.name.trim().is_empty() {
@@ -41,6 +58,18 @@ pub fn validate_vehicle(spec: &VehicleSpec, c: &mut Checker) {
     c.positive("wheel.width", spec.wheel.width);
     c.positive("wheel.radius", spec.wheel.radius);
     c.positive("wheel.inertia", spec.wheel.inertia);
+    c.non_negative("wheel.mass", spec.wheel.mass);
+    if spec.wheel.mass * n_wheels(spec) > 10.0 * b.mass {
+        c.error(
+            "wheel.mass",
+            "expected the wheels to weigh less than ten times the body",
+        );
+    }
+
+    let r = &spec.response;
+    for (field, value, lo, hi) in RESPONSE_RANGES.iter().map(|&(f, get, lo, hi)| (f, get(r), lo, hi)) {
+        c.in_range(field, value, lo, hi);
+    }
 
     let s = &spec.suspension;
     c.non_negative("suspension.upper_limit", s.upper_limit);
