@@ -15,7 +15,7 @@ const SECONDS: f64 = 10.0;
 /// Start lanes 2 to 4.5 m either side of the mound's axis.
 fn lane(i: usize) -> f64 {
     let y = 2.0 + 2.5 * (i / 2) as f64 / (LOGS / 2) as f64;
-    if i % 2 == 0 { y } else { -y }
+    if i.is_multiple_of(2) { y } else { -y }
 }
 
 /// Every body must drive all its steps, or the figure would count steps that cost nothing.
