@@ -58,6 +58,7 @@ fn fig2_campaign_sharded_and_merged_equals_one_run_and_resumes() {
     let (code, out, err) = prrt(&["experiment", "fig2", "--config", cfg, "--out", &dir("whole")]);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("| pRRT | open-loop |"), "{out}");
+    assert!(out.contains("Plan choice ("), "{out}");
     for (k, name) in [("0/2", "a"), ("1/2", "b")] {
         let (code, out, err) = prrt(&[
             "experiment",
@@ -127,6 +128,11 @@ fn calibration_campaign_runs_end_to_end() {
     assert_eq!(code, 0, "{err}");
     assert!(stdout.contains("| predicted bin |"), "{stdout}");
     assert!(stdout.contains("ECE ") && stdout.contains("Brier "), "{stdout}");
+    // The summary says what ran: plant, planning model, how a plan was chosen.
+    assert!(
+        stdout.contains("Plant: Internal. Planning model: the scenario's vehicle.") && stdout.contains("Plan choice ("),
+        "{stdout}"
+    );
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 4);
     assert!(csv.starts_with("trial,p_succ,executions,successes,brier\n"), "{csv}");

@@ -182,6 +182,11 @@ impl Experiment for Atrv {
         trial(&self.cfg, &self.tests, t, sinks)
     }
 
+    fn describe(&self) -> String {
+        let choices: Vec<String> = self.tests.iter().map(|(l, _)| super::plan_choice(l)).collect();
+        choices.join(" ")
+    }
+
     fn finish(_: &AtrvConfig, dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
         finish(dir, trials)
     }
@@ -205,6 +210,7 @@ pub fn finish(dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
         "# Paper §V: ATRV-Jr tests (pRRT, 4WB model with Table IV sizes; executed open loop on the {} plant)\n\n",
         plant.to_lowercase()
     );
+    md.push_str(&super::experiment::setup_of(dir));
     md.push_str("| test | | build time (s) | path length (m) | planned end | reached end | endpoint error (m) | outcomes |\n|---|---|---|---|---|---|---|---|\n");
     let num = |v: &str| v.parse::<f64>().unwrap_or(f64::NAN);
     for (i, paper) in PAPER.iter().enumerate() {

@@ -151,67 +151,35 @@ impl Experiment for Calibration {
     }
 
     fn finish(cfg: &CalibrationConfig, dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
-        finish(dir, trials, cfg.bins, &setup(cfg, dir))
+        finish(dir, trials, cfg.bins, &super::experiment::setup_of(dir))
+    }
+
+    fn describe(&self) -> String {
+        let cfg = &self.cfg;
+        let terms: Vec<String> = self
+            .planning
+            .scenario
+            .uncertainty
+            .iter()
+            .map(|u| format!("{:?}", u.term))
+            .collect();
+        format!(
+            "Plant: {:?}. Planning model: {}. Uncertain besides friction: {}. Particles: {}. {}",
+            cfg.plant,
+            cfg.model.as_deref().unwrap_or("the scenario's vehicle"),
+            if terms.is_empty() {
+                "none".to_owned()
+            } else {
+                terms.join(", ")
+            },
+            cfg.particles.unwrap_or(self.planning.scenario.planner.particles),
+            super::plan_choice(&self.planning)
+        )
     }
 }
 
 /// results.csv, summary.md, reliability.csv and calibration.svg (reliability diagram), once
 /// all trials exist.
-/// What the campaign ran, for its summary: the plant, the planning model and its uncertain
-/// terms, the particle count and how a plan is chosen (the scenario's mode and budget).
-fn setup(cfg: &CalibrationConfig, dir: &Path) -> String {
-    let scenario = super::experiment::Manifest::config_of(dir)
-        .and_then(|config| crate::scenario::load_scenario(&crate::source::resolve(&config, &cfg.scenario)).ok());
-    let choice = scenario.as_ref().map_or("the scenario's mode".to_owned(), |l| {
-        let p = &l.scenario.planner;
-        match p.mode {
-            crate::scenario::Mode::Anytime => format!(
-                "anytime: the most probable plan found within the budget ({})",
-                budget_text(&p.budget)
-            ),
-            crate::scenario::Mode::FirstSolution => "first solution: the first plan that reaches the goal".to_owned(),
-        }
-    });
-    let mut terms: Vec<String> = scenario
-        .iter()
-        .flat_map(|l| l.scenario.uncertainty.iter())
-        .chain(&cfg.uncertainty)
-        .map(|u| format!("{:?}", u.term))
-        .collect();
-    if terms.is_empty() {
-        terms.push("none".into());
-    }
-    let n = cfg
-        .particles
-        .or(scenario.as_ref().map(|l| l.scenario.planner.particles));
-    format!(
-        "Plant: {:?}. Planning model: {}. Uncertain besides friction: {}. Particles: {}. Plan choice: {}.\n\n",
-        cfg.plant,
-        cfg.model.as_deref().unwrap_or("the scenario's vehicle"),
-        terms.join(", "),
-        n.map_or("the scenario's".into(), |n| n.to_string()),
-        choice
-    )
-}
-
-fn budget_text(b: &crate::scenario::Budget) -> String {
-    let mut parts = Vec::new();
-    if let Some(i) = b.iterations {
-        parts.push(format!("{i} iterations"));
-    }
-    if let Some(n) = b.nodes {
-        parts.push(format!("{n} nodes"));
-    }
-    if let Some(s) = b.seconds {
-        parts.push(format!("{s} s"));
-    }
-    if parts.is_empty() {
-        "unbounded".into()
-    } else {
-        parts.join(", ")
-    }
-}
-
 pub fn finish(dir: &Path, trials: usize, bins: usize, setup: &str) -> std::io::Result<Option<String>> {
     let Some(rows) = campaign::collect(dir, trials)? else {
         return Ok(None);

@@ -37,6 +37,19 @@ pub trait Experiment: Sized + Sync {
     /// Write the results from the trial files in `dir` when all `trials` are there; returns
     /// the summary, or `None` while some are missing.
     fn finish(cfg: &Self::Config, dir: &Path, trials: usize) -> std::io::Result<Option<String>>;
+    /// What the campaign runs, in a sentence or two for its summary: the plant, the planning
+    /// model, how a plan is chosen. Stored in `campaign.ron`, so a merge can print it too.
+    fn describe(&self) -> String {
+        String::new()
+    }
+}
+
+/// The campaign in `dir` as its `describe` put it, as a summary paragraph (empty if none).
+pub fn setup_of(dir: &Path) -> String {
+    match Manifest::read(dir) {
+        Ok(Some(m)) if !m.setup.is_empty() => format!("{}\n\n", m.setup),
+        _ => String::new(),
+    }
 }
 
 /// What a campaign folder holds, so `merge` can finish it and nobody resumes or merges a
@@ -51,6 +64,9 @@ pub struct Manifest {
     /// The fingerprint: (name, SHA-256) of the prrt version, the config text and every input.
     #[serde(default)]
     pub inputs: Vec<(String, String)>,
+    /// The experiment's own description of what it runs (`Experiment::describe`).
+    #[serde(default)]
+    pub setup: String,
 }
 
 impl Manifest {
@@ -75,12 +91,6 @@ impl Manifest {
             }
         }
         out
-    }
-
-    /// The config file of the campaign in `dir`, from its `campaign.ron`.
-    pub fn config_of(dir: &Path) -> Option<std::path::PathBuf> {
-        let m = Manifest::read(dir).ok()??;
-        Some(crate::source::resolve(&dir.join("campaign.ron"), &m.config))
     }
 
     fn read(dir: &Path) -> Result<Option<Manifest>, String> {
@@ -204,6 +214,7 @@ pub fn run<E: Experiment>(
         config: crate::source::relative_to(config, out).display().to_string(),
         trials,
         inputs: fingerprint(config, E::COLUMNS, e.inputs()),
+        setup: e.describe(),
     };
     refuse_other_campaign(out, &manifest)?;
     write_atomic(

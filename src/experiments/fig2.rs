@@ -165,6 +165,15 @@ impl Experiment for Fig2 {
         vec![super::experiment::scenario_input(&self.l)]
     }
 
+    fn describe(&self) -> String {
+        format!(
+            "Plant: {:?}. pRRT and RRT plan with the scenario's vehicle (RRT on the nominal friction {}). {}",
+            self.cfg.plant,
+            self.l.scenario.friction.nominal,
+            super::plan_choice(&self.l)
+        )
+    }
+
     fn config(&self) -> &Fig2Config {
         &self.cfg
     }
@@ -215,6 +224,7 @@ pub fn finish(dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
         (m, sd)
     };
     let mut md = String::from("# Fig. 2: endpoint error (% of start-goal distance) vs true friction\n\n");
+    md.push_str(&super::experiment::setup_of(dir));
     md.push_str("| planner | execution | friction | mean error % | std % | runs |\n|---|---|---|---|---|---|\n");
     let colours = ["#d62728", "#ff9896", "#1f77b4", "#aec7e8"];
     let mut series = Vec::new();

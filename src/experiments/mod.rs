@@ -51,6 +51,39 @@ pub fn plan_for(
     out
 }
 
+/// How a plan is chosen on `l`, for a summary: the scenario's planner mode and budget.
+pub fn plan_choice(l: &Loaded) -> String {
+    let p = &l.scenario.planner;
+    let b = &p.budget;
+    let mut budget: Vec<String> = Vec::new();
+    if let Some(i) = b.iterations {
+        budget.push(format!("{i} iterations"));
+    }
+    if let Some(n) = b.nodes {
+        budget.push(format!("{n} nodes"));
+    }
+    if let Some(s) = b.seconds {
+        budget.push(format!("{s} s"));
+    }
+    let budget = if budget.is_empty() {
+        "no budget".to_owned()
+    } else {
+        budget.join(", ")
+    };
+    match p.mode {
+        crate::scenario::Mode::Anytime => {
+            format!(
+                "Plan choice ({}): anytime, the most probable plan found within {budget}.",
+                l.scenario.name
+            )
+        }
+        crate::scenario::Mode::FirstSolution => format!(
+            "Plan choice ({}): first solution, the first plan that reaches the goal (within {budget}).",
+            l.scenario.name
+        ),
+    }
+}
+
 /// Where a trial's executions go besides its CSV rows: its Rerun recording and its execution
 /// logs (`--logs DIR`: `trial-NNNNN-KK.csv`, docs/EXECUTION_LOG.md). Errors are kept for the
 /// campaign to report: a trial's rows stand even when its log could not be written.

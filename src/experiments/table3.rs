@@ -219,6 +219,17 @@ impl Experiment for Table3 {
         trial(&self.cfg, &self.setup, t, sinks)
     }
 
+    fn describe(&self) -> String {
+        let choices: Vec<String> = self
+            .setup
+            .cases
+            .iter()
+            .filter_map(|c| c.first())
+            .map(super::plan_choice)
+            .collect();
+        choices.join(" ")
+    }
+
     fn finish(_: &Table3Config, dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
         finish(dir, trials)
     }
@@ -275,6 +286,7 @@ pub fn finish(dir: &Path, trials: usize) -> std::io::Result<Option<String>> {
          Plans by pRRT with each internal model; every plan executed on the physics plant \
          (rapier3d) with the FIDO-like rover.\n\n",
     );
+    md.push_str(&super::experiment::setup_of(dir));
     let _ = writeln!(md, "| case | distance | {} |", models.join(" | "));
     let _ = writeln!(md, "|---|---|{}", "---|".repeat(models.len()));
     let mut case_means: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
