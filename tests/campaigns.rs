@@ -135,14 +135,18 @@ fn calibration_campaign_runs_end_to_end() {
     );
     let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 4);
-    assert!(csv.starts_with("trial,p_succ,executions,successes,brier\n"), "{csv}");
+    assert!(
+        csv.starts_with("trial,p_succ,executions,successes,mean_error_m,brier\n"),
+        "{csv}"
+    );
     for line in csv.lines().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
         let (p, n, k): (f64, usize, usize) = (f[1].parse().unwrap(), f[2].parse().unwrap(), f[3].parse().unwrap());
         assert!(k <= n && n == 6, "{line}");
         // The trial's Brier score from its own columns.
         let brier = (k as f64 * (1.0 - p).powi(2) + (n - k) as f64 * p * p) / n as f64;
-        assert!((f[4].parse::<f64>().unwrap() - brier).abs() < 1e-5, "{line}");
+        assert!((f[5].parse::<f64>().unwrap() - brier).abs() < 1e-5, "{line}");
+        assert!(f[4].parse::<f64>().unwrap() >= 0.0, "{line}");
     }
     let bins = std::fs::read_to_string(out.join("reliability.csv")).unwrap();
     assert!(bins.lines().last().unwrap().starts_with("all,,4,24,"), "{bins}");

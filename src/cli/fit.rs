@@ -80,7 +80,7 @@ pub fn run(a: Args) -> super::CliResult {
     let clock = Instant::now();
     let fitted = pool
         .install(|| fit::fit(&base, &train, &held, &spec))
-        .map_err(super::CliError::unsuccessful)?;
+        .map_err(|e| super::CliError::unsuccessful(e.to_string()))?;
     let seconds = clock.elapsed().as_secs_f64();
     let report = report(&fitted, seconds, pool.current_num_threads());
     print!("{report}");

@@ -45,9 +45,9 @@ pub struct CalibrationConfig {
     pub uncertainty: Vec<crate::scenario::Uncertain>,
 }
 
-/// results.csv: what a trial writes (trial, p_succ, executions, successes), then the trial's
-/// own Brier score.
-pub const RESULTS_HEADER: &str = "trial,p_succ,executions,successes,brier\n";
+/// results.csv: what a trial writes (trial, p_succ, executions, successes, the mean endpoint
+/// error of its executions in m), then the trial's own Brier score.
+pub const RESULTS_HEADER: &str = "trial,p_succ,executions,successes,mean_error_m,brier\n";
 
 /// One trial: plan on `planning` (the scenario, or the fitted model on its terrain), execute
 /// on the plant built from `l`, the scenario as it is.
@@ -61,10 +61,10 @@ pub fn trial(
     let seed = rng::derive(cfg.seed, &[rng::purpose::EXPERIMENT, 0xca1, t as u64]);
     let out = super::plan_for(planning, Algorithm::Prrt, seed, cfg.particles, sinks.rec);
     let Some(p) = out.plan else {
-        return format!("{t},,0,0\n");
+        return format!("{t},,0,0,\n");
     };
     let mut r = rng::stream(seed, &[rng::purpose::EXECUTE]);
-    let mut ok = 0;
+    let (mut ok, mut error) = (0, 0.0);
     // One plant for all executions (`start` resets it).
     let mut plant = crate::plant::build(cfg.plant, l, &l.vehicle, model);
     for k in 0..cfg.executions {
@@ -83,8 +83,14 @@ pub fn trial(
             plant: cfg.plant,
         });
         ok += e.success as usize;
+        error += e.endpoint_error;
     }
-    format!("{t},{:.6},{},{ok}\n", p.p_succ, cfg.executions)
+    format!(
+        "{t},{:.6},{},{ok},{:.6}\n",
+        p.p_succ,
+        cfg.executions,
+        error / cfg.executions.max(1) as f64
+    )
 }
 
 /// The campaign: the config's scenario and the planner's model.
@@ -200,6 +206,12 @@ pub fn finish(dir: &Path, trials: usize, bins: usize, setup: &str) -> std::io::R
         })
         .collect();
     let outcomes: Vec<Outcome> = parsed.iter().filter_map(|(_, o)| *o).collect();
+    // Every plan has the same number of executions: the mean of the plans' means.
+    let errors: Vec<f64> = parsed
+        .iter()
+        .filter_map(|(line, _)| line.split(',').nth(4)?.parse().ok())
+        .collect();
+    let mean_error = errors.iter().sum::<f64>() / errors.len().max(1) as f64;
     let (table, s) = reliability(&outcomes, bins);
     let mut csv = String::from(RESULTS_HEADER);
     for (line, outcome) in &parsed {
@@ -231,14 +243,15 @@ pub fn finish(dir: &Path, trials: usize, bins: usize, setup: &str) -> std::io::R
     }
     let _ = writeln!(
         bins_csv,
-        "all,,{},{},,{:.6},{:.6},ece={:.6},brier={:.6},brier_constant={:.6}",
+        "all,,{},{},,{:.6},{:.6},ece={:.6},brier={:.6},brier_constant={:.6},error={:.6}",
         outcomes.len(),
         s.executions,
         s.predicted,
         s.observed,
         s.ece,
         s.brier,
-        s.brier_constant
+        s.brier_constant,
+        mean_error
     );
     write_atomic(&dir.join("reliability.csv"), bins_csv.as_bytes())?;
     let mut md = String::from(
@@ -267,7 +280,8 @@ pub fn finish(dir: &Path, trials: usize, bins: usize, setup: &str) -> std::io::R
         md,
         "\nOver {} executions of {} plans: mean predicted {:.3}, observed {:.3}; \
          ECE {:.4}; Brier {:.4} against {:.4} for always predicting the observed rate \
-         (skill {:.3}; above 0 means better than that); {} of {} bins inside their interval.",
+         (skill {:.3}; above 0 means better than that); {} of {} bins inside their interval; \
+         mean endpoint error {:.3} m.",
         s.executions,
         outcomes.len(),
         s.predicted,
@@ -281,7 +295,8 @@ pub fn finish(dir: &Path, trials: usize, bins: usize, setup: &str) -> std::io::R
             0.0
         },
         table.iter().filter(|b| b.consistent()).count(),
-        table.len()
+        table.len(),
+        mean_error
     );
     write_atomic(&dir.join("summary.md"), md.as_bytes())?;
     let series = [

@@ -22,6 +22,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// The default parameter set: the paper's list and every response term.
 pub const DEFAULT_PARAMS: [Param; 10] = Param::ALL;
 
+/// Why a fit could not run: the optimiser refused its setup or failed.
+#[derive(Debug, thiserror::Error)]
+#[error("optimiser (argmin Nelder-Mead): {0}")]
+pub struct FitError(String);
+
 /// What a fit is asked to do.
 #[derive(Clone, Debug)]
 pub struct FitSpec {
@@ -126,7 +131,7 @@ impl CostFunction for &Objective<'_> {
 }
 
 /// Fit `spec.params` of `base` to the `train` logs and compare on `held_out`.
-pub fn fit(base: &VehicleSpec, train: &[Group], held_out: &[Group], spec: &FitSpec) -> Result<Fitted, String> {
+pub fn fit(base: &VehicleSpec, train: &[Group], held_out: &[Group], spec: &FitSpec) -> Result<Fitted, FitError> {
     let d = spec.params.len();
     let objective = Objective {
         base,
@@ -147,13 +152,13 @@ pub fn fit(base: &VehicleSpec, train: &[Group], held_out: &[Group], spec: &FitSp
         let simplex = simplex(&best, step);
         let solver = NelderMead::new(simplex)
             .with_sd_tolerance(1e-5)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| FitError(e.to_string()))?;
         // An iteration costs one to two evaluations, a shrink d more; the cap is on iterations.
         let iters = ((budget - d - 1) as u64 * 2 / 3).max(1);
         let res = Executor::new(&objective, solver)
             .configure(|s| s.max_iters(iters))
             .run()
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| FitError(e.to_string()))?;
         if let Some(p) = res.state().get_best_param() {
             best = p.iter().map(|x| x.clamp(0.0, 1.0)).collect();
         }
