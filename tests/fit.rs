@@ -206,23 +206,25 @@ fn bad_and_inconsistent_logs_are_located() {
 }
 
 /// Plan files of friction-only scenarios, pinned from the build before model uncertainty
-/// existed (f81a696): declaring no uncertain term draws no random number.
+/// existed (f81a696), each written one folder below the repository root (a plan records its
+/// scenario's path relative to itself: `../scenarios/...`). Declaring no uncertain term draws
+/// no random number.
 const PLANS_BEFORE_MODEL_UNCERTAINTY: [(&str, &str); 4] = [
     (
         "scenarios/default.ron",
-        "1b7ee4054233459fe90117d29bda179ae1ad1177d79695fd2a01aff9fe33eff3",
+        "386dd87260169e9b725fa43c3bb69d69648ce6814c58ecfb38c1931d8a8c99ac",
     ),
     (
         "scenarios/atrv_test1.ron",
-        "7deb2fc121deb5d64b9c403e6d2323c648f879af4cac175961497c5b719d8ded",
+        "c2474966a9a210a3cd5073bad1cdc10877f5a91d6bb14820e4397362156cb7d4",
     ),
     (
         "scenarios/atrv_test3.ron",
-        "bda171e23c1cd92b6f590bcc4b3a47a9e82fa1c39741e24b6887da85e27f2943",
+        "0ba5482ae5b456f1531f12272e3fdc8c35729c35666744057cdc1d657825d085",
     ),
     (
         "scenarios/fig2_slope.ron",
-        "8f580e67ae2bd82192bf50e42b90c6d5d4830b3caf8caa844114525c2af726fa",
+        "2058682b11d6b621e876f19b6d42f390de730dea36e564c17cab13c9c9366639",
     ),
 ];
 
@@ -239,7 +241,10 @@ fn plan_digest(scenario: &str, out: &Path) -> String {
 
 #[test]
 fn friction_only_scenarios_plan_the_same_bytes_as_before_model_uncertainty() {
-    let tmp = tempfile::tempdir().unwrap();
+    let tmp = tempfile::Builder::new()
+        .prefix(".plan-pin")
+        .tempdir_in(env!("CARGO_MANIFEST_DIR"))
+        .unwrap();
     for (scenario, want) in PLANS_BEFORE_MODEL_UNCERTAINTY {
         assert_eq!(plan_digest(scenario, &tmp.path().join("p.ron")), want, "{scenario}");
     }
