@@ -625,6 +625,11 @@ fn central_drops_silent_connections_and_keeps_room_for_healthy_modules() {
     // oldest connection that never sent its connect request.
     let mut a = Client::connect(&addr, "test_a", Duration::from_secs(3)).unwrap();
     let (mut s1, _s2) = (silent(), silent());
+    // Let central's threads register both silent connections first: a connection counts from
+    // when its thread registers it, and had b's thread come first, b would be the oldest
+    // connection without a connect request and be the one dropped (seen on a loaded machine).
+    // Well inside the 1 s timeout; were s1 dropped by it instead, b still gets in.
+    std::thread::sleep(Duration::from_millis(300));
     let mut b = Client::connect(&addr, "test_b", Duration::from_secs(3)).unwrap();
     rest.clear();
     assert!(s1.read_to_end(&mut rest).is_ok());
