@@ -199,11 +199,15 @@ fn vehicle_file(f: &Fitted, base: &VehicleSpec, train: &[Group], held: &[Group],
         );
         let _ = writeln!(s, "// that explains the most:");
         let _ = writeln!(s, "//   uncertainty: [");
-        for sp in f.spreads.iter().filter(|sp| sp.recommended) {
+        for (sp, term) in f
+            .spreads
+            .iter()
+            .filter(|sp| sp.recommended)
+            .filter_map(|sp| Some((sp, sp.param.term()?)))
+        {
             let _ = writeln!(
                 s,
-                "//     (term: {:?}, prior: TruncatedNormal(mean: {:.4}, std: {:.4}, lo: {:.4}, hi: {:.4})),",
-                sp.param,
+                "//     (term: {term:?}, prior: TruncatedNormal(mean: {:.4}, std: {:.4}, lo: {:.4}, hi: {:.4})),",
                 sp.mean,
                 sp.std.max(1e-4),
                 sp.lo,

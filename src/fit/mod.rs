@@ -169,9 +169,10 @@ pub fn fit(base: &VehicleSpec, train: &[Group], held_out: &[Group], spec: &FitSp
         before: residuals(base, groups),
         after: residuals(&vehicle, groups),
     };
-    let spreads = spreads(&vehicle, &spec.params, train);
+    let train_cmp = compare(train);
+    let spreads = spreads(&vehicle, &spec.params, train, &train_cmp.after);
     Ok(Fitted {
-        train: compare(train),
+        train: train_cmp,
         held_out: compare(held_out),
         values,
         spreads,
@@ -198,46 +199,35 @@ const SCAN: usize = 13;
 const SCAN_HALF: f64 = 0.3;
 
 /// For each response term among `params`, the value that best fits each training log on its
-/// own (the others held at the fit), scanned over ±[`SCAN_HALF`] in unit coordinates; their mean and
-/// spread are what the data say about the term's variation from run to run.
-fn spreads(fitted: &VehicleSpec, params: &[Param], train: &[Group]) -> Vec<Spread> {
-    let per_particle = [
-        Param::FrictionScale,
-        Param::SlipStiffness,
-        Param::RollingResistance,
-        Param::SpeedGain,
-        Param::CurvatureGain,
-    ];
+/// own (the others held at the fit), scanned over ±[`SCAN_HALF`] in unit coordinates; their
+/// spread is what the data say about the term's variation from run to run. `at_fit` are the
+/// training residuals of `fitted`.
+fn spreads(fitted: &VehicleSpec, params: &[Param], train: &[Group], at_fit: &[Residual]) -> Vec<Spread> {
     let mut out = Vec::new();
-    for &p in params.iter().filter(|p| per_particle.contains(p)) {
+    for &p in params.iter().filter(|p| p.term().is_some()) {
         let u0 = p.unit(fitted, p.get(fitted));
-        let grid: Vec<f64> = (0..SCAN)
-            .map(|k| (u0 - SCAN_HALF + 2.0 * SCAN_HALF * k as f64 / (SCAN - 1) as f64).clamp(0.0, 1.0))
-            .collect();
-        let runs: Vec<(f64, Vec<Residual>)> = grid
-            .iter()
-            .map(|&u| {
+        let runs: Vec<(f64, Vec<Residual>)> = (0..SCAN)
+            .map(|k| {
+                let u = (u0 - SCAN_HALF + 2.0 * SCAN_HALF * k as f64 / (SCAN - 1) as f64).clamp(0.0, 1.0);
                 let mut v = fitted.clone();
                 let x = p.value(fitted, u);
                 p.set(&mut v, x);
                 (x, residuals(&v, train))
             })
             .collect();
-        let n = runs[0].1.len();
-        let best: Vec<f64> = (0..n)
+        // Per log: the scanned value with the smallest error, and that error.
+        let best: Vec<(f64, f64)> = (0..at_fit.len())
             .map(|i| {
                 runs.iter()
-                    .min_by(|a, b| a.1[i].along.total_cmp(&b.1[i].along))
-                    .map_or(p.get(fitted), |r| r.0)
+                    .map(|(x, r)| (*x, r[i].along))
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .unwrap_or((p.get(fitted), at_fit[i].along))
             })
             .collect();
-        let at_fit = residuals(fitted, train);
-        let explained = (0..n)
-            .map(|i| at_fit[i].along - runs.iter().map(|r| r.1[i].along).fold(f64::INFINITY, f64::min))
-            .sum::<f64>()
-            / n.max(1) as f64;
-        let mean = best.iter().sum::<f64>() / n.max(1) as f64;
-        let var = best.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n.max(2) - 1) as f64;
+        let n = best.len().max(1) as f64;
+        let explained = at_fit.iter().zip(&best).map(|(r, b)| r.along - b.1).sum::<f64>() / n;
+        let mean = best.iter().map(|b| b.0).sum::<f64>() / n;
+        let var = best.iter().map(|b| (b.0 - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
         let (lo, hi) = (runs[0].0.min(runs[SCAN - 1].0), runs[0].0.max(runs[SCAN - 1].0));
         out.push(Spread {
             param: p,

@@ -3,6 +3,7 @@
 //! [`Response`](crate::vehicle::Response). Each maps a unit coordinate to its value inside a
 //! search range, so the optimiser works on one well-scaled cube whatever the units.
 
+use crate::scenario::Term;
 use crate::vehicle::VehicleSpec;
 
 /// One fitted parameter.
@@ -70,33 +71,37 @@ impl Param {
         }
     }
 
-    pub fn get(self, v: &VehicleSpec) -> f64 {
+    /// The response term it is, if it is one: what a particle can draw as model uncertainty.
+    pub fn term(self) -> Option<Term> {
         match self {
-            Param::BodyMass => v.body.mass,
-            Param::WheelMass => v.wheel.mass,
-            Param::Stiffness => v.suspension.stiffness,
-            Param::Damping => v.suspension.damping,
-            Param::Softness => v.suspension.softness,
-            Param::FrictionScale => v.response.friction_scale,
-            Param::SlipStiffness => v.response.slip_stiffness,
-            Param::RollingResistance => v.response.rolling_resistance,
-            Param::SpeedGain => v.response.speed_gain,
-            Param::CurvatureGain => v.response.curvature_gain,
+            Param::FrictionScale => Some(Term::FrictionScale),
+            Param::SlipStiffness => Some(Term::SlipStiffness),
+            Param::RollingResistance => Some(Term::RollingResistance),
+            Param::SpeedGain => Some(Term::SpeedGain),
+            Param::CurvatureGain => Some(Term::CurvatureGain),
+            _ => None,
+        }
+    }
+
+    pub fn get(self, v: &VehicleSpec) -> f64 {
+        match (self, self.term()) {
+            (_, Some(t)) => t.get(&v.response),
+            (Param::BodyMass, _) => v.body.mass,
+            (Param::WheelMass, _) => v.wheel.mass,
+            (Param::Stiffness, _) => v.suspension.stiffness,
+            (Param::Damping, _) => v.suspension.damping,
+            _ => v.suspension.softness,
         }
     }
 
     pub fn set(self, v: &mut VehicleSpec, x: f64) {
-        let slot = match self {
-            Param::BodyMass => &mut v.body.mass,
-            Param::WheelMass => &mut v.wheel.mass,
-            Param::Stiffness => &mut v.suspension.stiffness,
-            Param::Damping => &mut v.suspension.damping,
-            Param::Softness => &mut v.suspension.softness,
-            Param::FrictionScale => &mut v.response.friction_scale,
-            Param::SlipStiffness => &mut v.response.slip_stiffness,
-            Param::RollingResistance => &mut v.response.rolling_resistance,
-            Param::SpeedGain => &mut v.response.speed_gain,
-            Param::CurvatureGain => &mut v.response.curvature_gain,
+        let slot = match (self, self.term()) {
+            (_, Some(t)) => return t.set(&mut v.response, x),
+            (Param::BodyMass, _) => &mut v.body.mass,
+            (Param::WheelMass, _) => &mut v.wheel.mass,
+            (Param::Stiffness, _) => &mut v.suspension.stiffness,
+            (Param::Damping, _) => &mut v.suspension.damping,
+            _ => &mut v.suspension.softness,
         };
         *slot = x;
     }

@@ -148,6 +148,10 @@ impl Term {
         (r.2, r.3)
     }
 
+    pub fn get(self, response: &crate::vehicle::Response) -> f64 {
+        crate::vehicle::RESPONSE_RANGES[self as usize].1(response)
+    }
+
     /// `response` with this term set to `x`.
     pub fn set(self, response: &mut crate::vehicle::Response, x: f64) {
         let slot = match self {

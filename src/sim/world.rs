@@ -403,9 +403,12 @@ impl BatchRunner {
                 (
                     s,
                     f,
-                    responses
-                        .get(k * chunk..(k * chunk + s.len()).min(responses.len()))
-                        .unwrap_or(&[]),
+                    // Empty: every body gets the vehicle's terms.
+                    if responses.is_empty() {
+                        &[]
+                    } else {
+                        &responses[k * chunk..k * chunk + s.len()]
+                    },
                 )
             })
             .collect();
