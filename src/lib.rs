@@ -14,6 +14,7 @@ pub mod physics;
 pub mod planner;
 pub mod plant;
 pub mod prior;
+pub mod progress;
 pub mod record;
 pub mod rng;
 pub mod robot;

@@ -324,3 +324,118 @@ fn out_of_range_flags_are_refused_before_any_work() {
         assert!(err.contains(&format!("field `{flag}`")), "{args:?}: {err}");
     }
 }
+
+/// Every flag, argument and value of every subcommand says what it is for in `--help`.
+#[test]
+fn every_argument_has_help_text() {
+    fn walk(cmd: &clap::Command, path: &str, missing: &mut Vec<String>) {
+        for arg in cmd.get_arguments() {
+            let id = arg.get_id().as_str();
+            if id == "help" || id == "version" {
+                continue;
+            }
+            let has = |s: Option<&clap::builder::StyledStr>| s.is_some_and(|s| !s.to_string().trim().is_empty());
+            if !has(arg.get_help()) && !has(arg.get_long_help()) {
+                missing.push(format!("{path} {id}"));
+            }
+            for v in arg.get_possible_values() {
+                if v.get_help().is_none() {
+                    missing.push(format!("{path} {id}={}", v.get_name()));
+                }
+            }
+        }
+        for sub in cmd.get_subcommands() {
+            if sub.get_about().is_none() {
+                missing.push(format!("{path} {} (no about)", sub.get_name()));
+            }
+            walk(sub, &format!("{path} {}", sub.get_name()), missing);
+        }
+    }
+    let mut missing = Vec::new();
+    let mut cmd = prrt::cli::command();
+    cmd.build();
+    walk(&cmd, "prrt", &mut missing);
+    assert!(missing.is_empty(), "no help text:\n{}", missing.join("\n"));
+}
+
+/// Long work shows progress; with stderr not a terminal (here a pipe) as a plain line.
+#[test]
+fn a_campaign_prints_plain_progress_lines_when_stderr_is_not_a_terminal() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_prrt"))
+        .args([
+            "experiment",
+            "calibration",
+            "--config",
+            "tests/data/calibration_small.ron",
+            "--out",
+        ])
+        .arg(tmp.path().join("cal"))
+        .env("PRRT_PROGRESS_SECONDS", "0")
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("campaign ")).collect();
+    assert_eq!(lines.len(), 4, "one line per trial: {err}");
+    assert!(
+        lines[1].contains(": 2/4 trials (50 %), ") && lines[1].contains("ETA"),
+        "{err}"
+    );
+    // stdout stays the result.
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("trials (50 %)"));
+}
+
+/// The main job: pRRT against RRT, both executed on the physics plant at the same frictions.
+/// Its pRRT row must agree with `plan` and with `execute`, which draw the same frictions.
+#[test]
+fn compare_agrees_with_plan_and_execute() {
+    let (code, out, err) = prrt(&["compare", "--runs", "4"]);
+    assert_eq!(code, 0, "{err}");
+    let row = |name: &str| -> Vec<String> {
+        out.lines()
+            .find(|l| l.starts_with(name))
+            .unwrap_or_else(|| panic!("no {name} row: {out}"))
+            .split_whitespace()
+            .map(str::to_owned)
+            .collect()
+    };
+    let (p, r) = (row("pRRT/32"), row("RRT "));
+    assert_eq!(r[2], "none", "RRT has no odds: {out}");
+    assert!(out.contains("next: "), "{out}");
+    let tmp = tempfile::Builder::new()
+        .prefix(".compare")
+        .tempdir_in(env!("CARGO_MANIFEST_DIR"))
+        .unwrap();
+    let plan = tmp.path().join("p.ron");
+    let (code, pout, err) = prrt(&["plan", "--out", plan.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let planned: f64 = pout
+        .split("P_succ ")
+        .nth(1)
+        .and_then(|r| r.split(',').next())
+        .and_then(|v| v.parse().ok())
+        .expect("plan prints P_succ");
+    let predicted: f64 = p[2].parse().unwrap();
+    assert!((planned - predicted).abs() <= 0.005, "compare {p:?}, plan {pout}");
+    let (_, eout, err) = prrt(&[
+        "execute",
+        plan.to_str().unwrap(),
+        "--plant",
+        "physics",
+        "--runs",
+        "4",
+        "--friction-prior",
+    ]);
+    let ok = eout
+        .lines()
+        .find_map(|l| {
+            l.split(", ")
+                .nth(1)?
+                .strip_suffix(" of 4 within the goal tolerance")
+                .map(str::to_owned)
+        })
+        .unwrap_or_else(|| panic!("{eout}{err}"));
+    assert_eq!(p[3], format!("{ok}/4"), "compare {p:?}, execute {eout}");
+}

@@ -209,11 +209,8 @@ fn bad_and_inconsistent_logs_are_located() {
 /// existed (f81a696), each written one folder below the repository root (a plan records its
 /// scenario's path relative to itself: `../scenarios/...`). Declaring no uncertain term draws
 /// no random number.
-const PLANS_BEFORE_MODEL_UNCERTAINTY: [(&str, &str); 4] = [
-    (
-        "scenarios/default.ron",
-        "386dd87260169e9b725fa43c3bb69d69648ce6814c58ecfb38c1931d8a8c99ac",
-    ),
+/// (The default scenario was pinned too until #16 made it another scenario.)
+const PLANS_BEFORE_MODEL_UNCERTAINTY: [(&str, &str); 3] = [
     (
         "scenarios/atrv_test1.ron",
         "c2474966a9a210a3cd5073bad1cdc10877f5a91d6bb14820e4397362156cb7d4",

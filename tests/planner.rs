@@ -254,8 +254,13 @@ fn golden_plans_of_the_per_stage_streams() {
     // change here means every plan changed, which must be deliberate and documented.
     let cases = [
         ("scenarios/atrv_test3.ron", Algorithm::Prrt, GOLDEN_ATRV3_PRRT),
-        ("scenarios/default.ron", Algorithm::Prrt, GOLDEN_DEFAULT_PRRT),
-        ("scenarios/default.ron", Algorithm::Rrt, GOLDEN_DEFAULT_RRT),
+        // The default scenario of the day, kept as test data since #16 changed the default.
+        (
+            "tests/data/very_rough_keep_out.ron",
+            Algorithm::Prrt,
+            GOLDEN_DEFAULT_PRRT,
+        ),
+        ("tests/data/very_rough_keep_out.ron", Algorithm::Rrt, GOLDEN_DEFAULT_RRT),
         ("scenarios/bench/six_discs.ron", Algorithm::Rrt, GOLDEN_SIX_DISCS),
     ];
     for (rel, alg, want) in cases {

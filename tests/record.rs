@@ -53,7 +53,6 @@ fn a_recorded_plan_holds_its_tree_and_is_the_same_plan() {
     let names = entities(&store);
     for e in [
         "/terrain/height",
-        "/terrain/friction",
         "/tree/nodes/0",
         "/tree/edges/1",
         "/tree/particles/1",
@@ -67,6 +66,14 @@ fn a_recorded_plan_holds_its_tree_and_is_the_same_plan() {
         "/stats/iterations_per_second",
     ] {
         assert!(names.contains(e), "{e} missing from {names:?}");
+    }
+    assert!(
+        !names.contains("/terrain/friction"),
+        "uniform friction drawn: {names:?}"
+    );
+    for e in ["plan/path", "plan/nodes", "plan/summary"] {
+        // Drawn at every time, so the viewer shows the finished plan however far it has loaded.
+        assert!(store.entity_has_physical_static_data(&e.into()), "{e} is not static");
     }
     let nodes = names.iter().filter(|n| n.starts_with("/tree/nodes/")).count();
     assert_eq!(nodes as u64, plan.stats.nodes, "one logged node per tree node");
@@ -131,6 +138,28 @@ fn executions_and_simulations_move_a_vehicle_on_sim_time() {
     assert_eq!(code, 0, "{err}");
     let names = entities(&load(&rrd));
     assert!(names.contains("/simulate/body2/vehicle"), "{names:?}");
+}
+
+#[test]
+fn friction_is_drawn_only_where_it_varies() {
+    // craters_png has friction patches; the recording marks them, and only them.
+    let tmp = tempfile::tempdir().unwrap();
+    let rrd = tmp.path().join("sim.rrd");
+    let (code, _, err) = prrt(&[
+        "simulate",
+        "scenarios/terrains/craters_png.ron",
+        "--action",
+        "1,0,1",
+        "--rerun",
+        rrd.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let store = load(&rrd);
+    assert!(
+        store.entity_has_physical_static_data(&"terrain/friction".into()),
+        "no friction drawn on a map with patches: {:?}",
+        entities(&store)
+    );
 }
 
 #[test]

@@ -8,10 +8,25 @@ use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+#[derive(clap::Args, Debug)]
 pub struct Args {
+    /// Seeds per figure (with --ompl-log: runs per planner).
+    #[arg(long, default_value_t = 9)]
     pub seeds: u64,
+    /// Worker threads for pRRT's Monte Carlo batches.
+    #[arg(long, default_value_t = 2)]
     pub threads: usize,
-    pub root: PathBuf,
+    /// Folder holding scenarios/ (default: the scenarios built into prrt).
+    #[arg(long)]
+    pub root: Option<PathBuf>,
+    /// Instead of the figures: run pRRT and RRT on --scenario, seeds 1..=--seeds, and write
+    /// the runs in OMPL's benchmark log format (`ompl_benchmark_statistics.py FILE` loads it
+    /// into Planner Arena's database).
+    #[arg(long, value_name = "FILE")]
+    pub ompl_log: Option<PathBuf>,
+    /// The scenario --ompl-log benchmarks (default: the embedded default scenario).
+    #[arg(long, requires = "ompl_log")]
+    pub scenario: Option<PathBuf>,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -46,6 +61,10 @@ fn load(root: &Path, rel: &str) -> super::CliResult<Loaded> {
 pub fn run(a: Args) -> super::CliResult {
     super::count_in("--seeds", usize::try_from(a.seeds).unwrap_or(usize::MAX), 1, 1000)?;
     let pool = super::worker_pool(Some(a.threads))?;
+    if let Some(file) = &a.ompl_log {
+        return ompl_benchmark(&a, file, &pool);
+    }
+    let root = a.root.clone().unwrap_or_else(|| PathBuf::from(crate::source::EMBEDDED));
     let single = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
@@ -62,7 +81,7 @@ pub fn run(a: Args) -> super::CliResult {
         "scenario", "planner", "median (s)", "min (s)", "max (s)", "solved"
     );
     for name in ["atrv_test1", "atrv_test2", "atrv_test3"] {
-        let l = load(&a.root, &format!("scenarios/{name}.ron"))?;
+        let l = load(&root, &format!("scenarios/{name}.ron"))?;
         for alg in [Algorithm::Prrt, Algorithm::Rrt] {
             let mut times = Vec::new();
             let mut solved = 0;
@@ -92,7 +111,7 @@ pub fn run(a: Args) -> super::CliResult {
         }
     }
     // six_discs: first solution, and growth with the goal disabled at a 1 s budget (one thread).
-    let l = load(&a.root, "scenarios/bench/six_discs.ron")?;
+    let l = load(&root, "scenarios/bench/six_discs.ron")?;
     let mut first = Vec::new();
     let mut growth = Vec::new();
     for seed in 1..=a.seeds {
@@ -144,5 +163,106 @@ pub fn run(a: Args) -> super::CliResult {
         );
     }
     print!("{out}");
+    Ok(())
+}
+
+/// `--ompl-log`: pRRT and RRT on one scenario, one run per seed, as OMPL's benchmark log.
+fn ompl_benchmark(a: &Args, file: &Path, pool: &rayon::ThreadPool) -> super::CliResult {
+    use super::ompl_log::{EXACT, Experiment, Planner, Run, TIMEOUT, cpu_info, utc, write};
+    super::writable("--ompl-log", Some(file))?;
+    let (path, l) = super::load_or_report(a.scenario.clone())?;
+    let started = Instant::now();
+    let unix = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let p = &l.scenario.planner;
+    let mut planners = Vec::new();
+    for alg in [Algorithm::Prrt, Algorithm::Rrt] {
+        let mut runs = Vec::new();
+        for seed in 1..=a.seeds {
+            let o = Overrides {
+                algorithm: Some(alg),
+                seed: Some(seed),
+                ..Default::default()
+            };
+            let r = pool.install(|| plan(&l, &o));
+            let goal = &l.scenario.goal;
+            let (length, difference, p_succ) = match &r.plan {
+                Some(pl) => {
+                    let e = pl.end();
+                    (
+                        pl.path_length,
+                        ((e.x - goal.x).powi(2) + (e.y - goal.y).powi(2)).sqrt(),
+                        pl.p_succ,
+                    )
+                }
+                None => (f64::NAN, r.stats.closest_distance, 0.0),
+            };
+            runs.push(Run {
+                time: r.timing.build_seconds,
+                solved: r.plan.is_some(),
+                status: if r.plan.is_some() { EXACT } else { TIMEOUT },
+                length,
+                difference,
+                states: r.stats.nodes,
+                iterations: r.stats.iterations,
+                p_succ,
+                particles_simulated: r.stats.particles_simulated,
+            });
+        }
+        let particles = if alg == Algorithm::Prrt { p.particles } else { 1 };
+        planners.push(Planner {
+            name: format!("control_{}", if alg == Algorithm::Prrt { "pRRT" } else { "RRT" }),
+            settings: vec![
+                ("goal_bias".into(), p.goal_bias.to_string()),
+                ("extend_length".into(), p.extend_length.to_string()),
+                ("particles".into(), particles.to_string()),
+                ("mode".into(), format!("{:?}", p.mode)),
+                ("budget".into(), format!("{:?}", p.budget)),
+                ("threads".into(), a.threads.to_string()),
+            ],
+            runs,
+        });
+    }
+    let longest = planners
+        .iter()
+        .flat_map(|p| p.runs.iter().map(|r| r.time))
+        .fold(0.0, f64::max);
+    let sc = &l.scenario;
+    let e = Experiment {
+        name: sc.name.clone(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        host: crate::ipc::client::hostname(),
+        cpu: cpu_info(),
+        date: utc(unix),
+        setup: format!(
+            "scenario {} ({}), digest {}\nvehicle {}\nstart ({}, {}, {}), goal ({}, {}) +- {} m\nfriction prior {:?}, nominal {}\n",
+            path.display(),
+            sc.name,
+            l.digest,
+            l.vehicle.name,
+            sc.start.x,
+            sc.start.y,
+            sc.start.yaw,
+            sc.goal.x,
+            sc.goal.y,
+            sc.goal.tolerance,
+            sc.friction.prior,
+            sc.friction.nominal
+        ),
+        seed: 1,
+        // OMPL runs against a time limit; prrt's budget is the scenario's (iterations unless
+        // it sets seconds), so the limit written is its seconds or else the longest run.
+        time_limit: p.budget.seconds.unwrap_or(longest),
+        total_time: started.elapsed().as_secs_f64(),
+        planners,
+    };
+    crate::source::write_atomic(file, write(&e).as_bytes())
+        .map_err(|err| super::bad_arg("--ompl-log", format!("cannot write {}: {err}", file.display())))?;
+    println!(
+        "OMPL benchmark log of {} runs per planner written to {}",
+        a.seeds,
+        file.display()
+    );
     Ok(())
 }

@@ -71,11 +71,54 @@ pub fn run(file: Option<PathBuf>) -> super::CliResult {
     }
     if is_vehicle_file(&path) {
         let v = load_vehicle(&path)?;
+        flat_ground(&v, &path, "", PAPER_SPEED)?;
         print!("vehicle {}: ok\n{}", path.display(), describe_vehicle(&v, PAPER_SPEED));
     } else {
-        print!("{}", describe_scenario(&load_scenario(&path)?));
+        let l = load_scenario(&path)?;
+        match &l.vehicle_path {
+            Some(p) => flat_ground(&l.vehicle, p, "", l.scenario.planner.speed)?,
+            None => flat_ground(&l.vehicle, &path, "vehicle.", l.scenario.planner.speed)?,
+        }
+        print!("{}", describe_scenario(&l));
     }
     Ok(())
+}
+
+/// Drive the vehicle on flat ground ([`crate::sim::script::flat_ground_trial`]): one that fails
+/// there fails every particle of every plan, so `check` refuses it, saying why.
+fn flat_ground(v: &VehicleSpec, file: &Path, prefix: &str, speed: f64) -> super::CliResult {
+    let Some((failure, t)) = crate::sim::script::flat_ground_trial(v, speed) else {
+        return Ok(());
+    };
+    let st = crate::vehicle::stance(v);
+    let mounts_off = !crate::vehicle::consistency(v, &v.derived).warnings.is_empty();
+    let field = if mounts_off { "wheels" } else { "body.mass" };
+    let reach = v.wheels.iter().map(|m| m.x.abs()).fold(0.0, f64::max);
+    let why = if mounts_off {
+        format!(
+            "the explicit wheels reach x = +-{reach:.3} m but the body is {:.3} m long, so it overhangs them by {:.3} m and \
+pitches into the ground; delete `wheels` to derive the mounts from the body",
+            v.body.length,
+            v.body.length / 2.0 - reach
+        )
+    } else {
+        "the chassis sits too low for the pitch and roll of driving: stiffer springs, less mass or a higher body"
+            .to_owned()
+    };
+    let text = source::read_text(file).unwrap_or_default();
+    let fields = crate::diag::locate_fields(&text);
+    let mut c = crate::diag::Checker::new(file, &fields);
+    c.error(
+        &format!("{prefix}{field}"),
+        format!(
+            "the vehicle cannot drive on flat ground: {} after {t:.2} s of a {speed:.2} m/s drive (3 s straight, then the tightest turn); \
+at rest the underside is {:.3} m above the ground (static sag {:.3} m); {why}",
+            failure.label(),
+            st.clearance,
+            st.sag
+        ),
+    );
+    Err(super::CliError::BadInput(c.finish()))
 }
 
 /// An experiment config, checked as its campaign would check it (`None`: not one).
@@ -163,6 +206,23 @@ pub fn describe_vehicle(v: &VehicleSpec, speed: f64) -> String {
         v.limits.max_curvature,
         v.min_turn_radius()
     );
+    for (field, value) in &v.derived {
+        let _ = writeln!(s, "  derived {field}: {value}");
+    }
+    let st = crate::vehicle::stance(v);
+    let _ = writeln!(
+        s,
+        "  at rest on flat ground: static sag {:.4} m, chassis underside {:.4} m above the ground",
+        st.sag, st.clearance
+    );
+    let _ = writeln!(
+        s,
+        "  torque margin on a {:.0} degree slope: {:.1}x ({:.1} N*m needed per wheel, limits.max_torque {} N*m)",
+        st.slope_deg, st.torque_margin, st.torque_needed, v.limits.max_torque
+    );
+    for (field, message) in crate::vehicle::consistency(v, &v.derived).warnings {
+        let _ = writeln!(s, "  warning: {field}: {message}");
+    }
     let _ = writeln!(s, "  wheel commands at v = {speed:.4} m/s:");
     let _ = writeln!(
         s,

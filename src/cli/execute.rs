@@ -37,6 +37,8 @@ pub struct Args {
     /// Number of runs; with --friction-prior each draws its friction from the scenario's prior.
     #[arg(long, default_value_t = 1)]
     pub runs: usize,
+    /// Draw each run's true friction from the scenario's friction prior (seeded by the
+    /// scenario's seed) instead of using --friction or the nominal value.
     #[arg(long)]
     pub friction_prior: bool,
     /// Pure-pursuit lookahead, m (default: the scenario's, else 1.5 x vehicle length).

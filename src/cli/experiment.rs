@@ -62,7 +62,8 @@ pub enum ExperimentCommand {
     Table3(CampaignArgs),
     /// Combine slices: copies the others' trials into the first folder and writes the results.
     Merge {
-        #[arg(required = true, num_args = 2..)]
+        /// Campaign output folders (`--out` of each shard): the first receives the merged results.
+        #[arg(required = true, num_args = 2.., value_name = "DIRS")]
         dirs: Vec<PathBuf>,
     },
 }

@@ -3,11 +3,14 @@
 
 mod bench;
 mod check;
+mod compare;
 pub mod error;
 mod execute;
 mod experiment;
 mod fit;
+mod ompl_log;
 mod plan;
+mod query;
 mod robot;
 mod simulate;
 mod terrain;
@@ -36,6 +39,9 @@ pub enum Command {
         /// Scenario or vehicle RON file (default: the embedded default scenario).
         file: Option<PathBuf>,
     },
+    /// Plan with pRRT and with RRT, execute both plans on the physics plant under the
+    /// friction prior, and print predicted against observed success (the main job).
+    Compare(compare::Args),
     /// Plan a path with pRRT (or RRT) and write it.
     Plan(plan::Args),
     /// Drive the scenario's vehicle with fixed actions on the internal simulator.
@@ -49,18 +55,8 @@ pub enum Command {
     },
     /// Fit the planning model's parameters to execution logs and write the fitted vehicle.
     Fit(fit::Args),
-    /// Planner benchmarks as medians over seeds.
-    Bench {
-        /// Seeds per figure.
-        #[arg(long, default_value_t = 9)]
-        seeds: u64,
-        /// Worker threads for pRRT's Monte Carlo batches.
-        #[arg(long, default_value_t = 2)]
-        threads: usize,
-        /// Folder holding scenarios/ (default: the scenarios built into prrt).
-        #[arg(long)]
-        root: Option<PathBuf>,
-    },
+    /// Planner benchmarks as medians over seeds, or runs in OMPL's benchmark log format.
+    Bench(bench::Args),
     /// Terrain tools.
     Terrain {
         #[command(subcommand)]
@@ -109,12 +105,9 @@ pub fn run(cli: Cli) -> CliResult {
     match cli.command {
         Command::Check { file } => check::run(file),
         Command::Plan(a) => plan::run(a),
+        Command::Compare(a) => compare::run(a),
         Command::Terrain { command } => terrain::run(command),
-        Command::Bench { seeds, threads, root } => bench::run(bench::Args {
-            seeds,
-            threads,
-            root: root.unwrap_or_else(|| PathBuf::from(crate::source::EMBEDDED)),
-        }),
+        Command::Bench(a) => bench::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Fit(a) => fit::run(a),
         Command::Execute(a) => execute::run(a),

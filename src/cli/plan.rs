@@ -1,6 +1,6 @@
 //! `prrt plan`: grow a pRRT (or RRT) tree on a scenario and write the plan.
 
-use crate::planner::{self, Overrides, Planner, Stop};
+use crate::planner::{self, Overrides, Planner, Stop, export};
 use crate::source::write_atomic;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -18,9 +18,15 @@ pub struct Args {
     /// Monte Carlo batch size N (pRRT).
     #[arg(long)]
     pub particles: Option<usize>,
-    /// Write the plan (RON) here.
+    /// Write the plan (RON, what `execute` reads) here.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also write the plan for other tools: path.csv (one row per node: pose, the action that
+    /// led to it, P_reach) or path.json (the same, with the query and the mean path).
+    #[arg(long, value_name = "FILE.csv|FILE.json")]
+    pub export: Option<PathBuf>,
+    #[command(flatten)]
+    pub query: super::query::QueryArgs,
     /// Worker threads (default: all cores); the plan does not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -36,7 +42,21 @@ pub struct Args {
 
 pub fn run(a: Args) -> super::CliResult {
     super::writable("--out", a.out.as_deref())?;
+    let export = match &a.export {
+        Some(p) => Some((
+            p.clone(),
+            export::Format::of(p).ok_or_else(|| {
+                super::bad_arg(
+                    "--export",
+                    format!("expected a .csv or .json file, got {}", p.display()),
+                )
+            })?,
+        )),
+        None => None,
+    };
+    super::writable("--export", a.export.as_deref())?;
     let (path, loaded) = super::load_or_report(a.scenario)?;
+    let loaded = a.query.apply(&loaded)?;
     let bad = super::bad_arg;
     if let Some(n) = a.particles
         && !(1..=crate::budget::MAX_PARTICLES).contains(&n)
@@ -69,7 +89,35 @@ pub fn run(a: Args) -> super::CliResult {
         crate::record::observe_planner(&mut planner, r, &loaded.terrain);
     }
     let until = planner.default_termination();
+    // A time budget can be long: show how much of it has passed.
+    let budget = match (loaded.scenario.planner.budget.seconds, a.seconds) {
+        (Some(x), Some(y)) => Some(x.min(y)),
+        (x, y) => x.or(y),
+    };
+    let progress = budget.map(|s| {
+        std::sync::Arc::new(crate::progress::Progress::new(
+            "planning",
+            "s of the time budget",
+            s.ceil() as u64,
+        ))
+    });
+    let until = match &progress {
+        Some(p) => {
+            let p = p.clone();
+            planner::Termination::Any(vec![
+                until,
+                planner::Termination::Condition(std::sync::Arc::new(move |pr| {
+                    p.set(pr.elapsed as u64);
+                    false
+                })),
+            ])
+        }
+        None => until,
+    };
     let out = pool.install(|| planner.solve(&until));
+    if let Some(p) = &progress {
+        p.finish();
+    }
     if let (Some(r), Some(p)) = (&rec, &out.plan)
         && let Err(e) = crate::record::log_plan(r, p, &loaded.terrain)
     {
@@ -78,15 +126,7 @@ pub fn run(a: Args) -> super::CliResult {
     super::close_recording(rec)?;
     print!("{}", summary(&path, &out));
     let Some(mut plan) = out.plan else {
-        let s = &out.stats;
-        return Err(super::CliError::unsuccessful(format!(
-            "no solution: the {} ran out after {} iterations and {} nodes; the closest node came within {:.3} m of the goal (P_reach {:.3})",
-            out.stop.label(),
-            s.iterations,
-            s.nodes,
-            s.closest_distance,
-            s.closest_p_reach
-        )));
+        return Err(super::CliError::unsuccessful(no_solution(&out, &loaded)));
     };
     if a.timing {
         plan.timing = Some(out.timing.clone());
@@ -102,6 +142,12 @@ pub fn run(a: Args) -> super::CliResult {
             return Err(bad("--out", format!("cannot write {}: {e}", file.display())));
         }
         println!("plan written to {}", file.display());
+    }
+    if let Some((file, format)) = &export {
+        if let Err(e) = write_atomic(file, export::export(&plan, *format).as_bytes()) {
+            return Err(bad("--export", format!("cannot write {}: {e}", file.display())));
+        }
+        println!("plan exported to {}", file.display());
     }
     Ok(())
 }
@@ -159,4 +205,59 @@ fn summary(path: &Path, out: &planner::Outcome) -> String {
         );
     }
     s
+}
+
+/// Why a search found nothing: the budget, how close it came, the particles' failures by kind
+/// and the likeliest cause of the commonest one.
+pub(super) fn no_solution(out: &planner::Outcome, l: &crate::scenario::Loaded) -> String {
+    use crate::sim::Failure;
+    let s = &out.stats;
+    let mut text = format!(
+        "no solution: the {} ran out after {} iterations and {} nodes; the closest node came within {:.3} m of the goal (P_reach {:.3})",
+        out.stop.label(),
+        s.iterations,
+        s.nodes,
+        s.closest_distance,
+        s.closest_p_reach
+    );
+    let simulated = s.particles_simulated.max(1);
+    if s.failed_particles > 0 {
+        let _ = write!(
+            text,
+            "\n  failed particles: {} of {} ({})",
+            s.failed_particles,
+            s.particles_simulated,
+            out.failures.summary()
+        );
+    }
+    let sc = &l.scenario;
+    let mostly_failed = s.failed_particles * 2 > simulated;
+    let cause = match out.failures.dominant() {
+        Some(Failure::RockCollision) if mostly_failed => {
+            let st = crate::vehicle::stance(&l.vehicle);
+            match crate::sim::script::flat_ground_trial(&l.vehicle, sc.planner.speed) {
+                Some((f, t)) => format!(
+                    "the vehicle cannot drive even on flat ground ({} after {t:.2} s; at rest its underside is {:.3} m above the \
+ground, static sag {:.3} m): `prrt check` says why",
+                    f.label(),
+                    st.clearance,
+                    st.sag
+                ),
+                None => format!(
+                    "the chassis ({:.3} m of ground clearance at rest) hits rocks, crater rims or steep ground on the way: a route \
+round them, a larger goal tolerance, or more clearance (body.com_height, wheel radius)",
+                    st.clearance
+                ),
+            }
+        }
+        Some(Failure::Stuck) if mostly_failed => {
+            "the wheels cannot climb: slopes too steep for the friction prior's low end or the torque limit; a lower goal or a gentler route".into()
+        }
+        Some(Failure::TipOver) if mostly_failed => "slopes beyond the vehicle's tip_over limits".into(),
+        Some(Failure::KeepOut) if mostly_failed => "keep-out zones block the way: the goal may be enclosed".into(),
+        Some(Failure::OutOfMap) if mostly_failed => "paths leave the map: start or goal too close to its edge".into(),
+        _ => "the budget is too small for this query: raise planner.budget (or --anytime SECONDS), or the goal tolerance".into(),
+    };
+    let _ = write!(text, "\n  likely cause: {cause}");
+    text
 }

@@ -17,6 +17,7 @@ use std::sync::Arc;
 pub enum IpcCommand {
     /// Run a central (the IPC server every module connects to).
     Central {
+        /// TCP port to listen on (1381 is IPC's own default, as CENTRALHOST assumes).
         #[arg(long, default_value_t = 1381)]
         port: u16,
         /// Address to listen on.

@@ -175,7 +175,12 @@ fn report(vehicle: &str, path: &Path, states: &[BodyState], frictions: &[f64], s
             p[4].to_degrees(),
             p[5].to_degrees(),
             st.slip(),
-            st.health.failure.map_or("none", |f| f.label())
+            // A failed body stopped there: say when, not the commanded time.
+            st.health.failure.map_or("none".to_owned(), |f| format!(
+                "{} at {:.3} s",
+                f.label(),
+                st.health.steps as f64 * dt
+            ))
         );
     }
     let failed = states.iter().filter(|s| s.health.failure.is_some()).count();

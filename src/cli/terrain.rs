@@ -3,7 +3,7 @@
 use crate::diag::{Checker, Diagnostics, FieldMap};
 use crate::scenario::{TerrainSource, parse_ron};
 use crate::source::write_atomic;
-use crate::terrain::generate::{GeneratedTerrain, Layer, generate};
+use crate::terrain::generate::{GeneratedTerrain, Layer};
 use crate::terrain::io::{self, Format};
 use clap::{Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
@@ -15,8 +15,9 @@ pub enum TerrainCommand {
         /// Preset generator (ignored with --spec).
         #[arg(long, value_enum, default_value = "very-rough")]
         preset: Preset,
-        /// A RON `Generated(size: .., resolution: .., layers: [..])` terrain instead of a preset.
-        #[arg(long)]
+        /// A RON file holding a `Generated(size: .., resolution: .., layers: [..])` terrain, used
+        /// instead of a preset.
+        #[arg(long, value_name = "FILE")]
         spec: Option<PathBuf>,
         /// Extent WIDTHxDEPTH in metres.
         #[arg(long, default_value = "20x20", allow_hyphen_values = true)]
@@ -27,6 +28,7 @@ pub enum TerrainCommand {
         /// South-west corner X,Y in metres.
         #[arg(long, default_value = "0,0", allow_hyphen_values = true)]
         origin: String,
+        /// Seed of the generator's random layers (the same seed gives the same terrain).
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Slope of the incline preset, degrees.
@@ -40,11 +42,17 @@ pub enum TerrainCommand {
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum Preset {
+    /// Level ground.
     Flat,
+    /// A plane rising along +x at --angle degrees.
     Incline,
+    /// Fractal hills, 0.5 m amplitude, 5 m wavelength, 4 octaves.
     Hills,
+    /// Impact craters, 0.4-2 m radius, 1.5 per 100 m^2.
     Craters,
+    /// A rock field covering 10 % of the ground, rocks 0.1-0.6 m across.
     Rocks,
+    /// Very rough ground: rolling hills, fine roughness, craters and a dense rock field.
     VeryRough,
 }
 
@@ -137,7 +145,10 @@ pub fn run(cmd: TerrainCommand) -> super::CliResult {
         )
         .into());
     };
-    let map = generate(&spec, seed);
+    let progress = crate::progress::Progress::new(&format!("terrain {}", out.display()), "% of the layers", 100);
+    let map =
+        crate::terrain::generate::generate_observed(&spec, seed, |k, n| progress.set((100 * k / n.max(1)) as u64));
+    progress.finish();
     let bytes = match format {
         Format::Asc => Ok(io::write_asc(&map).into_bytes()),
         Format::Png => io::write_png16(&map).map(|(b, range)| {

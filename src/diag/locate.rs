@@ -38,6 +38,11 @@ impl FieldMap {
         }
     }
 
+    /// Whether the file writes the field at `path` itself.
+    pub fn has(&self, path: &str) -> bool {
+        self.index.contains_key(path)
+    }
+
     /// The first identifier of the file (the top-level struct name, e.g. `Scenario`).
     pub fn paths(&self) -> impl Iterator<Item = &str> {
         self.entries.iter().map(|e| e.path.as_str())

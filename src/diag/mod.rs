@@ -184,6 +184,11 @@ impl<'a> Checker<'a> {
         }
     }
 
+    /// Whether any problem was reported so far.
+    pub fn has_errors(&self) -> bool {
+        !self.out.is_empty()
+    }
+
     pub fn push_all(&mut self, other: Diagnostics) {
         self.out.extend(other);
     }

@@ -6,9 +6,7 @@
 use super::Sinks;
 use crate::record::{Recorder, Sink};
 use crate::source::write_atomic;
-use indicatif::{ProgressBar, ProgressDrawTarget};
 use rayon::prelude::*;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 /// One slice of a campaign: `index` of `count`.
@@ -82,10 +80,7 @@ pub fn run_trials(
     let todo: Vec<usize> = (0..trials)
         .filter(|&t| shard.takes(t) && !trial_path(dir, t).exists())
         .collect();
-    let bar = ProgressBar::new(todo.len() as u64);
-    if !std::io::stderr().is_terminal() {
-        bar.set_draw_target(ProgressDrawTarget::hidden());
-    }
+    let bar = crate::progress::Progress::new(&format!("campaign {}", dir.display()), "trials", todo.len() as u64);
     // (the trial file written, the recording's error if it could not be made or finished)
     let results: Vec<(std::io::Result<()>, Option<String>)> = todo
         .par_iter()
@@ -112,7 +107,7 @@ pub fn run_trials(
             (r, rec_error.map(|e| format!("trial {t}: {e}")))
         })
         .collect();
-    bar.finish_and_clear();
+    bar.finish();
     let mut failed_recordings = Vec::new();
     for (r, rec_error) in results {
         r?;

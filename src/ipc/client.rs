@@ -494,7 +494,7 @@ impl Client {
 }
 
 /// This machine's name, at most 32 characters (central's limit).
-fn hostname() -> String {
+pub(crate) fn hostname() -> String {
     let mut buf = [0u8; 64];
     // SAFETY: gethostname writes at most `buf.len()` bytes into a buffer we own.
     let ok = unsafe { libc::gethostname(buf.as_mut_ptr() as *mut libc::c_char, buf.len()) } == 0;

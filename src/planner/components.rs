@@ -111,6 +111,33 @@ impl Stop {
     }
 }
 
+/// Failed particles by kind over a planning run, indexed as [`crate::sim::Failure::ALL`]; kept
+/// out of [`Stats`] so plan files stay as they were.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct FailureKinds(pub [u64; 6]);
+
+impl FailureKinds {
+    /// "3 stuck, 1 keep-out", most frequent first; empty when nothing failed.
+    pub fn summary(&self) -> String {
+        let mut v: Vec<(u64, &str)> = crate::sim::Failure::ALL
+            .iter()
+            .map(|f| (self.0[f.index()], f.label()))
+            .filter(|(n, _)| *n > 0)
+            .collect();
+        v.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(b.1)));
+        v.iter().map(|(n, l)| format!("{n} {l}")).collect::<Vec<_>>().join(", ")
+    }
+
+    /// The most frequent kind, if any failed.
+    pub fn dominant(&self) -> Option<crate::sim::Failure> {
+        crate::sim::Failure::ALL
+            .iter()
+            .copied()
+            .filter(|f| self.0[f.index()] > 0)
+            .max_by_key(|f| (self.0[f.index()], std::cmp::Reverse(f.index())))
+    }
+}
+
 /// Counters of a planning run (all deterministic).
 #[derive(Resource, Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Stats {

@@ -114,9 +114,13 @@ impl Propagator for Kinematic {
             ends.push(cur);
             paths.push(path);
         }
+        // The car's only obstacles are the keep-out discs (and the map's edge).
+        let mut failures = [0; 6];
+        failures[crate::sim::Failure::KeepOut.index()] = failed.iter().filter(|f| **f).count() as u64;
         Propagation {
             ends,
             failed,
+            failures,
             paths,
             action: Action {
                 steps: applied,

@@ -10,6 +10,7 @@
 pub mod cluster;
 pub mod components;
 pub mod config;
+pub mod export;
 pub mod index;
 pub mod kinematic;
 mod plan;
@@ -21,7 +22,7 @@ mod systems;
 pub mod termination;
 pub mod timing;
 
-pub use components::{Best, Solution, Stats, Stop};
+pub use components::{Best, FailureKinds, Solution, Stats, Stop};
 pub use config::{Bias, Clustering, FrictionSource, GoalRegion, Overrides, Params};
 pub use plan::{MAX_CURVATURE, MAX_PLAN_SECONDS, MAX_SPEED, Plan, PlanGoal, PlanNode, Timing};
 pub use propagate::{Dynamic, Propagation, Propagator};

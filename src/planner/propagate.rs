@@ -24,6 +24,8 @@ pub struct Propagation<S> {
     pub action: Action,
     /// Simulator steps run, summed over particles.
     pub sim_steps: u64,
+    /// Failed particles by kind, indexed as [`crate::sim::Failure::ALL`].
+    pub failures: [u64; 6],
 }
 
 /// A model the planner can grow a tree in.
@@ -119,6 +121,10 @@ impl Propagator for Dynamic {
             .runner
             .run_drawn(starts, frictions, responses, cmd, action.steps, Some(self.record_every));
         let failed = out.states.iter().map(|s| s.health.failure.is_some()).collect();
+        let mut failures = [0; 6];
+        for f in out.states.iter().filter_map(|s| s.health.failure) {
+            failures[f.index()] += 1;
+        }
         let paths = out
             .paths
             .iter()
@@ -130,6 +136,7 @@ impl Propagator for Dynamic {
             failed,
             paths,
             action: *action,
+            failures,
         }
     }
 

@@ -27,6 +27,8 @@ pub struct Outcome {
     pub plan: Option<Plan>,
     pub stop: Stop,
     pub stats: Stats,
+    /// Failed particles by kind (why a search that found nothing found nothing).
+    pub failures: FailureKinds,
     pub timing: Timing,
 }
 
@@ -134,6 +136,7 @@ impl Planner {
             c_max: 0.0,
             tried: Default::default(),
         });
+        world.init_resource::<FailureKinds>();
         world.insert_resource(Stats {
             nodes: 1,
             closest_distance: params.goal.distance(root_pose),
@@ -230,6 +233,7 @@ impl Planner {
         Outcome {
             plan,
             stop,
+            failures: *self.world.resource::<FailureKinds>(),
             stats,
             timing,
         }

@@ -162,6 +162,7 @@ pub fn propagate<P: Propagator>(
     nodes: Query<&NodeParticles>,
     particles: Query<(&Particle, &ParticleState<P::State>)>,
     mut stats: ResMut<Stats>,
+    mut kinds: ResMut<FailureKinds>,
     mut out: ResMut<Batch<P::State>>,
     mut starts: Local<Vec<P::State>>,
     mut weights: Local<Vec<f64>>,
@@ -199,6 +200,9 @@ pub fn propagate<P: Propagator>(
     stats.particles_simulated += n as u64;
     stats.simulator_steps += res.sim_steps;
     stats.failed_particles += res.failed.iter().filter(|f| **f).count() as u64;
+    for (total, n) in kinds.0.iter_mut().zip(res.failures) {
+        *total += n;
+    }
     out.node = Some(id);
     out.out = Some(res);
 }

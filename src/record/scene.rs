@@ -70,18 +70,27 @@ pub fn log_terrain(r: &Recorder, t: &Terrain) -> Result<(), String> {
     let (smin, smax) = scales
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), &s| (a.min(s), b.max(s)));
-    let colours: Vec<[u8; 4]> = scales
-        .iter()
-        .map(|s| colour::ramp(if smax > smin { (s - smin) / (smax - smin) } else { 0.5 }))
-        .collect();
+    // Uniform friction has nothing to show (its dots would only hide the terrain); otherwise
+    // only the samples that differ from the commonest scale (the patches) are drawn.
+    if smax - smin < 1e-9 {
+        return Ok(());
+    }
+    let base = commonest(&scales);
+    let (pts, colours): (Vec<[f32; 3]>, Vec<[u8; 4]>) = pts
+        .into_iter()
+        .zip(&scales)
+        .filter(|(_, s)| (**s - base).abs() > 1e-9)
+        .map(|(p, s)| (p, colour::ramp((s - smin) / (smax - smin))))
+        .unzip();
     ok(r.rec.log_static(
         "terrain/friction",
-        &rerun::Points3D::new(pts).with_colors(colours).with_radii([0.015f32]),
+        &rerun::Points3D::new(pts).with_colors(colours).with_radii([0.04f32]),
     ))
 }
 
-/// The chosen plan: its mean path and nodes, labelled with P_succ, at the planner's last
-/// iteration.
+/// The chosen plan: its mean path and nodes, labelled with P_succ. Static, so the finished plan
+/// is drawn wherever the time cursor is: a viewer that opens (or screenshots) a recording before
+/// it has loaded the last iteration still shows what the planner chose.
 pub fn log_plan(r: &Recorder, plan: &Plan, t: &Terrain) -> Result<(), String> {
     r.rec.set_time_sequence("iteration", plan.stats.iterations as i64);
     let path: Vec<[f32; 3]> = plan
@@ -90,7 +99,7 @@ pub fn log_plan(r: &Recorder, plan: &Plan, t: &Terrain) -> Result<(), String> {
         .map(|p| on_ground(t, p.x, p.y, 2.0 * LIFT))
         .collect();
     let label = format!("{:?} plan, P_succ {:.3}", plan.algorithm, plan.p_succ);
-    ok(r.rec.log(
+    ok(r.rec.log_static(
         "plan/path",
         &rerun::LineStrips3D::new([path])
             .with_colors([colour::PLAN])
@@ -103,11 +112,11 @@ pub fn log_plan(r: &Recorder, plan: &Plan, t: &Terrain) -> Result<(), String> {
         .map(|n| on_ground(t, n.mean.x, n.mean.y, 2.0 * LIFT))
         .collect();
     let colours: Vec<[u8; 4]> = plan.nodes.iter().map(|n| colour::ramp(n.p_reach)).collect();
-    ok(r.rec.log(
+    ok(r.rec.log_static(
         "plan/nodes",
         &rerun::Points3D::new(nodes).with_colors(colours).with_radii([0.06f32]),
     ))?;
-    ok(r.rec.log(
+    ok(r.rec.log_static(
         "plan/summary",
         &rerun::TextDocument::new(format!(
             "{label}\npath length {:.3} m, {} actions, {} iterations, {} nodes",
@@ -257,4 +266,17 @@ pub fn log_trajectories(r: &Recorder, bodies: &[(Vec<Pose3>, f64)], v: &VehicleS
 /// One execution of a plan (`prrt execute`, experiments).
 pub fn log_execution(r: &Recorder, run: usize, poses: &[Pose3], v: &VehicleSpec, label: &str) -> Result<(), String> {
     log_trajectory(r, &format!("execution/run{run}"), poses, v, colour::EXECUTED, label)
+}
+
+/// The value most samples share (to 1e-6).
+fn commonest(values: &[f64]) -> f64 {
+    let mut counts: std::collections::HashMap<i64, (usize, f64)> = std::collections::HashMap::new();
+    for &v in values {
+        let e = counts.entry((v * 1e6).round() as i64).or_insert((0, v));
+        e.0 += 1;
+    }
+    counts
+        .into_iter()
+        .max_by_key(|(k, (n, _))| (*n, std::cmp::Reverse(*k)))
+        .map_or(1.0, |(_, (_, v))| v)
 }

@@ -35,6 +35,9 @@ pub fn attach(planner: &mut Planner, recorder: &Recorder, terrain: &Terrain) {
 /// Height of the tree above the ground, m.
 const LIFT: f32 = 0.06;
 
+/// Particle radius on screen, UI points.
+const PARTICLE_UI_RADIUS: f32 = 2.5;
+
 /// Log the nodes, edges and particle clouds added this iteration, the iteration's rejected
 /// selections, failed particles and cluster split, and the running statistics.
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
@@ -91,7 +94,11 @@ fn record_iteration(
             if !pts.is_empty() {
                 let _ = rec.log(
                     format!("tree/particles/{id}"),
-                    &rerun::Points3D::new(pts).with_colors(cols).with_radii([0.015f32]),
+                    // In screen points: a cloud a few centimetres across stays visible at the
+                    // default camera on a map tens of metres wide.
+                    &rerun::Points3D::new(pts)
+                        .with_colors(cols)
+                        .with_radii([rerun::components::Radius::new_ui_points(PARTICLE_UI_RADIUS)]),
                 );
             }
         }

@@ -6,7 +6,7 @@ use super::{Scenario, TerrainSource, VehicleSource};
 use crate::diag::{Checker, Diagnostics, FieldMap, field_at, from_ron_error, locate_fields};
 use crate::source;
 use crate::terrain::{Terrain, generate, io};
-use crate::vehicle::{VehicleSpec, validate_vehicle};
+use crate::vehicle::{VehicleSpec, complete_and_check};
 use serde::de::DeserializeOwned;
 use std::path::{Path, PathBuf};
 
@@ -51,9 +51,9 @@ pub fn parse_ron<T: DeserializeOwned>(path: &Path) -> Result<(T, String, FieldMa
 
 /// Load and check a vehicle file.
 pub fn load_vehicle(path: &Path) -> Result<VehicleSpec, Diagnostics> {
-    let (spec, _, fields) = parse_ron::<VehicleSpec>(path)?;
+    let (mut spec, _, fields) = parse_ron::<VehicleSpec>(path)?;
     let mut c = Checker::new(path, &fields);
-    validate_vehicle(&spec, &mut c);
+    complete_and_check(&mut spec, &fields, "", &mut c);
     c.finish().into_result(spec)
 }
 
@@ -86,11 +86,12 @@ pub fn load_scenario(path: &Path) -> Result<Loaded, Diagnostics> {
         }
         VehicleSource::Inline(spec) => {
             let mut c = Checker::nested(path, &fields, "vehicle");
-            validate_vehicle(spec, &mut c);
+            let mut spec = (**spec).clone();
+            complete_and_check(&mut spec, &fields, "vehicle.", &mut c);
             let d = c.finish();
             let ok = d.is_empty();
             diags.extend(d);
-            (ok.then(|| (**spec).clone()), None)
+            (ok.then_some(spec), None)
         }
     };
 

@@ -7,7 +7,10 @@ mod validate;
 
 pub use config::*;
 pub use load::{Loaded, digest, load_scenario, load_vehicle, parse_ron, ron_options};
-pub use validate::{MAX_FRICTION, validate_generated as validate_generated_terrain, validate_uncertainty};
+pub use validate::{
+    MAX_FRICTION, check_placement, validate_generated as validate_generated_terrain, validate_scenario,
+    validate_uncertainty,
+};
 
 use crate::geom::Shape;
 use crate::prior::Prior;

@@ -27,6 +27,18 @@ pub enum Failure {
 }
 
 impl Failure {
+    pub const ALL: [Failure; 6] = [
+        Failure::TipOver,
+        Failure::Stuck,
+        Failure::OutOfMap,
+        Failure::RockCollision,
+        Failure::KeepOut,
+        Failure::NonFinite,
+    ];
+    /// Position in [`Failure::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
     pub fn label(self) -> &'static str {
         match self {
             Failure::TipOver => "tip-over",

@@ -78,3 +78,35 @@ pub fn run_script(
         steps,
     }
 }
+
+/// How a vehicle fares driving on flat ground: straight at `speed` for 3 s, then a turn at
+/// the tightest curvature for 2 s. A vehicle that fails here fails every plan; `check` runs it.
+/// Returns the failure and when it happened (s), if any.
+pub fn flat_ground_trial(vehicle: &crate::vehicle::VehicleSpec, speed: f64) -> Option<(super::Failure, f64)> {
+    let map = crate::terrain::Heightmap::flat(401, 401, (-10.0, -10.0), 0.05);
+    let terrain = Arc::new(crate::terrain::Terrain::new(map));
+    let model = Arc::new(SimModel::new(vehicle, terrain, Vec::new(), Default::default()));
+    let start = BodyState::at_rest(&model, 0.0, 0.0, 0.0);
+    let script = [
+        ScriptStep {
+            cmd: DriveCommand {
+                v: speed,
+                curvature: 0.0,
+            },
+            seconds: 3.0,
+        },
+        ScriptStep {
+            cmd: DriveCommand {
+                v: speed,
+                curvature: vehicle.limits.max_curvature,
+            },
+            seconds: 2.0,
+        },
+    ];
+    let run = run_script(&model, start, &[TRIAL_FRICTION], &script, false);
+    let s = &run.states[0];
+    s.health.failure.map(|f| (f, s.health.steps as f64 * model.config.step))
+}
+
+/// The trial's ground: a firm, ordinary friction (the question is the vehicle, not the soil).
+const TRIAL_FRICTION: f64 = 0.8;

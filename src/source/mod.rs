@@ -150,7 +150,6 @@ pub fn probe_writable(path: &Path) -> std::io::Result<()> {
     std::fs::write(&probe, b"").and_then(|_| std::fs::remove_file(&probe))
 }
 
-/// Resolve `rel` against the folder of `file` (absolute `rel` stays as it is), folding `..`.
 /// `target` as a path relative to the folder `base` (both made absolute first), for a file
 /// that must find another from wherever the two are moved together. Embedded paths stay as
 /// they are.
@@ -172,9 +171,12 @@ pub fn relative_to(target: &Path, base: &Path) -> PathBuf {
     out
 }
 
+/// Resolve `rel` against the folder of `file` (absolute `rel` stays as it is), folding `..`.
+/// An embedded `rel` stays as it is too: [`relative_to`] keeps a shipped config's path
+/// embedded, and a campaign folder that names one must find it again (`experiment merge`).
 pub fn resolve(file: &Path, rel: &str) -> PathBuf {
     let rel = Path::new(rel);
-    if rel.is_absolute() {
+    if rel.is_absolute() || rel.starts_with(EMBEDDED) {
         return rel.to_path_buf();
     }
     let base = file.parent().unwrap_or(Path::new(""));
@@ -194,6 +196,13 @@ pub fn resolve(file: &Path, rel: &str) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_embedded_path_survives_relative_to_and_resolve() {
+        let shipped = shipped("scenarios/experiments/fig2.ron");
+        let rel = relative_to(&shipped, Path::new("out/a"));
+        assert_eq!(resolve(Path::new("out/a/campaign.ron"), rel.to_str().unwrap()), shipped);
+    }
 
     #[test]
     fn embedded_default_and_relative_resolution() {

@@ -4,9 +4,11 @@
 //! placement, rocker-bogie pivots, tip-over limits) next to them; [`Geometry`] derives what the
 //! control laws need (half track `s`, half length `h`).
 
+mod derive;
 mod validate;
 
-pub use validate::{RESPONSE_RANGES, validate_vehicle};
+pub use derive::{DESIGN_SLOPE_DEG, Stance, consistency, derive_missing, derived_mounts, stance};
+pub use validate::{RESPONSE_RANGES, complete_and_check, validate_vehicle};
 
 use serde::{Deserialize, Serialize};
 
@@ -73,10 +75,14 @@ pub struct Body {
     pub length: f64,
     /// kg (assumption: the paper gives none).
     pub mass: f64,
-    /// Principal moments about body x (roll), y (pitch), z (yaw), kg*m^2 (assumption).
+    /// Principal moments about body x (roll), y (pitch), z (yaw), kg*m^2 (assumption); left
+    /// out, a solid box of the body's size and mass.
+    #[serde(default = "derive::unset3")]
     pub inertia: (f64, f64, f64),
     /// Height of the centre of mass above the wheel axles at zero suspension travel, m
-    /// (assumption); drives load transfer and tip-over.
+    /// (assumption); drives load transfer and tip-over. Left out, the box centred on the CoM
+    /// with its underside one wheel radius above the axles.
+    #[serde(default = "derive::unset")]
     pub com_height: f64,
 }
 
@@ -178,10 +184,14 @@ pub struct RockerBogie {
     pub front_bar_length: f64,
     /// Rocker bar from the rocker pivot to the bogie pivot, m (Table II rear).
     pub rear_bar_length: f64,
-    /// Rocker pivot on the body, (x, z) in the body frame, m (assumption).
+    /// Rocker pivot on the body, (x, z) in the body frame, m (assumption); left out, above
+    /// the middle axle where the front bar reaches the front axle.
+    #[serde(default = "derive::unset2")]
     pub rocker_pivot: (f64, f64),
     /// Bogie pivot, (x, z) in the body frame at zero rocker angle, m (assumption); the bogie
-    /// carries the middle and rear wheels.
+    /// carries the middle and rear wheels. Left out, midway between the middle and rear
+    /// axles, half a wheel radius above them.
+    #[serde(default = "derive::unset2")]
     pub bogie_pivot: (f64, f64),
     /// Rocker and bogie angle limits, degrees (assumption).
     pub max_joint_angle_deg: f64,
@@ -205,6 +215,8 @@ pub struct VehicleSpec {
     pub body: Body,
     pub wheel: Wheel,
     pub suspension: Suspension,
+    /// Left out (or empty), derived from the body: axles at +-length/2, wheels at +-s.
+    #[serde(default)]
     pub wheels: Vec<WheelMount>,
     #[serde(default)]
     pub rocker_bogie: Option<RockerBogie>,
@@ -213,6 +225,9 @@ pub struct VehicleSpec {
     /// from executions (neutral when absent).
     #[serde(default)]
     pub response: Response,
+    /// The fields the file left out and prrt derived, with their values (for `check`).
+    #[serde(skip)]
+    pub derived: Vec<(String, String)>,
 }
 
 /// Traction and actuation terms of the internal simulator that the paper's ideal model leaves

@@ -209,3 +209,16 @@ pub fn validate_vehicle(spec: &VehicleSpec, c: &mut Checker) {
         _ => {}
     }
 }
+
+/// Fill what the file left out (`fields` says what it writes, under `prefix`: `vehicle.` when
+/// inline in a scenario), then check the result: the ranges, and once they hold, that the
+/// vehicle can stand on its wheels ([`super::consistency`]).
+pub fn complete_and_check(spec: &mut VehicleSpec, fields: &crate::diag::FieldMap, prefix: &str, c: &mut Checker) {
+    spec.derived = super::derive_missing(spec, |f| fields.has(&format!("{prefix}{f}")));
+    validate_vehicle(spec, c);
+    if !c.has_errors() {
+        for (field, message) in super::consistency(spec, &spec.derived).errors {
+            c.error(&field, message);
+        }
+    }
+}

@@ -151,6 +151,12 @@ pub fn samples(extent: f64, resolution: f64) -> usize {
 
 /// Build the heightmap of `spec` (already validated) with `seed` when the spec names none.
 pub fn generate(spec: &GeneratedTerrain, seed: u64) -> Heightmap {
+    generate_observed(spec, seed, |_, _| {})
+}
+
+/// [`generate`], calling `layer_done(k, layers)` after each layer (a large grid takes
+/// seconds per layer: progress for the user).
+pub fn generate_observed(spec: &GeneratedTerrain, seed: u64, mut layer_done: impl FnMut(usize, usize)) -> Heightmap {
     let (nx, ny) = (
         samples(spec.size.0, spec.resolution),
         samples(spec.size.1, spec.resolution),
@@ -167,6 +173,7 @@ pub fn generate(spec: &GeneratedTerrain, seed: u64) -> Heightmap {
     for (k, layer) in layers.iter().enumerate() {
         let layer_seed = crate::rng::derive(seed, &[crate::rng::purpose::TERRAIN, k as u64]);
         apply(&mut map, layer, layer_seed);
+        layer_done(k + 1, layers.len());
     }
     map
 }
