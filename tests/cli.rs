@@ -212,6 +212,43 @@ fn plan_writes_a_plan_that_reads_back_and_is_thread_independent() {
     assert!(stdout.contains("Rrt, N = 1"), "{stdout}");
 }
 
+/// (build seconds, stage seconds summed, how they were timed) from `prrt plan`'s report.
+fn stage_report(stdout: &str) -> (f64, f64, String) {
+    let field = |after: &str| {
+        stdout
+            .split(after)
+            .nth(1)
+            .unwrap_or_else(|| panic!("no `{after}`: {stdout}"))
+    };
+    let build: f64 = field("build time ").split(' ').next().unwrap().parse().unwrap();
+    let line = field("time per stage (s, ").lines().next().unwrap();
+    let (how, stages) = line.split_once("): ").unwrap();
+    let sum = stages
+        .split(", ")
+        .map(|s| s.rsplit(' ').next().unwrap().parse::<f64>().unwrap())
+        .sum();
+    (build, sum, how.to_owned())
+}
+
+#[test]
+fn stage_times_are_exact_or_labelled_and_never_exceed_the_build() {
+    // pRRT iterations are particle batches: every one is timed. The kinematic car samples.
+    for (scenario, how) in [
+        ("scenarios/atrv_test1.ron", "measured on every iteration"),
+        ("scenarios/bench/six_discs.ron", "timed on 1 iteration in 16"),
+    ] {
+        let (code, stdout, err) = prrt(&["plan", scenario]);
+        assert_eq!(code, 0, "{err}");
+        let (build, sum, said) = stage_report(&stdout);
+        assert!(said.starts_with(how), "{scenario}: {said}");
+        // Printed to 4 decimals: seven roundings of at most 0.00005 each.
+        assert!(
+            sum <= build + 7.0 * 5e-5 + 1e-9,
+            "{scenario}: stages {sum} s > build {build} s"
+        );
+    }
+}
+
 #[test]
 fn plan_without_solution_exits_1_and_says_why() {
     let (code, _, err) = prrt(&["plan", "tests/data/unsolvable.ron"]);

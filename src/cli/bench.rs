@@ -29,6 +29,30 @@ pub struct Args {
     pub scenario: Option<PathBuf>,
 }
 
+/// The spread of `v` scaled by `scale`, as the docs quote figures: median, interquartile range
+/// (linear interpolation), full range and count, to `decimals`.
+fn spread(v: &[f64], scale: f64, decimals: usize) -> String {
+    let mut s: Vec<f64> = v.iter().map(|x| x * scale).collect();
+    s.sort_by(f64::total_cmp);
+    let q = |p: f64| {
+        let k = p * (s.len().max(1) - 1) as f64;
+        let (i, f) = (k.floor() as usize, k.fract());
+        s.get(i).map_or(f64::NAN, |a| a + f * (s.get(i + 1).unwrap_or(a) - a))
+    };
+    let (lo, hi) = (
+        s.first().copied().unwrap_or(f64::NAN),
+        s.last().copied().unwrap_or(f64::NAN),
+    );
+    format!(
+        "median {:.d$} (interquartile {:.d$}..{:.d$}, range {lo:.d$}..{hi:.d$}, n = {})",
+        q(0.5),
+        q(0.25),
+        q(0.75),
+        s.len(),
+        d = decimals
+    )
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
@@ -134,14 +158,13 @@ pub fn run(a: Args) -> super::CliResult {
     }
     let _ = writeln!(
         out,
-        "six_discs    RRT    time to first solution: median {:.4} s ({:.2} ms)",
-        median(first.clone()),
-        1e3 * median(first)
+        "six_discs    RRT    time to first solution, ms: {}",
+        spread(&first, 1e3, 2)
     );
     let _ = writeln!(
         out,
-        "six_discs    RRT    tree growth, goal disabled, 1 s budget: median {:.0} states per CPU-second",
-        median(growth)
+        "six_discs    RRT    tree growth, goal disabled, 1 s budget, states per CPU-second: {}",
+        spread(&growth, 1.0, 0)
     );
     // Nearest-node lookups.
     for n in [10_000usize, 100_000] {
@@ -158,8 +181,8 @@ pub fn run(a: Args) -> super::CliResult {
         }
         let _ = writeln!(
             out,
-            "nearest lookup, {n} nodes (half with the heading term): median {:.0} ns per query",
-            1e9 * median(per)
+            "nearest lookup, {n} nodes (half with the heading term), ns per query: {}",
+            spread(&per, 1e9, 0)
         );
     }
     print!("{out}");
@@ -265,4 +288,20 @@ fn ompl_benchmark(a: &Args, file: &Path, pool: &rayon::ThreadPool) -> super::Cli
         file.display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_spread_names_median_quartiles_range_and_count() {
+        let v = [4.0, 1.0, 3.0, 2.0, 5.0];
+        assert_eq!(
+            super::spread(&v, 1.0, 1),
+            "median 3.0 (interquartile 2.0..4.0, range 1.0..5.0, n = 5)"
+        );
+        assert_eq!(
+            super::spread(&[0.001, 0.002], 1e3, 2),
+            "median 1.50 (interquartile 1.25..1.75, range 1.00..2.00, n = 2)"
+        );
+    }
 }

@@ -196,7 +196,11 @@ fn summary(path: &Path, out: &planner::Outcome) -> String {
         st.failed_particles
     );
     let stages: Vec<String> = t.stages.iter().map(|(n, v)| format!("{n} {:.4}", v)).collect();
-    let _ = writeln!(s, "  time per stage (s): {}", stages.join(", "));
+    let how = match t.stage_stride {
+        1 => "measured on every iteration".to_owned(),
+        n => format!("timed on 1 iteration in {n}, scaled to all, at most the build time"),
+    };
+    let _ = writeln!(s, "  time per stage (s, {how}): {}", stages.join(", "));
     if out.stop != Stop::Solved && out.plan.is_some() {
         let _ = writeln!(
             s,

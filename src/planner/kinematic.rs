@@ -133,6 +133,11 @@ impl Propagator for Kinematic {
     fn step_seconds(&self) -> f64 {
         self.car.step
     }
+
+    /// A kinematic-car iteration is a few microseconds: timing each one cost 5 % of it.
+    fn timing_stride(&self) -> u64 {
+        super::timing::STRIDE
+    }
 }
 
 #[cfg(test)]

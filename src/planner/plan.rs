@@ -44,6 +44,13 @@ pub struct Timing {
     pub build_seconds: f64,
     /// (stage, seconds) in schedule order.
     pub stages: Vec<(String, f64)>,
+    /// 1: stages timed on every iteration; n: on one in n, scaled and capped at the build time.
+    #[serde(default = "every_iteration")]
+    pub stage_stride: u64,
+}
+
+fn every_iteration() -> u64 {
+    1
 }
 
 /// The goal region a plan was made for; stored as the tuple `(x, y, tolerance)`, as plan

@@ -48,6 +48,11 @@ pub trait Propagator: Send + Sync + 'static {
     ) -> Propagation<Self::State>;
     /// Seconds per action step.
     fn step_seconds(&self) -> f64;
+    /// Time the planner's stages on one iteration in this many: 1 (every iteration) unless an
+    /// iteration is so cheap that reading the clock shows in it.
+    fn timing_stride(&self) -> u64 {
+        1
+    }
 }
 
 /// The internal simulator as a propagator: arc steering at a fixed speed.

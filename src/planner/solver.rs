@@ -156,7 +156,7 @@ impl Planner {
         world.init_resource::<Batch<P::State>>();
         world.init_resource::<Clusters>();
         world.init_resource::<NewNodes>();
-        world.init_resource::<StageClock>();
+        world.insert_resource(StageClock::with_stride(prop.timing_stride()));
         let origin = Origin {
             scenario: sc.name.clone(),
             source: l.path.display().to_string(),
@@ -224,9 +224,11 @@ impl Planner {
         };
         self.build_seconds += started.elapsed().as_secs_f64();
         let stats = self.world.resource::<Stats>().clone();
+        let stages = self.world.resource::<StageClock>().times(self.build_seconds);
         let timing = Timing {
             build_seconds: self.build_seconds,
-            stages: self.world.resource::<StageClock>().times().named(),
+            stages: stages.named(),
+            stage_stride: stages.stride,
         };
         let best = self.world.resource::<Best>().0;
         let plan = best.map(|s| self.extract(s, &stats, stop));
