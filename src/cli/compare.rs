@@ -4,7 +4,8 @@
 //! both, and prints predicted against observed success. The README's main command.
 
 use crate::exec::{ExecOverrides, Execution, Executor};
-use crate::planner::{Outcome, Overrides, Planner};
+use crate::planner::components::counted;
+use crate::planner::{FailureKinds, Outcome, Overrides, Planner};
 use crate::rng;
 use crate::scenario::{Algorithm, ExecMode, Loaded, PlantKind};
 use crate::sim::SimModel;
@@ -114,25 +115,18 @@ fn mean_sd(v: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
     (m, var.sqrt())
 }
 
-/// Failure kinds with counts, most frequent first: "3 stuck, 1 keep-out".
+/// Failure kinds with counts, most frequent first: "3 stuck, 1 keep-out"; a run that ended
+/// without a failure outside the goal "missed goal".
 fn failures(runs: &[Execution]) -> String {
-    let mut kinds: Vec<(&str, usize)> = Vec::new();
-    for e in runs.iter().filter(|e| !e.success) {
-        let k = e.failure.map_or("missed goal", |f| f.label());
-        match kinds.iter_mut().find(|(n, _)| *n == k) {
-            Some((_, c)) => *c += 1,
-            None => kinds.push((k, 1)),
-        }
+    let mut kinds = FailureKinds::of(runs.iter().filter(|e| !e.success).filter_map(|e| e.failure)).counts();
+    let missed = runs.iter().filter(|e| !e.success && e.failure.is_none()).count() as u64;
+    if missed > 0 {
+        kinds.push((missed, "missed goal"));
     }
-    kinds.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(b.0)));
     if kinds.is_empty() {
         "none".into()
     } else {
-        kinds
-            .iter()
-            .map(|(k, c)| format!("{c} {k}"))
-            .collect::<Vec<_>>()
-            .join(", ")
+        counted(kinds)
     }
 }
 

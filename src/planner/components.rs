@@ -111,21 +111,39 @@ impl Stop {
     }
 }
 
+/// "3 stuck, 1 keep-out" from (count, label) pairs: most frequent first, then by label.
+pub fn counted(mut v: Vec<(u64, &str)>) -> String {
+    v.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(b.1)));
+    v.iter().map(|(n, l)| format!("{n} {l}")).collect::<Vec<_>>().join(", ")
+}
+
 /// Failed particles by kind over a planning run, indexed as [`crate::sim::Failure::ALL`]; kept
 /// out of [`Stats`] so plan files stay as they were.
 #[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
 pub struct FailureKinds(pub [u64; 6]);
 
 impl FailureKinds {
-    /// "3 stuck, 1 keep-out", most frequent first; empty when nothing failed.
-    pub fn summary(&self) -> String {
-        let mut v: Vec<(u64, &str)> = crate::sim::Failure::ALL
+    /// The kinds of `failures` counted.
+    pub fn of(failures: impl IntoIterator<Item = crate::sim::Failure>) -> Self {
+        let mut k = FailureKinds::default();
+        for f in failures {
+            k.0[f.index()] += 1;
+        }
+        k
+    }
+
+    /// (count, label) of every kind that occurred.
+    pub fn counts(&self) -> Vec<(u64, &'static str)> {
+        crate::sim::Failure::ALL
             .iter()
             .map(|f| (self.0[f.index()], f.label()))
             .filter(|(n, _)| *n > 0)
-            .collect();
-        v.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(b.1)));
-        v.iter().map(|(n, l)| format!("{n} {l}")).collect::<Vec<_>>().join(", ")
+            .collect()
+    }
+
+    /// "3 stuck, 1 keep-out", most frequent first; empty when nothing failed.
+    pub fn summary(&self) -> String {
+        counted(self.counts())
     }
 
     /// The most frequent kind, if any failed.
