@@ -43,6 +43,10 @@ const OTHER_PROGRAMS: &[(&str, Option<&str>)] = &[
         Some("the particle-count study, tens of minutes"),
     ),
     ("valgrind", Some("a profiling recipe")),
+    (
+        "tools/ompl_compare.sh",
+        Some("the interleaved OMPL comparison, minutes; tests/ompl_interop.rs builds and runs its harness"),
+    ),
 ];
 
 /// prrt commands that need something CI does not have.
@@ -273,6 +277,7 @@ const OUTPUTS: &[&str] = &[
     "--log",
     "--logs",
     "--ompl-log",
+    "--runs-csv",
     "--rerun-trials",
     "--export",
     "-d",

@@ -216,3 +216,121 @@ fn ompl_benchmark_statistics_loads_the_log() {
         "Exact solution"
     );
 }
+
+/// Two-sample Kolmogorov-Smirnov statistic: the largest gap between the empirical CDFs.
+fn ks_statistic(a: &[f64], b: &[f64]) -> f64 {
+    let (mut a, mut b) = (a.to_vec(), b.to_vec());
+    a.sort_by(f64::total_cmp);
+    b.sort_by(f64::total_cmp);
+    let (mut i, mut j, mut d) = (0, 0, 0.0f64);
+    while i < a.len() && j < b.len() {
+        let x = a[i].min(b[j]);
+        while i < a.len() && a[i] <= x {
+            i += 1;
+        }
+        while j < b.len() && b[j] <= x {
+            j += 1;
+        }
+        d = d.max((i as f64 / a.len() as f64 - j as f64 / b.len() as f64).abs());
+    }
+    d
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    0.5 * (s[(s.len() - 1) / 2] + s[s.len() / 2])
+}
+
+/// prrt's tree at first solution on six_discs, seeds 1..=runs, with the goal sampled as `g`.
+fn prrt_states(runs: u64, g: prrt::scenario::GoalSampling) -> Vec<f64> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut l = prrt::scenario::load_scenario(&root.join("scenarios/bench/six_discs.ron")).expect("six_discs loads");
+    l.scenario.planner.goal_sampling = g;
+    (1..=runs)
+        .map(|seed| {
+            let o = prrt::planner::Overrides {
+                seed: Some(seed),
+                ..Default::default()
+            };
+            let r = prrt::planner::plan(&l, &o);
+            assert!(r.plan.is_some(), "seed {seed} unsolved");
+            r.stats.nodes as f64
+        })
+        .collect()
+}
+
+/// The peer is OMPL 1.5's own control::RRT (Debian's libompl), built from
+/// tools/ompl/six_discs.cpp on the same map; its goal is a region it samples random states
+/// from. Both runs are seeded, so the comparison is the same on every run of the test.
+#[test]
+fn six_discs_tree_at_first_solution_has_ompls_distribution() {
+    let tmp = tempfile::tempdir().unwrap();
+    let exe = tmp.path().join("ompl_six_discs");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let build = Command::new(root.join("tools/ompl/build.sh"))
+        .arg(&exe)
+        .output()
+        .expect("tools/ompl/build.sh");
+    assert!(
+        build.status.success(),
+        "building the OMPL harness needs g++ and libompl-dev (.ci/run installs them): {}",
+        String::from_utf8_lossy(&build.stderr)
+    );
+    const RUNS: u64 = 1000;
+    // OMPL runs in its own process while prrt plans here, on the other core.
+    let ompl_run = Command::new(&exe)
+        .args(["first", &RUNS.to_string(), "7"])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("run the OMPL harness");
+    let region = prrt_states(RUNS, prrt::scenario::GoalSampling::Region);
+    let centre = prrt_states(RUNS, prrt::scenario::GoalSampling::Centre);
+    let run = ompl_run.wait_with_output().expect("the OMPL harness ends");
+    assert!(run.status.success(), "OMPL harness failed");
+    let text = String::from_utf8_lossy(&run.stdout);
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("mode,run,cpu_seconds,wall_seconds,states,solved"));
+    let ompl: Vec<f64> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            assert_eq!(f[5], "1", "OMPL run unsolved: {l}");
+            f[4].parse().unwrap()
+        })
+        .collect();
+    assert_eq!(ompl.len(), RUNS as usize);
+
+    // KS at the 0.1 % level for two samples of 1000: D < 1.949 * sqrt(2 / 1000) = 0.087; and
+    // the means within 10 % (the distribution has a long tail, which the mean weighs).
+    let critical = 1.949 * (2.0 / RUNS as f64).sqrt();
+    let d = ks_statistic(&region, &ompl);
+    let ratio = mean(&region) / mean(&ompl);
+    eprintln!(
+        "goal region: KS D {d:.3} (critical {critical:.3}), states median {} / {}, mean {:.0} / {:.0} (prrt / OMPL)",
+        median(&region),
+        median(&ompl),
+        mean(&region),
+        mean(&ompl)
+    );
+    assert!(
+        d < critical && (0.9..1.1).contains(&ratio),
+        "goal region: KS D = {d:.3} (critical {critical:.3}), mean states ratio prrt / OMPL {ratio:.3}"
+    );
+    // The test tells the two samplings apart: aiming at the goal centre grows larger trees
+    // (a long tail of runs that keep missing the disc).
+    let d_centre = ks_statistic(&centre, &ompl);
+    let ratio_centre = mean(&centre) / mean(&ompl);
+    eprintln!(
+        "goal centre: KS D {d_centre:.3}, states median {}, mean {:.0}",
+        median(&centre),
+        mean(&centre)
+    );
+    assert!(
+        d_centre >= critical && ratio_centre >= 1.1,
+        "goal centre should differ from OMPL: KS D = {d_centre:.3}, mean ratio {ratio_centre:.3}"
+    );
+}

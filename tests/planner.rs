@@ -262,9 +262,18 @@ fn golden_plans_of_the_per_stage_streams() {
         ),
         ("tests/data/very_rough_keep_out.ron", Algorithm::Rrt, GOLDEN_DEFAULT_RRT),
         ("scenarios/bench/six_discs.ron", Algorithm::Rrt, GOLDEN_SIX_DISCS),
+        // The goal centre, as six_discs sampled its goal until #17: that path is unchanged.
+        ("six_discs, goal centre", Algorithm::Rrt, GOLDEN_SIX_DISCS_CENTRE),
     ];
     for (rel, alg, want) in cases {
-        let l = load(rel);
+        let l = match rel.strip_suffix(", goal centre") {
+            Some(name) => {
+                let mut l = load(&format!("scenarios/bench/{name}.ron"));
+                l.scenario.planner.goal_sampling = prrt::scenario::GoalSampling::Centre;
+                l
+            }
+            None => load(rel),
+        };
         let p = plan_with(&l, Some(alg), 2).plan.expect("solved");
         let got = format!(
             "iterations {} nodes {} p_succ {:.6} length {:.6}",
@@ -277,4 +286,6 @@ fn golden_plans_of_the_per_stage_streams() {
 const GOLDEN_ATRV3_PRRT: &str = "iterations 5 nodes 6 p_succ 1.000000 length 9.460678";
 const GOLDEN_DEFAULT_PRRT: &str = "iterations 360 nodes 120 p_succ 0.073700 length 9.928833";
 const GOLDEN_DEFAULT_RRT: &str = "iterations 161 nodes 83 p_succ 1.000000 length 9.278516";
-const GOLDEN_SIX_DISCS: &str = "iterations 9166 nodes 7860 p_succ 1.000000 length 29.637636";
+const GOLDEN_SIX_DISCS_CENTRE: &str = "iterations 9166 nodes 7860 p_succ 1.000000 length 29.637636";
+/// Pinned on 2026-12-17 when six_discs began sampling random states in the goal region (#17).
+const GOLDEN_SIX_DISCS: &str = "iterations 2626 nodes 1891 p_succ 1.000000 length 43.292112";

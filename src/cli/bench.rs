@@ -13,6 +13,9 @@ pub struct Args {
     /// Seeds per figure (with --ompl-log: runs per planner).
     #[arg(long, default_value_t = 9)]
     pub seeds: u64,
+    /// The first seed: the figures use seeds FIRST..FIRST+SEEDS-1.
+    #[arg(long, value_name = "FIRST", default_value_t = 1)]
+    pub first_seed: u64,
     /// Worker threads for pRRT's Monte Carlo batches.
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
@@ -27,7 +30,68 @@ pub struct Args {
     /// The scenario --ompl-log benchmarks (default: the embedded default scenario).
     #[arg(long, requires = "ompl_log")]
     pub scenario: Option<PathBuf>,
+    /// Run one group of figures only (default: all).
+    #[arg(long, value_enum, conflicts_with = "ompl_log")]
+    pub only: Option<Figure>,
+    /// The planner setting of the ATRV-Jr figures: the scenarios' own, or the paper setting
+    /// (ALGORITHM.md's defaults where the paper is silent; docs/BENCHMARKS.md).
+    #[arg(long, value_enum, default_value_t = Setting::Scenario)]
+    pub setting: Setting,
+    /// Also write every run behind the figures to this CSV (figure, scenario, planner, seed,
+    /// wall and CPU seconds, tree states, iterations, solved).
+    #[arg(long, value_name = "FILE", conflicts_with = "ompl_log")]
+    pub runs_csv: Option<PathBuf>,
 }
+
+impl Args {
+    fn last_seed(&self) -> u64 {
+        self.first_seed.saturating_add(self.seeds - 1)
+    }
+}
+
+/// The groups of figures `prrt bench` prints.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Figure {
+    /// Build times of the paper's three ATRV-Jr tests, pRRT N = 32 and RRT.
+    Atrv,
+    /// The kinematic car of the OMPL comparison: first solution and tree growth.
+    SixDiscs,
+    /// Nearest-node lookups on random trees.
+    Nearest,
+}
+
+/// The planner setting the ATRV-Jr figures are taken at.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Setting {
+    /// The scenario files' own (goal bias 0.7, 2 m extensions: tuned for quick plans).
+    Scenario,
+    /// As close to the paper's setup as its text allows: first solution, 5 km/h, and where
+    /// the paper is silent ALGORITHM.md's defaults (goal bias 0.05, 1 m extensions, N = 32).
+    Paper,
+}
+
+impl Setting {
+    fn describe(self) -> &'static str {
+        match self {
+            Setting::Scenario => "scenario files' own",
+            Setting::Paper => "paper (goal bias 0.05, 1 m extensions, 5 km/h, N = 32, first solution)",
+        }
+    }
+
+    fn apply(self, l: &mut Loaded) {
+        if self == Setting::Paper {
+            let p = &mut l.scenario.planner;
+            p.goal_bias = PAPER_GOAL_BIAS;
+            p.extend_length = PAPER_EXTEND_LENGTH;
+            p.speed = crate::scenario::PAPER_SPEED;
+            p.mode = crate::scenario::Mode::FirstSolution;
+        }
+    }
+}
+
+/// The paper setting's values (docs/BENCHMARKS.md gives the reasons).
+pub const PAPER_GOAL_BIAS: f64 = 0.05;
+pub const PAPER_EXTEND_LENGTH: f64 = 1.0;
 
 /// The spread of `v` scaled by `scale`, as the docs quote figures: median, interquartile range
 /// (linear interpolation), full range and count, to `decimals`.
@@ -65,17 +129,15 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-/// CPU seconds used by the process so far (user + system, all threads).
+/// CPU seconds used by the process so far (all threads), from the scheduler's own count:
+/// `getrusage` advances in clock ticks, too coarse for a run of a few milliseconds.
 fn cpu_seconds() -> f64 {
-    let mut u = std::mem::MaybeUninit::<libc::rusage>::uninit();
-    // SAFETY: getrusage fills the struct it is given.
-    let r = unsafe { libc::getrusage(libc::RUSAGE_SELF, u.as_mut_ptr()) };
-    if r != 0 {
+    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime fills the timespec it is given.
+    if unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) } != 0 {
         return f64::NAN;
     }
-    let u = unsafe { u.assume_init() };
-    let t = |tv: libc::timeval| tv.tv_sec as f64 + tv.tv_usec as f64 * 1e-6;
-    t(u.ru_utime) + t(u.ru_stime)
+    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
 }
 
 fn load(root: &Path, rel: &str) -> super::CliResult<Loaded> {
@@ -84,77 +146,186 @@ fn load(root: &Path, rel: &str) -> super::CliResult<Loaded> {
 
 pub fn run(a: Args) -> super::CliResult {
     super::count_in("--seeds", usize::try_from(a.seeds).unwrap_or(usize::MAX), 1, 1000)?;
+    super::count_in(
+        "--first-seed",
+        usize::try_from(a.first_seed).unwrap_or(usize::MAX),
+        0,
+        1 << 40,
+    )?;
     let pool = super::worker_pool(Some(a.threads))?;
     if let Some(file) = &a.ompl_log {
         return ompl_benchmark(&a, file, &pool);
     }
+    super::writable("--runs-csv", a.runs_csv.as_deref())?;
     let root = a.root.clone().unwrap_or_else(|| PathBuf::from(crate::source::EMBEDDED));
-    let single = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .expect("one-thread pool");
     let mut out = String::new();
+    let mut runs = Vec::new();
     let _ = writeln!(
         out,
-        "prrt bench: medians over seeds 1..={} ({} worker threads for pRRT)",
-        a.seeds, a.threads
+        "prrt bench on {} ({}): seeds {}..={}, {} worker threads for pRRT",
+        crate::ipc::client::hostname(),
+        super::ompl_log::cpu_info(),
+        a.first_seed,
+        a.last_seed(),
+        a.threads
     );
+    let wanted = |f: Figure| a.only.is_none_or(|o| o == f);
+    if wanted(Figure::Atrv) {
+        atrv(&a, &root, &pool, &mut out, &mut runs)?;
+    }
+    if wanted(Figure::SixDiscs) {
+        six_discs(&a, &root, &mut out, &mut runs)?;
+    }
+    if wanted(Figure::Nearest) {
+        nearest(&mut out);
+    }
+    print!("{out}");
+    if let Some(file) = &a.runs_csv {
+        let mut csv = String::from(RUNS_HEADER);
+        csv.push('\n');
+        for r in &runs {
+            let _ = writeln!(
+                csv,
+                "{},{},{},{},{:.9},{:.9},{},{},{}",
+                r.figure, r.scenario, r.planner, r.seed, r.wall, r.cpu, r.states, r.iterations, r.solved as u8
+            );
+        }
+        crate::source::write_atomic(file, csv.as_bytes())
+            .map_err(|err| super::bad_arg("--runs-csv", format!("cannot write {}: {err}", file.display())))?;
+        println!("{} runs written to {}", runs.len(), file.display());
+    }
+    Ok(())
+}
+
+/// The header of `--runs-csv`: one row per planner run behind the figures.
+const RUNS_HEADER: &str = "figure,scenario,planner,seed,wall_seconds,cpu_seconds,states,iterations,solved";
+
+/// One planner run behind a figure.
+struct RunRow {
+    figure: &'static str,
+    scenario: String,
+    planner: &'static str,
+    seed: u64,
+    wall: f64,
+    cpu: f64,
+    states: u64,
+    iterations: u64,
+    solved: bool,
+}
+
+/// Plan `l` once, timing wall and process CPU (the idle workers of other pools sleep, so
+/// process CPU is the planner's).
+fn timed_run(pool: &rayon::ThreadPool, l: &Loaded, o: &Overrides) -> (crate::planner::Outcome, f64) {
+    let c0 = cpu_seconds();
+    let r = pool.install(|| plan(l, o));
+    (r, cpu_seconds() - c0)
+}
+
+/// The paper's three §V tests, pRRT at N = 32 and RRT, at the scenarios' own setting or at
+/// the paper setting (docs/BENCHMARKS.md).
+fn atrv(a: &Args, root: &Path, pool: &rayon::ThreadPool, out: &mut String, runs: &mut Vec<RunRow>) -> super::CliResult {
+    let _ = writeln!(out, "ATRV-Jr tests at the {} setting", a.setting.describe());
     let _ = writeln!(
         out,
-        "{:<12} {:<6} {:>12} {:>12} {:>12} {:>8}",
-        "scenario", "planner", "median (s)", "min (s)", "max (s)", "solved"
+        "{:<12} {:<6} {:>12} {:>12} {:>12} {:>8} {:>10} {:>10}",
+        "scenario", "planner", "median (s)", "min (s)", "max (s)", "solved", "iterations", "nodes"
     );
     for name in ["atrv_test1", "atrv_test2", "atrv_test3"] {
-        let l = load(&root, &format!("scenarios/{name}.ron"))?;
+        let mut l = load(root, &format!("scenarios/{name}.ron"))?;
+        a.setting.apply(&mut l);
         for alg in [Algorithm::Prrt, Algorithm::Rrt] {
-            let mut times = Vec::new();
-            let mut solved = 0;
-            for seed in 1..=a.seeds {
+            let label = if alg == Algorithm::Prrt { "pRRT" } else { "RRT" };
+            let (mut times, mut iterations, mut nodes, mut solved) = (Vec::new(), Vec::new(), Vec::new(), 0);
+            for seed in a.first_seed..=a.last_seed() {
                 let o = Overrides {
                     algorithm: Some(alg),
                     seed: Some(seed),
                     particles: Some(32),
                     ..Default::default()
                 };
-                let r = pool.install(|| plan(&l, &o));
+                let (r, cpu) = timed_run(pool, &l, &o);
                 times.push(r.timing.build_seconds);
+                iterations.push(r.stats.iterations as f64);
+                nodes.push(r.stats.nodes as f64);
                 solved += r.plan.is_some() as u64;
+                runs.push(RunRow {
+                    figure: "atrv",
+                    scenario: name.into(),
+                    planner: label,
+                    seed,
+                    wall: r.timing.build_seconds,
+                    cpu,
+                    states: r.stats.nodes,
+                    iterations: r.stats.iterations,
+                    solved: r.plan.is_some(),
+                });
             }
             let (lo, hi) = (
                 times.iter().cloned().fold(f64::INFINITY, f64::min),
                 times.iter().cloned().fold(0.0, f64::max),
             );
-            let label = if alg == Algorithm::Prrt { "pRRT" } else { "RRT" };
             let _ = writeln!(
                 out,
-                "{name:<12} {label:<6} {:>12.4} {lo:>12.4} {hi:>12.4} {:>5}/{}",
+                "{name:<12} {label:<6} {:>12.4} {lo:>12.4} {hi:>12.4} {:>5}/{} {:>10} {:>10}",
                 median(times),
                 solved,
-                a.seeds
+                a.seeds,
+                median(iterations),
+                median(nodes)
             );
         }
     }
-    // six_discs: first solution, and growth with the goal disabled at a 1 s budget (one thread).
-    let l = load(&root, "scenarios/bench/six_discs.ron")?;
-    let mut first = Vec::new();
-    let mut growth = Vec::new();
-    for seed in 1..=a.seeds {
+    Ok(())
+}
+
+/// six_discs (kinematic car, one thread): time to first solution with the tree size then, and
+/// growth with the goal disabled at a 1 s budget.
+fn six_discs(a: &Args, root: &Path, out: &mut String, runs: &mut Vec<RunRow>) -> super::CliResult {
+    let single = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("one-thread pool");
+    let l = load(root, "scenarios/bench/six_discs.ron")?;
+    let (mut first, mut first_cpu, mut states, mut growth) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for seed in a.first_seed..=a.last_seed() {
         let o = Overrides {
             seed: Some(seed),
             ..Default::default()
         };
-        let r = single.install(|| plan(&l, &o));
+        let (r, cpu) = timed_run(&single, &l, &o);
         first.push(r.timing.build_seconds);
+        first_cpu.push(cpu);
+        states.push(r.stats.nodes as f64);
+        runs.push(RunRow {
+            figure: "first",
+            scenario: "six_discs".into(),
+            planner: "RRT",
+            seed,
+            wall: r.timing.build_seconds,
+            cpu,
+            states: r.stats.nodes,
+            iterations: r.stats.iterations,
+            solved: r.plan.is_some(),
+        });
         let o = Overrides {
             seed: Some(seed),
             disable_goal: true,
             budget_seconds: Some(1.0),
             ..Default::default()
         };
-        let c0 = cpu_seconds();
-        let r = single.install(|| plan(&l, &o));
-        let cpu = cpu_seconds() - c0;
+        let (r, cpu) = timed_run(&single, &l, &o);
         growth.push(r.stats.nodes as f64 / cpu);
+        runs.push(RunRow {
+            figure: "growth",
+            scenario: "six_discs".into(),
+            planner: "RRT",
+            seed,
+            wall: r.timing.build_seconds,
+            cpu,
+            states: r.stats.nodes,
+            iterations: r.stats.iterations,
+            solved: false,
+        });
     }
     let _ = writeln!(
         out,
@@ -163,10 +334,24 @@ pub fn run(a: Args) -> super::CliResult {
     );
     let _ = writeln!(
         out,
+        "six_discs    RRT    the same, CPU ms: {}",
+        spread(&first_cpu, 1e3, 2)
+    );
+    let _ = writeln!(
+        out,
+        "six_discs    RRT    tree states at first solution: {}",
+        spread(&states, 1.0, 0)
+    );
+    let _ = writeln!(
+        out,
         "six_discs    RRT    tree growth, goal disabled, 1 s budget, states per CPU-second: {}",
         spread(&growth, 1.0, 0)
     );
-    // Nearest-node lookups.
+    Ok(())
+}
+
+/// Nearest-node lookups on random trees of 10 k and 100 k nodes.
+fn nearest(out: &mut String) {
     for n in [10_000usize, 100_000] {
         let (idx, queries) = NodeIndex::random(n, 100.0, 20_000, n as u64);
         let mut per = Vec::new();
@@ -185,8 +370,6 @@ pub fn run(a: Args) -> super::CliResult {
             spread(&per, 1e9, 0)
         );
     }
-    print!("{out}");
-    Ok(())
 }
 
 /// `--ompl-log`: pRRT and RRT on one scenario, one run per seed, as OMPL's benchmark log.
@@ -202,7 +385,7 @@ fn ompl_benchmark(a: &Args, file: &Path, pool: &rayon::ThreadPool) -> super::Cli
     let mut planners = Vec::new();
     for alg in [Algorithm::Prrt, Algorithm::Rrt] {
         let mut runs = Vec::new();
-        for seed in 1..=a.seeds {
+        for seed in a.first_seed..=a.last_seed() {
             let o = Overrides {
                 algorithm: Some(alg),
                 seed: Some(seed),

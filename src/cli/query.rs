@@ -5,7 +5,7 @@
 
 use crate::diag::{Checker, Diagnostics, FieldMap};
 use crate::scenario::Pose2;
-use crate::scenario::{Loaded, Mode, check_placement, validate_scenario};
+use crate::scenario::{GoalSampling, Loaded, Mode, check_placement, validate_scenario};
 use std::path::Path;
 
 /// `x,y,yaw` (metres, metres, radians).
@@ -74,6 +74,10 @@ pub struct QueryArgs {
     /// goal_bias; default: the scenario's `planner.goal_bias`).
     #[arg(long, value_name = "P", allow_hyphen_values = true)]
     pub goal_bias: Option<f64>,
+    /// What a goal-biased sample is: the goal centre, or a random state in the goal region
+    /// (OMPL's sampleGoal); default: the scenario's `planner.goal_sampling`.
+    #[arg(long, value_enum, value_name = "MODE")]
+    pub goal_sampling: Option<GoalSampling>,
     /// Anytime planning: grow the tree for this many seconds and keep the best plan found
     /// (most probable, then shortest); replaces the scenario's budget and mode, and makes the
     /// plan depend on machine speed.
@@ -96,7 +100,11 @@ fn flag_of(field: &str) -> &'static str {
 
 impl QueryArgs {
     pub fn is_empty(&self) -> bool {
-        self.start.is_none() && self.goal.is_none() && self.goal_bias.is_none() && self.anytime.is_none()
+        self.start.is_none()
+            && self.goal.is_none()
+            && self.goal_bias.is_none()
+            && self.goal_sampling.is_none()
+            && self.anytime.is_none()
     }
 
     /// The scenario with the query's fields replaced, checked as a scenario file is.
@@ -120,6 +128,9 @@ impl QueryArgs {
         }
         if let Some(b) = self.goal_bias {
             sc.planner.goal_bias = b;
+        }
+        if let Some(g) = self.goal_sampling {
+            sc.planner.goal_sampling = g;
         }
         if let Some(s) = self.anytime {
             super::flag_in("--anytime", s, 1e-3, crate::planner::MAX_PLAN_SECONDS, "seconds")?;

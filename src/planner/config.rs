@@ -4,7 +4,7 @@
 
 use crate::geom::Pose2;
 use crate::prior::Prior;
-use crate::scenario::{Algorithm, Budget, FrictionMode, Loaded, Mode, Selection, Term};
+use crate::scenario::{Algorithm, Budget, FrictionMode, GoalSampling, Loaded, Mode, Selection, Term};
 use crate::vehicle::Response;
 use bevy_ecs::prelude::*;
 use rand::Rng;
@@ -154,6 +154,7 @@ pub struct Params {
     pub speed: f64,
     pub extend_length: f64,
     pub goal_bias: f64,
+    pub goal_sampling: GoalSampling,
     pub w_yaw: f64,
     pub friction: FrictionSource,
     /// The particles' response terms (model uncertainty besides friction).
@@ -227,6 +228,7 @@ impl Params {
             speed: o.speed.unwrap_or(p.speed),
             extend_length: o.extend_length.unwrap_or(p.extend_length),
             goal_bias: p.goal_bias,
+            goal_sampling: p.goal_sampling,
             w_yaw: p.w_yaw,
             friction,
             response,

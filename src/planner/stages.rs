@@ -4,28 +4,50 @@
 use super::config::GoalRegion;
 use super::index::Target;
 use crate::geom::Pose2;
+use crate::scenario::GoalSampling;
 use rand::{Rng, RngExt};
 
-/// Sample a target: the goal with probability `goal_bias`, else uniform over `bounds` (min_x,
-/// min_y, max_x, max_y), with a uniform heading when `heading` is asked for.
+/// Sample a target: the goal with probability `goal_bias` (its centre, or a random state in
+/// the region, as `sampling` says), else uniform over `bounds` (min_x, min_y, max_x, max_y),
+/// with a uniform heading when `heading` is asked for. `Centre` draws nothing beyond the bias
+/// test, so plans made before `Region` existed keep their bytes.
 pub fn sample_target(
     rng: &mut impl Rng,
     goal: &GoalRegion,
     goal_bias: f64,
+    sampling: GoalSampling,
     bounds: (f64, f64, f64, f64),
     heading: bool,
 ) -> Target {
+    let pi = std::f64::consts::PI;
     if rng.random::<f64>() < goal_bias {
-        return Target {
-            x: goal.x,
-            y: goal.y,
-            yaw: goal.heading,
+        return match sampling {
+            GoalSampling::Centre => Target {
+                x: goal.x,
+                y: goal.y,
+                yaw: goal.heading,
+            },
+            GoalSampling::Region => {
+                // Uniform over the disc: the radius goes as the square root of a uniform draw.
+                let r = goal.tolerance * rng.random::<f64>().sqrt();
+                let a = 2.0 * pi * rng.random::<f64>();
+                let u = 2.0 * rng.random::<f64>() - 1.0;
+                let yaw = match goal.heading {
+                    Some(h) => Some(h + goal.heading_tolerance.min(pi) * u),
+                    None => heading.then_some(pi * u),
+                };
+                Target {
+                    x: goal.x + r * a.cos(),
+                    y: goal.y + r * a.sin(),
+                    yaw,
+                }
+            }
         };
     }
     let (x0, y0, x1, y1) = bounds;
     let x = x0 + (x1 - x0) * rng.random::<f64>();
     let y = y0 + (y1 - y0) * rng.random::<f64>();
-    let yaw = heading.then(|| std::f64::consts::PI * (2.0 * rng.random::<f64>() - 1.0));
+    let yaw = heading.then(|| pi * (2.0 * rng.random::<f64>() - 1.0));
     Target { x, y, yaw }
 }
 
@@ -100,7 +122,7 @@ mod tests {
         let n = 20_000;
         let (mut at_goal, mut sx, mut sy) = (0, 0.0, 0.0);
         for _ in 0..n {
-            let t = sample_target(&mut rng, &goal(), 0.3, bounds, true);
+            let t = sample_target(&mut rng, &goal(), 0.3, GoalSampling::Centre, bounds, true);
             if (t.x, t.y) == (5.0, 6.0) {
                 at_goal += 1;
                 assert_eq!(t.yaw, None, "the goal has no heading");
@@ -116,8 +138,40 @@ mod tests {
         assert!((rate - 0.3).abs() < 0.015, "goal rate {rate}");
         let others = (n - at_goal) as f64;
         assert!((sx / others - 1.0).abs() < 0.05 && (sy / others - 3.0).abs() < 0.03);
-        let t = sample_target(&mut rng, &goal(), 0.0, bounds, false);
+        let t = sample_target(&mut rng, &goal(), 0.0, GoalSampling::Centre, bounds, false);
         assert_eq!(t.yaw, None);
+    }
+
+    #[test]
+    fn region_samples_cover_the_goal_disc_uniformly() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        let bounds = (-1.0, 2.0, 3.0, 4.0);
+        let g = goal();
+        let (n, mut inner, mut sx, mut sy, mut syaw) = (20_000, 0, 0.0, 0.0, 0.0);
+        for _ in 0..n {
+            let t = sample_target(&mut rng, &g, 1.0, GoalSampling::Region, bounds, true);
+            let r = ((t.x - g.x).powi(2) + (t.y - g.y).powi(2)).sqrt();
+            assert!(r < g.tolerance, "{t:?} outside the goal disc");
+            let yaw = t.yaw.expect("targets carry a heading");
+            assert!(yaw.abs() <= std::f64::consts::PI);
+            inner += (r < g.tolerance / 2.0) as usize;
+            (sx, sy, syaw) = (sx + t.x, sy + t.y, syaw + yaw);
+        }
+        // Uniform over the area: a quarter of the samples inside half the radius.
+        let share = inner as f64 / n as f64;
+        assert!((share - 0.25).abs() < 0.015, "inner share {share}");
+        let n = n as f64;
+        assert!((sx / n - g.x).abs() < 0.01 && (sy / n - g.y).abs() < 0.01 && (syaw / n).abs() < 0.05);
+        // A goal with a heading window keeps the sampled heading inside it.
+        let g = GoalRegion {
+            heading: Some(1.0),
+            heading_tolerance: 0.2,
+            ..goal()
+        };
+        for _ in 0..1000 {
+            let t = sample_target(&mut rng, &g, 1.0, GoalSampling::Region, bounds, false);
+            assert!(g.contains(Pose2::new(t.x, t.y, t.yaw.unwrap())), "{t:?}");
+        }
     }
 
     #[test]

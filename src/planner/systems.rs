@@ -44,6 +44,7 @@ pub fn sample(params: Res<Params>, stats: Res<Stats>, mut out: ResMut<Sampled>, 
         &mut rng,
         &params.goal,
         params.goal_bias,
+        params.goal_sampling,
         params.bounds,
         heading,
     ));

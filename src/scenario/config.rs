@@ -38,6 +38,18 @@ pub enum Mode {
     Anytime,
 }
 
+/// What a goal-biased sample is (ALGORITHM.md §2, step 1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+pub enum GoalSampling {
+    /// The goal centre, with the goal's heading if it has one: steering aims at the middle
+    /// of the region (the rover planners' default).
+    Centre,
+    /// A random state in the goal region, as OMPL's `GoalSampleableRegion::sampleGoal` gives:
+    /// uniform over the tolerance disc, with a uniform heading inside the goal's heading window
+    /// (or over the whole turn when the goal has none and targets carry one).
+    Region,
+}
+
 /// The point robot of the OMPL comparison (`scenarios/bench/six_discs.ron`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -120,6 +132,9 @@ fn d_selection() -> Selection {
 fn d_mode() -> Mode {
     Mode::FirstSolution
 }
+fn d_goal_sampling() -> GoalSampling {
+    GoalSampling::Centre
+}
 fn d_propagator() -> PropagatorKind {
     PropagatorKind::Simulator
 }
@@ -135,6 +150,9 @@ pub struct PlannerConfig {
     pub particles: usize,
     #[serde(default = "d_goal_bias")]
     pub goal_bias: f64,
+    /// What a goal-biased sample is: the goal centre or a random state in the region.
+    #[serde(default = "d_goal_sampling")]
+    pub goal_sampling: GoalSampling,
     /// Weight of the heading term in the nearest-node distance, m/rad.
     #[serde(default = "d_w_yaw")]
     pub w_yaw: f64,
