@@ -213,6 +213,29 @@ struct RunRow {
     solved: bool,
 }
 
+impl RunRow {
+    fn of(
+        figure: &'static str,
+        scenario: &str,
+        planner: &'static str,
+        seed: u64,
+        r: &crate::planner::Outcome,
+        cpu: f64,
+    ) -> RunRow {
+        RunRow {
+            figure,
+            scenario: scenario.into(),
+            planner,
+            seed,
+            wall: r.timing.build_seconds,
+            cpu,
+            states: r.stats.nodes,
+            iterations: r.stats.iterations,
+            solved: r.plan.is_some(),
+        }
+    }
+}
+
 /// Plan `l` once, timing wall and process CPU (the idle workers of other pools sleep, so
 /// process CPU is the planner's).
 fn timed_run(pool: &rayon::ThreadPool, l: &Loaded, o: &Overrides) -> (crate::planner::Outcome, f64) {
@@ -248,17 +271,7 @@ fn atrv(a: &Args, root: &Path, pool: &rayon::ThreadPool, out: &mut String, runs:
                 iterations.push(r.stats.iterations as f64);
                 nodes.push(r.stats.nodes as f64);
                 solved += r.plan.is_some() as u64;
-                runs.push(RunRow {
-                    figure: "atrv",
-                    scenario: name.into(),
-                    planner: label,
-                    seed,
-                    wall: r.timing.build_seconds,
-                    cpu,
-                    states: r.stats.nodes,
-                    iterations: r.stats.iterations,
-                    solved: r.plan.is_some(),
-                });
+                runs.push(RunRow::of("atrv", name, label, seed, &r, cpu));
             }
             let (lo, hi) = (
                 times.iter().cloned().fold(f64::INFINITY, f64::min),
@@ -296,17 +309,7 @@ fn six_discs(a: &Args, root: &Path, out: &mut String, runs: &mut Vec<RunRow>) ->
         first.push(r.timing.build_seconds);
         first_cpu.push(cpu);
         states.push(r.stats.nodes as f64);
-        runs.push(RunRow {
-            figure: "first",
-            scenario: "six_discs".into(),
-            planner: "RRT",
-            seed,
-            wall: r.timing.build_seconds,
-            cpu,
-            states: r.stats.nodes,
-            iterations: r.stats.iterations,
-            solved: r.plan.is_some(),
-        });
+        runs.push(RunRow::of("first", "six_discs", "RRT", seed, &r, cpu));
         let o = Overrides {
             seed: Some(seed),
             disable_goal: true,
@@ -315,17 +318,7 @@ fn six_discs(a: &Args, root: &Path, out: &mut String, runs: &mut Vec<RunRow>) ->
         };
         let (r, cpu) = timed_run(&single, &l, &o);
         growth.push(r.stats.nodes as f64 / cpu);
-        runs.push(RunRow {
-            figure: "growth",
-            scenario: "six_discs".into(),
-            planner: "RRT",
-            seed,
-            wall: r.timing.build_seconds,
-            cpu,
-            states: r.stats.nodes,
-            iterations: r.stats.iterations,
-            solved: false,
-        });
+        runs.push(RunRow::of("growth", "six_discs", "RRT", seed, &r, cpu));
     }
     let _ = writeln!(
         out,

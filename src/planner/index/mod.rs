@@ -114,6 +114,15 @@ impl Cell {
         self.left == NO_CHILD
     }
 
+    /// Turn this cell into a split on `dim` at `value` (below to `left`), keeping its box.
+    fn become_split(&mut self, dim: usize, value: f64, left: u32, right: u32) {
+        self.dim = dim as u8;
+        self.value = value;
+        self.left = left;
+        self.right = right;
+        self.leaf = NO_CHILD;
+    }
+
     #[inline]
     fn extend(&mut self, p: [f64; 3]) {
         for (d, v) in p.into_iter().enumerate() {
@@ -367,12 +376,7 @@ impl NodeIndex {
         self.leaves.push(right_vec);
         let left = self.new_leaf_cell(leaf as u32);
         let right = self.new_leaf_cell(right_leaf);
-        let cell = &mut self.cells[c];
-        cell.dim = dim as u8;
-        cell.value = value;
-        cell.left = left;
-        cell.right = right;
-        cell.leaf = NO_CHILD;
+        self.cells[c].become_split(dim, value, left, right);
     }
 
     /// A leaf cell over `leaves[leaf]`, its box fitted to its entries.
@@ -409,11 +413,7 @@ impl NodeIndex {
                 let (l, r) = entries.split_at_mut(i);
                 let left = self.build(l);
                 let right = self.build(r);
-                let cell = &mut self.cells[at];
-                cell.dim = dim as u8;
-                cell.value = value;
-                cell.left = left;
-                cell.right = right;
+                self.cells[at].become_split(dim, value, left, right);
             }
         }
         at as u32
