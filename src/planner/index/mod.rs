@@ -23,7 +23,8 @@ use search::{Best, Query};
 
 mod search;
 
-/// Points per leaf. 32 beat 16 and 64 on six_discs growth (leaf scans are linear and cheap).
+/// Points per leaf: 16 ran the fewest instructions on six_discs seed 1 (callgrind, inside
+/// `Planner::solve`: 8, 16, 24 and 32 gave 219.0, 216.5, 226.4 and 222.9 M).
 const BUCKET: usize = 16;
 /// The search's fixed stack: trees are rebuilt before they grow deeper than half of it (see
 /// `max_depth`), and a deeper subtree between rebuilds is searched by a nested call.
