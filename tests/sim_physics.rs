@@ -291,6 +291,36 @@ fn same_seed_same_trajectories_whatever_the_threads() {
     assert_eq!(one.paths[0].len(), 40);
 }
 
+/// A batch is columns over its bodies: a body's path must not depend on its neighbours in the
+/// columns, on their terms, or on neighbours that failed (frozen lanes) beside it.
+#[test]
+fn a_body_moves_the_same_alone_and_in_any_batch() {
+    let cmd = DriveCommand { v: 1.0, curvature: 0.2 };
+    for name in ["4wb", "6wrb"] {
+        let m = model(name, terrain(vec![Layer::VeryRough], (16.0, 12.0), (-2.0, -6.0)));
+        let here = BodyState::at_rest(&m, 0.0, 0.0, 0.3);
+        let alone = BatchRunner::new(m.clone()).run(&[here], &[0.6], cmd, 300, Some(7));
+        // Neighbours: at the map edge (out of map within steps), on ice (stuck), other terms.
+        let edge = BodyState::at_rest(&m, 13.9, 0.0, 0.0);
+        let starts = [edge, BodyState::at_rest(&m, 2.0, 1.0, -1.0), here, edge, here];
+        let response = prrt::vehicle::Response {
+            rolling_resistance: 0.05,
+            speed_gain: 0.9,
+            ..m.vehicle.response
+        };
+        let responses = [response, response, m.vehicle.response, response, response];
+        let batch =
+            BatchRunner::new(m.clone()).run_drawn(&starts, &[0.9, 0.0, 0.6, 0.4, 0.2], &responses, cmd, 300, Some(7));
+        assert_eq!(batch.states[2], alone.states[0], "{name}");
+        assert_eq!(batch.paths[2], alone.paths[0], "{name}");
+        assert_eq!(batch.states[0].health.failure, Some(Failure::OutOfMap), "{name}");
+        assert_ne!(
+            batch.states[4], alone.states[0],
+            "{name}: the body's own terms do count"
+        );
+    }
+}
+
 /// Fraction of steps (after settling) in which every wheel carries load.
 fn all_wheels_loaded(traj: &[BodyState]) -> f64 {
     let settled = &traj[40..];

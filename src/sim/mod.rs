@@ -1,12 +1,15 @@
-//! The internal simulator: a fast, exactly reproducible wheel-terrain model on bevy_ecs. A body
-//! is an entity, each wheel an entity related to it; one schedule run is one fixed step through
-//! the ordered sets of [`SimSet`]. Many bodies (a Monte Carlo batch, each with its own friction)
-//! step in lockstep. See `docs/SIMULATOR.md` for the model and its assumptions.
+//! The internal simulator: a fast, exactly reproducible wheel-terrain model on bevy_ecs. A batch
+//! of bodies (a Monte Carlo batch, each with its own friction) is an entity whose components are
+//! columns over its bodies and their wheels ([`lanes`]); one schedule run is one fixed step
+//! through the ordered sets of [`SimSet`], every body in lockstep. See `docs/SIMULATOR.md` for
+//! the model and its assumptions.
 
 pub mod components;
+pub mod lanes;
 pub mod model;
 pub mod physics;
 pub mod script;
+pub mod stages;
 pub mod stuck;
 mod systems;
 mod world;

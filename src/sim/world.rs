@@ -3,13 +3,13 @@
 //! split, since bodies never interact.
 
 use super::components::*;
+use super::lanes::{Batch, BodyRecords, BodyTerms, ChassisLanes, WheelLanes};
 use super::model::SimModel;
 use super::physics::RigidState;
 use super::systems::*;
 use crate::control::DriveCommand;
 use crate::vehicle::Response;
 use bevy_ecs::prelude::*;
-use bevy_ecs::relationship::RelationshipTarget;
 use bevy_ecs::schedule::{ScheduleLabel, SingleThreadedExecutor};
 use glam::{DQuat, DVec2, DVec3};
 use rayon::prelude::*;
@@ -130,11 +130,12 @@ fn ground_plane_normal(model: &SimModel, x: f64, y: f64, yaw: f64) -> DVec3 {
 #[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
 struct Step;
 
-/// One world holding a batch of bodies.
+/// One world holding a batch of bodies: one batch entity whose components are the bodies' and
+/// wheels' columns.
 pub struct SimWorld {
     world: World,
     schedule: Schedule,
-    bodies: Vec<Entity>,
+    batch: Entity,
     model: Arc<SimModel>,
 }
 
@@ -165,10 +166,19 @@ impl SimWorld {
             integrate_bodies.in_set(SimSet::Integrate),
             (detect_failures, advance_clock).chain().in_set(SimSet::Detect),
         ));
+        let batch = world
+            .spawn((
+                Batch,
+                ChassisLanes::default(),
+                BodyTerms::default(),
+                BodyRecords::default(),
+                WheelLanes::default(),
+            ))
+            .id();
         SimWorld {
             world,
             schedule,
-            bodies: Vec::new(),
+            batch,
             model,
         }
     }
@@ -177,35 +187,14 @@ impl SimWorld {
         &self.model
     }
 
-    fn spawn_body(&mut self, index: usize) -> Entity {
-        let v = &self.model.vehicle;
-        let rest = BodyState::at_rest(&self.model, 0.0, 0.0, 0.0);
-        let mut e = self.world.spawn((
-            Body { index },
-            Chassis::new(rest.rigid, v.inertia, true),
-            Friction(1.0),
-            BodyResponse(v.response),
-            BodyCommand(DriveCommand { v: 0.0, curvature: 0.0 }),
-            rest.health,
-        ));
-        if v.linkage.is_some() {
-            e.insert(LinkageAngles::default());
-        }
-        let body = e.id();
-        for slot in 0..v.wheels.len() {
-            self.world.spawn((
-                WheelOf(body),
-                WheelSlot(slot),
-                WheelDrive::default(),
-                WheelContact::default(),
-                WheelForce::default(),
-            ));
-        }
-        body
+    fn get<C: Component>(&self) -> &C {
+        self.world
+            .get::<C>(self.batch)
+            .expect("the batch entity has every column")
     }
 
-    /// Put `states` (with their frictions) into the world, spawning or removing bodies so the
-    /// world holds exactly that many; every body gets `cmd`.
+    /// Put `states` (with their frictions) into the world, which then holds exactly that many
+    /// bodies; every body gets `cmd`.
     pub fn load(&mut self, states: &[BodyState], frictions: &[f64], cmd: DriveCommand) {
         self.load_drawn(states, frictions, &[], cmd)
     }
@@ -213,73 +202,81 @@ impl SimWorld {
     /// [`load`](Self::load) with each body's own traction and actuation terms (a particle's
     /// draw); bodies past the end of `responses` get the vehicle's.
     pub fn load_drawn(&mut self, states: &[BodyState], frictions: &[f64], responses: &[Response], cmd: DriveCommand) {
-        while self.bodies.len() < states.len() {
-            let b = self.spawn_body(self.bodies.len());
-            self.bodies.push(b);
-        }
-        while self.bodies.len() > states.len() {
-            let b = self.bodies.pop().expect("non-empty");
-            self.world.despawn(b);
-        }
+        let n = states.len().min(frictions.len());
         let t = states.first().map_or(0.0, |s| s.t);
         *self.world.resource_mut::<Clock>() = Clock {
             t,
             steps: (t / self.model.config.step).round() as u64,
         };
-        for (i, (s, mu)) in states.iter().zip(frictions).enumerate() {
-            let b = self.bodies[i];
-            let wheels: Vec<Entity> = self
-                .world
-                .get::<Wheels>(b)
-                .map(|w| w.collection().clone())
-                .unwrap_or_default();
-            let mut e = self.world.entity_mut(b);
+        let v = &self.model.vehicle;
+        let mut e = self.world.entity_mut(self.batch);
+        let mut chassis = e.get_mut::<ChassisLanes>().expect("batch");
+        chassis.resize(n);
+        for (i, s) in states[..n].iter().enumerate() {
             // A state that arrives non-finite is failed at once: no NaN ever enters a step.
-            let mut health = s.health;
+            chassis.alive[i] = s.health.alive() && s.rigid.is_finite();
+            chassis.set_rigid(i, &s.rigid, v.inertia);
+        }
+        let mut terms = e.get_mut::<BodyTerms>().expect("batch");
+        terms.resize(n);
+        for (i, mu) in frictions[..n].iter().enumerate() {
+            let response = responses.get(i).copied().unwrap_or(v.response);
+            terms.mu[i] = mu * response.friction_scale;
+            terms.slip[i] = response.slip_stiffness;
+            terms.rolling[i] = response.rolling_resistance;
+            terms.response[i] = response;
+            terms.command[i] = cmd;
+            terms.command_new[i] = true;
+        }
+        let mut records = e.get_mut::<BodyRecords>().expect("batch");
+        records.resize(n);
+        for (i, s) in states[..n].iter().enumerate() {
+            records.health[i] = s.health;
             if !s.rigid.is_finite() {
-                health.failure = Some(Failure::NonFinite);
+                records.health[i].failure = Some(Failure::NonFinite);
             }
-            let chassis = Chassis::new(s.rigid, self.model.vehicle.inertia, health.alive());
-            let response = responses.get(i).copied().unwrap_or(self.model.vehicle.response);
-            e.insert((chassis, Friction(*mu), BodyResponse(response), health, BodyCommand(cmd)));
-            if e.contains::<LinkageAngles>() {
-                e.insert(s.linkage);
-            }
-            for (k, w) in wheels.into_iter().enumerate() {
-                let ws = s.wheels[k];
-                let mut we = self.world.entity_mut(w);
-                we.insert(WheelContact {
-                    previous: ws.raw,
-                    raw: ws.raw,
-                    compression: ws.compression,
-                    ..Default::default()
-                });
-                we.insert(WheelForce {
-                    load: ws.load,
-                    rim_speed: ws.rim_speed,
-                    slipping: ws.slipping,
-                    ..Default::default()
-                });
+            records.linkage[i] = if v.linkage.is_some() {
+                s.linkage
+            } else {
+                LinkageAngles::default()
+            };
+        }
+        let mut wheels = e.get_mut::<WheelLanes>().expect("batch");
+        let wheels = &mut *wheels;
+        wheels.reshape(n, v.wheels.len());
+        for (i, s) in states[..n].iter().enumerate() {
+            for (slot, ws) in s.wheels.iter().take(v.wheels.len()).enumerate() {
+                let k = wheels.at(slot, i);
+                wheels.raw[k] = ws.raw;
+                wheels.previous[k] = ws.raw;
+                wheels.compression[k] = ws.compression;
+                wheels.load[k] = ws.load;
+                wheels.rim_speed[k] = ws.rim_speed;
+                wheels.slipping[k] = ws.slipping;
+                wheels.ground_speed[k] = 0.0;
+                for c in [&mut wheels.normal, &mut wheels.point, &mut wheels.force] {
+                    c.set(k, DVec3::ZERO);
+                }
             }
         }
     }
 
     /// Change every body's command (a new control cycle).
     pub fn command(&mut self, cmd: DriveCommand) {
-        for &b in &self.bodies {
-            if let Some(mut c) = self.world.get_mut::<BodyCommand>(b)
-                && c.0 != cmd
-            {
-                c.0 = cmd;
+        let mut terms = self.world.get_mut::<BodyTerms>(self.batch).expect("batch");
+        for i in 0..terms.command.len() {
+            if terms.command[i] != cmd {
+                terms.command[i] = cmd;
+                terms.command_new[i] = true;
             }
         }
     }
 
-    /// BodyCommand one body.
+    /// Command one body.
     pub fn command_body(&mut self, index: usize, cmd: DriveCommand) {
-        if let Some(mut c) = self.world.get_mut::<BodyCommand>(self.bodies[index]) {
-            c.0 = cmd;
-        }
+        let mut terms = self.world.get_mut::<BodyTerms>(self.batch).expect("batch");
+        terms.command[index] = cmd;
+        terms.command_new[index] = true;
     }
 
     pub fn step(&mut self) {
@@ -287,56 +284,51 @@ impl SimWorld {
     }
 
     pub fn len(&self) -> usize {
-        self.bodies.len()
+        self.get::<ChassisLanes>().len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.bodies.is_empty()
+        self.len() == 0
     }
 
     /// True when every body has failed (nothing left to simulate).
     pub fn all_failed(&self) -> bool {
-        self.bodies
-            .iter()
-            .all(|&b| self.world.get::<Health>(b).is_some_and(|h| !h.alive()))
+        self.get::<BodyRecords>().health.iter().all(|h| !h.alive())
     }
 
     /// Current state of body `index`.
     pub fn state(&self, index: usize) -> BodyState {
-        let b = self.bodies[index];
-        let w = &self.world;
+        let (w, records) = (self.get::<WheelLanes>(), self.get::<BodyRecords>());
         let mut wheels = [WheelState::default(); MAX_WHEELS];
-        if let Some(list) = w.get::<Wheels>(b) {
-            for (k, e) in list.iter().enumerate() {
-                let c = w.get::<WheelContact>(e).copied().unwrap_or_default();
-                let f = w.get::<WheelForce>(e).copied().unwrap_or_default();
-                wheels[k] = WheelState {
-                    compression: c.compression,
-                    raw: c.previous,
-                    rim_speed: f.rim_speed,
-                    load: f.load,
-                    slipping: f.slipping,
-                };
-            }
+        for (slot, ws) in wheels.iter_mut().take(w.slots).enumerate() {
+            let k = w.at(slot, index);
+            *ws = WheelState {
+                compression: w.compression[k],
+                raw: w.previous[k],
+                rim_speed: w.rim_speed[k],
+                load: w.load[k],
+                slipping: w.slipping[k],
+            };
         }
         BodyState {
-            rigid: w.get::<Chassis>(b).expect("body").state,
+            rigid: self.get::<ChassisLanes>().rigid(index),
             wheels,
-            linkage: w.get::<LinkageAngles>(b).copied().unwrap_or_default(),
-            health: *w.get::<Health>(b).expect("body"),
-            t: w.resource::<Clock>().t,
+            linkage: records.linkage[index],
+            health: records.health[index],
+            t: self.world.resource::<Clock>().t,
         }
     }
 
     /// (x, y, z, yaw, pitch, roll) of body `index`.
     pub fn pose(&self, index: usize) -> [f64; 6] {
-        let c = self.world.get::<Chassis>(self.bodies[index]).expect("body");
-        let (yaw, pitch, roll) = c.state.euler();
-        [c.state.p.x, c.state.p.y, c.state.p.z, yaw, pitch, roll]
+        let c = self.get::<ChassisLanes>();
+        let (p, q) = (c.p.get(index), c.q[index]);
+        let (yaw, pitch, roll) = q.to_euler(glam::EulerRot::ZYX);
+        [p.x, p.y, p.z, yaw, pitch, roll]
     }
 
     pub fn states(&self) -> Vec<BodyState> {
-        (0..self.bodies.len()).map(|i| self.state(i)).collect()
+        (0..self.len()).map(|i| self.state(i)).collect()
     }
 }
 

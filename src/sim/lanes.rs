@@ -1,0 +1,289 @@
+//! A batch's data as structure-of-arrays components. One batch is one entity; each of its bodies
+//! is a lane (an index into every column) and each wheel a (slot, lane) pair, stored slot-major
+//! so that one wheel slot of every body sits in one contiguous run. The stages then stream
+//! through columns in lane order, which the compiler vectorises where the arithmetic allows,
+//! instead of hopping between wheel and body entities through lookups.
+
+use super::components::{Health, LinkageAngles};
+use super::physics::{self, RigidState};
+use crate::control::DriveCommand;
+use crate::vehicle::Response;
+use bevy_ecs::prelude::*;
+use glam::{DMat3, DQuat, DVec3};
+
+/// Three coordinates of every lane.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Lanes3 {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub z: Vec<f64>,
+}
+
+impl Lanes3 {
+    #[inline(always)]
+    pub fn get(&self, i: usize) -> DVec3 {
+        DVec3::new(self.x[i], self.y[i], self.z[i])
+    }
+    #[inline(always)]
+    pub fn set(&mut self, i: usize, v: DVec3) {
+        self.x[i] = v.x;
+        self.y[i] = v.y;
+        self.z[i] = v.z;
+    }
+    /// The first `n` lanes, as slices of exactly that length (so loops over `0..n` index them
+    /// without bounds checks, and vectorise).
+    #[inline(always)]
+    pub fn view(&self, n: usize) -> View3<'_> {
+        View3 {
+            x: &self.x[..n],
+            y: &self.y[..n],
+            z: &self.z[..n],
+        }
+    }
+    fn resize(&mut self, n: usize) {
+        for c in [&mut self.x, &mut self.y, &mut self.z] {
+            c.resize(n, 0.0);
+        }
+    }
+}
+
+/// [`Lanes3`] cut to a length.
+#[derive(Clone, Copy)]
+pub struct View3<'a> {
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub z: &'a [f64],
+}
+
+impl View3<'_> {
+    #[inline(always)]
+    pub fn get(&self, i: usize) -> DVec3 {
+        DVec3::new(self.x[i], self.y[i], self.z[i])
+    }
+}
+
+/// A 3x3 matrix per lane, by columns.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LanesMat3 {
+    pub cols: [Lanes3; 3],
+}
+
+impl LanesMat3 {
+    #[inline(always)]
+    pub fn get(&self, i: usize) -> DMat3 {
+        DMat3::from_cols(self.cols[0].get(i), self.cols[1].get(i), self.cols[2].get(i))
+    }
+    #[inline(always)]
+    pub fn set(&mut self, i: usize, m: &DMat3) {
+        self.cols[0].set(i, m.x_axis);
+        self.cols[1].set(i, m.y_axis);
+        self.cols[2].set(i, m.z_axis);
+    }
+    #[inline(always)]
+    pub fn view(&self, n: usize) -> [View3<'_>; 3] {
+        self.cols.each_ref().map(|c| c.view(n))
+    }
+    fn resize(&mut self, n: usize) {
+        self.cols.iter_mut().for_each(|c| c.resize(n));
+    }
+}
+
+/// The chassis columns a wheel stage reads, cut to the batch's length.
+#[derive(Clone, Copy)]
+pub struct FrameView<'a> {
+    pub p: View3<'a>,
+    pub v: View3<'a>,
+    pub w: View3<'a>,
+    pub rotation: [View3<'a>; 3],
+    pub alive: &'a [bool],
+}
+
+impl FrameView<'_> {
+    #[inline(always)]
+    pub fn rotation(&self, i: usize) -> DMat3 {
+        let [a, b, c] = &self.rotation;
+        DMat3::from_cols(a.get(i), b.get(i), c.get(i))
+    }
+}
+
+/// Every body's rigid state, with what the wheels need of its orientation (rotation matrix and
+/// world-frame inverse inertia, computed once per body per step), and whether it still runs.
+#[derive(Component, Clone, Debug, Default, PartialEq)]
+pub struct ChassisLanes {
+    pub p: Lanes3,
+    pub q: Vec<DQuat>,
+    pub v: Lanes3,
+    pub w: Lanes3,
+    pub rotation: LanesMat3,
+    pub inv_inertia: LanesMat3,
+    pub alive: Vec<bool>,
+}
+
+impl ChassisLanes {
+    pub fn len(&self) -> usize {
+        self.alive.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.alive.is_empty()
+    }
+    pub fn resize(&mut self, n: usize) {
+        self.p.resize(n);
+        self.q.resize(n, DQuat::IDENTITY);
+        self.v.resize(n);
+        self.w.resize(n);
+        self.rotation.resize(n);
+        self.inv_inertia.resize(n);
+        self.alive.resize(n, false);
+    }
+    /// What the wheel stages read of the chassis.
+    #[inline(always)]
+    pub fn frame(&self) -> FrameView<'_> {
+        let n = self.len();
+        FrameView {
+            p: self.p.view(n),
+            v: self.v.view(n),
+            w: self.w.view(n),
+            rotation: self.rotation.view(n),
+            alive: &self.alive,
+        }
+    }
+    #[inline]
+    pub fn rigid(&self, i: usize) -> RigidState {
+        RigidState {
+            p: self.p.get(i),
+            q: self.q[i],
+            v: self.v.get(i),
+            w: self.w.get(i),
+        }
+    }
+    /// Store `s` in lane `i` with its rotation and inverse inertia (`inertia` in the body frame).
+    #[inline]
+    pub fn set_rigid(&mut self, i: usize, s: &RigidState, inertia: DVec3) {
+        let rotation = DMat3::from_quat(s.q);
+        self.p.set(i, s.p);
+        self.q[i] = s.q;
+        self.v.set(i, s.v);
+        self.w.set(i, s.w);
+        self.inv_inertia
+            .set(i, &physics::inv_inertia_from_rotation(&rotation, inertia));
+        self.rotation.set(i, &rotation);
+    }
+}
+
+/// What each body is simulated with and asked to do: its friction and response terms (a
+/// particle's draw, or the vehicle's) and its command.
+#[derive(Component, Clone, Debug, Default, PartialEq)]
+pub struct BodyTerms {
+    /// The body's friction coefficient times its response's friction scale.
+    pub mu: Vec<f64>,
+    /// The response's slip stiffness and rolling resistance, as columns for the tyre stage.
+    pub slip: Vec<f64>,
+    pub rolling: Vec<f64>,
+    pub response: Vec<Response>,
+    pub command: Vec<DriveCommand>,
+    /// The command changed since the control law last ran for this body.
+    pub command_new: Vec<bool>,
+}
+
+impl BodyTerms {
+    pub fn resize(&mut self, n: usize) {
+        self.mu.resize(n, 1.0);
+        self.slip.resize(n, Response::NEUTRAL.slip_stiffness);
+        self.rolling.resize(n, 0.0);
+        self.response.resize(n, Response::NEUTRAL);
+        self.command.resize(n, DriveCommand { v: 0.0, curvature: 0.0 });
+        self.command_new.resize(n, true);
+    }
+}
+
+/// Per-body bookkeeping read once a step: progress and failure, and the rocker-bogie angles.
+#[derive(Component, Clone, Debug, Default, PartialEq)]
+pub struct BodyRecords {
+    pub health: Vec<Health>,
+    pub linkage: Vec<LinkageAngles>,
+}
+
+impl BodyRecords {
+    pub fn resize(&mut self, n: usize) {
+        self.health.resize(n, Health::new(glam::DVec2::ZERO, 0.0));
+        self.linkage.resize(n, LinkageAngles::default());
+    }
+}
+
+/// Every wheel of every body, slot-major: wheel `slot` of lane `i` is at `slot * lanes + i`.
+#[derive(Component, Clone, Debug, Default, PartialEq)]
+pub struct WheelLanes {
+    pub lanes: usize,
+    pub slots: usize,
+    // What the control law asks of the wheel (set when the command changes).
+    /// Commanded rim speed, m/s.
+    pub rim_cmd: Vec<f64>,
+    /// sin and cos of the steering angle.
+    pub steer_sin: Vec<f64>,
+    pub steer_cos: Vec<f64>,
+    /// `wheels * dt / m_eff` along and across the wheel, for the implicit tyre stiffness.
+    pub implicit_long: Vec<f64>,
+    pub implicit_lat: Vec<f64>,
+    // Where the wheel meets the ground this step.
+    /// Compression for the wheel to touch the ground with the linkage at rest.
+    pub raw: Vec<f64>,
+    /// Compression after the rocker-bogie lift (equals `raw` without a linkage).
+    pub compression: Vec<f64>,
+    /// Raw compression of the previous step (the damper's reference).
+    pub previous: Vec<f64>,
+    /// Upward ground normal and the contact point (world frame).
+    pub normal: Lanes3,
+    pub point: Lanes3,
+    // What the wheel puts on the chassis this step.
+    pub force: Lanes3,
+    pub load: Vec<f64>,
+    /// Actual rim speed (differs from the command when torque-limited), m/s.
+    pub rim_speed: Vec<f64>,
+    /// Ground speed along the wheel, m/s.
+    pub ground_speed: Vec<f64>,
+    pub slipping: Vec<bool>,
+    /// Scratch: the friction coefficient under each wheel this step.
+    pub mu: Vec<f64>,
+}
+
+impl WheelLanes {
+    #[inline(always)]
+    pub fn at(&self, slot: usize, lane: usize) -> usize {
+        slot * self.lanes + lane
+    }
+    /// `lanes` bodies of `slots` wheels each; values are kept only when the shape is unchanged.
+    pub fn reshape(&mut self, lanes: usize, slots: usize) {
+        if (lanes, slots) != (self.lanes, self.slots) {
+            *self = WheelLanes {
+                lanes,
+                slots,
+                ..Default::default()
+            };
+        }
+        let n = lanes * slots;
+        for c in [
+            &mut self.rim_cmd,
+            &mut self.steer_sin,
+            &mut self.steer_cos,
+            &mut self.implicit_long,
+            &mut self.implicit_lat,
+            &mut self.raw,
+            &mut self.compression,
+            &mut self.previous,
+            &mut self.load,
+            &mut self.rim_speed,
+            &mut self.ground_speed,
+            &mut self.mu,
+        ] {
+            c.resize(n, 0.0);
+        }
+        for c in [&mut self.normal, &mut self.point, &mut self.force] {
+            c.resize(n);
+        }
+        self.slipping.resize(n, false);
+    }
+}
+
+/// Marks a batch entity: a shard of a Monte Carlo batch, stepped by one world.
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Batch;
