@@ -1,0 +1,93 @@
+//! What `prrt plan` and `prrt bench` say about speed: stage times that add up, and benchmark
+//! runs written one per row at the stated setting.
+
+mod common;
+use common::prrt;
+
+/// (build seconds, stage seconds summed, how they were timed) from `prrt plan`'s report.
+fn stage_report(stdout: &str) -> (f64, f64, String) {
+    let field = |after: &str| {
+        stdout
+            .split(after)
+            .nth(1)
+            .unwrap_or_else(|| panic!("no `{after}`: {stdout}"))
+    };
+    let build: f64 = field("build time ").split(' ').next().unwrap().parse().unwrap();
+    let line = field("time per stage (s, ").lines().next().unwrap();
+    let (how, stages) = line.split_once("): ").unwrap();
+    let sum = stages
+        .split(", ")
+        .map(|s| s.rsplit(' ').next().unwrap().parse::<f64>().unwrap())
+        .sum();
+    (build, sum, how.to_owned())
+}
+
+#[test]
+fn stage_times_are_exact_or_labelled_and_never_exceed_the_build() {
+    // pRRT iterations are particle batches: every one is timed. The kinematic car samples.
+    for (scenario, how) in [
+        ("scenarios/atrv_test1.ron", "measured on every iteration"),
+        ("scenarios/bench/six_discs.ron", "timed on 1 iteration in 16"),
+    ] {
+        let (code, stdout, err) = prrt(&["plan", scenario]);
+        assert_eq!(code, 0, "{err}");
+        let (build, sum, said) = stage_report(&stdout);
+        assert!(said.starts_with(how), "{scenario}: {said}");
+        // Printed to 4 decimals: seven roundings of at most 0.00005 each.
+        assert!(
+            sum <= build + 7.0 * 5e-5 + 1e-9,
+            "{scenario}: stages {sum} s > build {build} s"
+        );
+    }
+}
+
+#[test]
+fn bench_writes_every_run_and_takes_the_paper_setting() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut iterations = Vec::new();
+    for setting in ["scenario", "paper"] {
+        let csv = tmp.path().join(format!("{setting}.csv"));
+        let (code, out, err) = prrt(&[
+            "bench",
+            "--only",
+            "atrv",
+            "--seeds",
+            "2",
+            "--setting",
+            setting,
+            "--runs-csv",
+            csv.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(
+            out.contains("prrt bench on ") && out.contains(&format!("at the {setting}")),
+            "{out}"
+        );
+        assert!(
+            !out.contains("six_discs") && !out.contains("nearest"),
+            "--only atrv: {out}"
+        );
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(
+            lines.next(),
+            Some("figure,scenario,planner,seed,wall_seconds,cpu_seconds,states,iterations,solved")
+        );
+        let rows: Vec<Vec<String>> = lines.map(|l| l.split(',').map(String::from).collect()).collect();
+        // Three tests x two planners x two seeds, every one solved.
+        assert_eq!(rows.len(), 12, "{text}");
+        assert!(rows.iter().all(|r| r[0] == "atrv" && r[8] == "1"), "{text}");
+        let test3: u64 = rows
+            .iter()
+            .filter(|r| r[1] == "atrv_test3" && r[2] == "pRRT")
+            .map(|r| r[7].parse::<u64>().unwrap())
+            .sum();
+        iterations.push(test3);
+    }
+    // The paper setting (goal bias 0.05, 1 m extensions) grows far larger trees than the
+    // scenario's (goal bias 0.7, 2 m).
+    assert!(iterations[1] > 5 * iterations[0], "{iterations:?}");
+    let (code, _, err) = prrt(&["bench", "--only", "nearest", "--runs-csv", "/nonexistent/dir/x.csv"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--runs-csv"), "{err}");
+}
