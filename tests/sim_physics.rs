@@ -291,28 +291,43 @@ fn same_seed_same_trajectories_whatever_the_threads() {
     assert_eq!(one.paths[0].len(), 40);
 }
 
-/// A batch is columns over its bodies: a body's path must not depend on its neighbours in the
-/// columns, on their terms, or on neighbours that failed (frozen lanes) beside it.
+/// A batch is columns over its bodies, and the lane loops have an AVX2 copy taken when the CPU
+/// has AVX2: a body's path must not depend on its neighbours in the columns, on their terms, on
+/// neighbours that failed (frozen lanes), or on which copy ran.
 #[test]
-fn a_body_moves_the_same_alone_and_in_any_batch() {
+fn a_body_moves_the_same_alone_in_any_batch_and_in_either_copy() {
     let cmd = DriveCommand { v: 1.0, curvature: 0.2 };
     for name in ["4wb", "6wrb"] {
         let m = model(name, terrain(vec![Layer::VeryRough], (16.0, 12.0), (-2.0, -6.0)));
         let here = BodyState::at_rest(&m, 0.0, 0.0, 0.3);
         let alone = BatchRunner::new(m.clone()).run(&[here], &[0.6], cmd, 300, Some(7));
-        // Neighbours: at the map edge (out of map within steps), on ice (stuck), other terms.
+        // Neighbours at the map edge (out of map within steps), on ice, with other terms.
         let edge = BodyState::at_rest(&m, 13.9, 0.0, 0.0);
-        let starts = [edge, BodyState::at_rest(&m, 2.0, 1.0, -1.0), here, edge, here];
-        let response = prrt::vehicle::Response {
+        let mut starts = vec![edge, BodyState::at_rest(&m, 2.0, 1.0, -1.0), here, edge, here];
+        starts.extend((0..6).map(|k| BodyState::at_rest(&m, 0.5 * k as f64, -1.0, 0.2 * k as f64)));
+        let mus = [0.9, 0.0, 0.6, 0.4, 0.2, 0.3, 0.35, 0.4, 0.5, 0.7, 0.8];
+        let other = prrt::vehicle::Response {
             rolling_resistance: 0.05,
             speed_gain: 0.9,
             ..m.vehicle.response
         };
-        let responses = [response, response, m.vehicle.response, response, response];
-        let batch =
-            BatchRunner::new(m.clone()).run_drawn(&starts, &[0.9, 0.0, 0.6, 0.4, 0.2], &responses, cmd, 300, Some(7));
-        assert_eq!(batch.states[2], alone.states[0], "{name}");
-        assert_eq!(batch.paths[2], alone.paths[0], "{name}");
+        let responses: Vec<_> = (0..11)
+            .map(|k| if k == 2 { m.vehicle.response } else { other })
+            .collect();
+        let run = |avx2: bool| {
+            prrt::sim::stages::use_avx2(avx2);
+            let out = BatchRunner::new(m.clone()).run_drawn(&starts, &mus, &responses, cmd, 300, Some(7));
+            prrt::sim::stages::use_avx2(true);
+            out
+        };
+        let (baseline, batch) = (run(false), run(true));
+        // On a CPU without AVX2 both runs take the baseline copy.
+        assert_eq!(baseline, batch, "{name}: the two copies differ");
+        assert_eq!(
+            (&batch.states[2], &batch.paths[2]),
+            (&alone.states[0], &alone.paths[0]),
+            "{name}"
+        );
         assert_eq!(batch.states[0].health.failure, Some(Failure::OutOfMap), "{name}");
         assert_ne!(
             batch.states[4], alone.states[0],

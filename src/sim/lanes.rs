@@ -40,9 +40,54 @@ impl Lanes3 {
             z: &self.z[..n],
         }
     }
+    /// The lanes in `r`.
+    #[inline(always)]
+    pub fn range(&self, r: std::ops::Range<usize>) -> View3<'_> {
+        View3 {
+            x: &self.x[r.clone()],
+            y: &self.y[r.clone()],
+            z: &self.z[r],
+        }
+    }
+    /// The lanes in `r`, to write.
+    #[inline(always)]
+    pub fn range_mut(&mut self, r: std::ops::Range<usize>) -> [&mut [f64]; 3] {
+        [&mut self.x[r.clone()], &mut self.y[r.clone()], &mut self.z[r]]
+    }
     fn resize(&mut self, n: usize) {
         for c in [&mut self.x, &mut self.y, &mut self.z] {
             c.resize(n, 0.0);
+        }
+    }
+}
+
+/// A quaternion per lane.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LanesQuat {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub z: Vec<f64>,
+    pub w: Vec<f64>,
+}
+
+impl LanesQuat {
+    #[inline(always)]
+    pub fn get(&self, i: usize) -> DQuat {
+        DQuat::from_xyzw(self.x[i], self.y[i], self.z[i], self.w[i])
+    }
+    #[inline(always)]
+    pub fn set(&mut self, i: usize, q: DQuat) {
+        (self.x[i], self.y[i], self.z[i], self.w[i]) = (q.x, q.y, q.z, q.w);
+    }
+    fn resize(&mut self, n: usize) {
+        let one = DQuat::IDENTITY;
+        for (c, v) in [
+            (&mut self.x, one.x),
+            (&mut self.y, one.y),
+            (&mut self.z, one.z),
+            (&mut self.w, one.w),
+        ] {
+            c.resize(n, v);
         }
     }
 }
@@ -111,12 +156,54 @@ impl FrameView<'_> {
 #[derive(Component, Clone, Debug, Default, PartialEq)]
 pub struct ChassisLanes {
     pub p: Lanes3,
-    pub q: Vec<DQuat>,
+    pub q: LanesQuat,
     pub v: Lanes3,
     pub w: Lanes3,
     pub rotation: LanesMat3,
     pub inv_inertia: LanesMat3,
     pub alive: Vec<bool>,
+    /// The integration stage's working columns.
+    pub next: NextLanes,
+}
+
+/// What the integration stage computes before it commits a step (see `stages::integrate`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NextLanes {
+    /// The wheels' summed force and torque about the CoM.
+    pub force: Lanes3,
+    pub torque: Lanes3,
+    pub p: Lanes3,
+    pub v: Lanes3,
+    pub w: Lanes3,
+    pub q: LanesQuat,
+    /// The rotation vector of the step, its length, and the sine and cosine of half of it.
+    pub turn: Lanes3,
+    pub angle: Vec<f64>,
+    pub sin: Vec<f64>,
+    pub cos: Vec<f64>,
+    /// The plane distance the chassis centre moved, and whether the new state is finite.
+    pub moved: Vec<f64>,
+    pub finite: Vec<bool>,
+}
+
+impl NextLanes {
+    fn resize(&mut self, n: usize) {
+        for c in [
+            &mut self.force,
+            &mut self.torque,
+            &mut self.p,
+            &mut self.v,
+            &mut self.w,
+            &mut self.turn,
+        ] {
+            c.resize(n);
+        }
+        self.q.resize(n);
+        for c in [&mut self.angle, &mut self.sin, &mut self.cos, &mut self.moved] {
+            c.resize(n, 0.0);
+        }
+        self.finite.resize(n, false);
+    }
 }
 
 impl ChassisLanes {
@@ -128,7 +215,8 @@ impl ChassisLanes {
     }
     pub fn resize(&mut self, n: usize) {
         self.p.resize(n);
-        self.q.resize(n, DQuat::IDENTITY);
+        self.q.resize(n);
+        self.next.resize(n);
         self.v.resize(n);
         self.w.resize(n);
         self.rotation.resize(n);
@@ -151,7 +239,7 @@ impl ChassisLanes {
     pub fn rigid(&self, i: usize) -> RigidState {
         RigidState {
             p: self.p.get(i),
-            q: self.q[i],
+            q: self.q.get(i),
             v: self.v.get(i),
             w: self.w.get(i),
         }
@@ -161,7 +249,7 @@ impl ChassisLanes {
     pub fn set_rigid(&mut self, i: usize, s: &RigidState, inertia: DVec3) {
         let rotation = DMat3::from_quat(s.q);
         self.p.set(i, s.p);
-        self.q[i] = s.q;
+        self.q.set(i, s.q);
         self.v.set(i, s.v);
         self.w.set(i, s.w);
         self.inv_inertia
@@ -244,6 +332,10 @@ pub struct WheelLanes {
     pub slipping: Vec<bool>,
     /// Scratch: the friction coefficient under each wheel this step.
     pub mu: Vec<f64>,
+    /// Scratch: the wheel's hardpoint in the world this step, and the ground under it (height,
+    /// dh/dx, dh/dy in x, y, z).
+    pub hardpoint: Lanes3,
+    pub ground: Lanes3,
 }
 
 impl WheelLanes {
@@ -277,7 +369,13 @@ impl WheelLanes {
         ] {
             c.resize(n, 0.0);
         }
-        for c in [&mut self.normal, &mut self.point, &mut self.force] {
+        for c in [
+            &mut self.normal,
+            &mut self.point,
+            &mut self.force,
+            &mut self.hardpoint,
+            &mut self.ground,
+        ] {
             c.resize(n);
         }
         self.slipping.resize(n, false);

@@ -209,13 +209,50 @@ pub fn integrate(
     (mass, inertia_body): (f64, DVec3),
     dt: f64,
 ) -> RigidState {
-    let v = s.v + (force / mass + DVec3::new(0.0, 0.0, -GRAVITY)) * dt;
-    // Gyroscopic term w x (I w), with I w = R (I_body (R^T w)).
-    let iw = *rotation * (inertia_body * (rotation.transpose() * s.w));
-    let w = s.w + *inv_inertia_world * (torque - s.w.cross(iw)) * dt;
-    let p = s.p + v * dt;
-    let q = (DQuat::from_scaled_axis(w * dt) * s.q).normalize();
+    let (p, v, w) = integrate_motion(
+        (s.p, s.v, s.w),
+        rotation,
+        inv_inertia_world,
+        (force, torque),
+        (mass, inertia_body),
+        dt,
+    );
+    let turn = w * dt;
+    let angle = turn.length();
+    let q = turned(s.q, turn, angle, (angle * 0.5).sin_cos());
     RigidState { p, q, v, w }
+}
+
+/// The new position and velocities of [`integrate`] (its orientation is [`turned`]'s).
+#[inline(always)]
+pub fn integrate_motion(
+    (p, v, w): (DVec3, DVec3, DVec3),
+    rotation: &DMat3,
+    inv_inertia_world: &DMat3,
+    (force, torque): (DVec3, DVec3),
+    (mass, inertia_body): (f64, DVec3),
+    dt: f64,
+) -> (DVec3, DVec3, DVec3) {
+    let v = v + (force / mass + DVec3::new(0.0, 0.0, -GRAVITY)) * dt;
+    // Gyroscopic term w x (I w), with I w = R (I_body (R^T w)).
+    let iw = *rotation * (inertia_body * (rotation.transpose() * w));
+    let w = w + *inv_inertia_world * (torque - w.cross(iw)) * dt;
+    let p = p + v * dt;
+    (p, v, w)
+}
+
+/// `q` turned by the rotation vector `turn` (its length `angle`, and the sine and cosine of
+/// half of it): `DQuat::from_scaled_axis(turn) * q`, normalised, with the trigonometry passed
+/// in so that a batch can take it out of its vectorised loops.
+#[inline(always)]
+pub fn turned(q: DQuat, turn: DVec3, angle: f64, (sin, cos): (f64, f64)) -> DQuat {
+    let spin = if angle == 0.0 {
+        DQuat::IDENTITY
+    } else {
+        let v = (turn / angle) * sin;
+        DQuat::from_xyzw(v.x, v.y, v.z, cos)
+    };
+    (spin * q).normalize()
 }
 
 /// Rocker-bogie geometry of one side, as horizontal lever arms (m) in the body frame.

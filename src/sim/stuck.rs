@@ -35,10 +35,16 @@ impl StuckWindow {
         self.commanded += v.abs() * dt;
     }
 
+    /// True when the window is over at time `t` (the next [`check`](Self::check) judges it).
+    #[inline]
+    pub fn due(&self, t: f64, window: f64) -> bool {
+        t - self.start >= window - 1e-9
+    }
+
     /// At time `t`, position `at`, heading `heading` (a unit vector in the plane): when the
     /// window is over, start the next one and say whether the body was stuck in it.
     pub fn check(&mut self, t: f64, at: DVec2, heading: DVec2, window: f64, fraction: f64) -> bool {
-        if t - self.start < window - 1e-9 {
+        if !self.due(t, window) {
             return false;
         }
         let progress = (at - self.origin).dot(heading) * self.direction;

@@ -319,11 +319,12 @@ impl SimWorld {
         }
     }
 
-    /// (x, y, z, yaw, pitch, roll) of body `index`.
+    /// (x, y, z, yaw, pitch, roll) of body `index`, from the stored rotation (what
+    /// `DQuat::to_euler` computes from the orientation first).
     pub fn pose(&self, index: usize) -> [f64; 6] {
         let c = self.get::<ChassisLanes>();
-        let (p, q) = (c.p.get(index), c.q[index]);
-        let (yaw, pitch, roll) = q.to_euler(glam::EulerRot::ZYX);
+        let p = c.p.get(index);
+        let (yaw, pitch, roll) = c.rotation.get(index).to_euler(glam::EulerRot::ZYX);
         [p.x, p.y, p.z, yaw, pitch, roll]
     }
 

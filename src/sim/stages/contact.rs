@@ -1,0 +1,71 @@
+//! The vectorised parts of the contact stage, for one wheel slot of every body (lane `i` is
+//! body `i`); the heightmap lookup between them stays a loop over the lanes, since it reads the
+//! map at scattered places. See [`super::dispatch`] for how these loops vectorise.
+
+use crate::sim::lanes::{FrameView, View3};
+use crate::sim::physics;
+use glam::{DMat3, DVec3};
+
+super::dispatch! {
+    /// Where the wheel's hardpoint (body frame) is in the world, for every lane.
+    pub fn hardpoints(frame: &FrameView, hardpoint: DVec3, hx: &mut [f64], hy: &mut [f64], hz: &mut [f64]) {
+        let n = hx.len();
+        let (hy, hz) = (&mut hy[..n], &mut hz[..n]);
+        let (px, py, pz) = (&frame.p.x[..n], &frame.p.y[..n], &frame.p.z[..n]);
+        let [r0, r1, r2] = &frame.rotation;
+        let (r0x, r0y, r0z) = (&r0.x[..n], &r0.y[..n], &r0.z[..n]);
+        let (r1x, r1y, r1z) = (&r1.x[..n], &r1.y[..n], &r1.z[..n]);
+        let (r2x, r2y, r2z) = (&r2.x[..n], &r2.y[..n], &r2.z[..n]);
+        for i in 0..n {
+            let rotation = DMat3::from_cols(
+                DVec3::new(r0x[i], r0y[i], r0z[i]),
+                DVec3::new(r1x[i], r1y[i], r1z[i]),
+                DVec3::new(r2x[i], r2y[i], r2z[i]),
+            );
+            let hp = DVec3::new(px[i], py[i], pz[i]) + rotation * hardpoint;
+            (hx[i], hy[i], hz[i]) = (hp.x, hp.y, hp.z);
+        }
+    }
+}
+
+super::dispatch! {
+    /// Raw compression (also the compression, before any linkage lifts the wheel), ground
+    /// normal and contact point of every live lane, from its hardpoint and the ground under it
+    /// (`ground`: height, dh/dx, dh/dy); a failed body's lanes keep what they hold.
+    pub fn compressions(
+        frame: &FrameView,
+        wheel_radius: f64,
+        hardpoint: View3,
+        ground: View3,
+        raw: &mut [f64],
+        compression: &mut [f64],
+        nx: &mut [f64],
+        ny: &mut [f64],
+        nz: &mut [f64],
+        px: &mut [f64],
+        py: &mut [f64],
+        pz: &mut [f64],
+    ) {
+        let n = raw.len();
+        let compression = &mut compression[..n];
+        let (nx, ny, nz) = (&mut nx[..n], &mut ny[..n], &mut nz[..n]);
+        let (px, py, pz) = (&mut px[..n], &mut py[..n], &mut pz[..n]);
+        let (hx, hy, hz) = (&hardpoint.x[..n], &hardpoint.y[..n], &hardpoint.z[..n]);
+        let (gh, gx, gy) = (&ground.x[..n], &ground.y[..n], &ground.z[..n]);
+        let (up_z, alive) = (&frame.rotation[2].z[..n], &frame.alive[..n]);
+        for i in 0..n {
+            let hp = DVec3::new(hx[i], hy[i], hz[i]);
+            let r = physics::raw_compression(hp, up_z[i], gh[i], wheel_radius);
+            let normal = DVec3::new(-gx[i], -gy[i], 1.0).normalize();
+            let keep = |new: f64, old: f64| if alive[i] { new } else { old };
+            raw[i] = keep(r, raw[i]);
+            compression[i] = keep(r, compression[i]);
+            nx[i] = keep(normal.x, nx[i]);
+            ny[i] = keep(normal.y, ny[i]);
+            nz[i] = keep(normal.z, nz[i]);
+            px[i] = keep(hp.x, px[i]);
+            py[i] = keep(hp.y, py[i]);
+            pz[i] = keep(gh[i], pz[i]);
+        }
+    }
+}

@@ -1,0 +1,303 @@
+//! One simulator step, stage by stage, over a batch's columns ([`super::lanes`]): plain
+//! functions on plain data, so the ECS systems only hand them their components. Each stage runs
+//! the per-wheel and per-body physics of [`super::physics`] lane after lane, in the same
+//! floating-point order as the single-body functions, so a body's path does not depend on the
+//! batch it rides in.
+
+use super::components::{Failure, Health};
+use super::lanes::{BodyRecords, BodyTerms, ChassisLanes, WheelLanes};
+use super::model::SimModel;
+use super::physics;
+use crate::control::{clamp_command, wheel_command};
+use glam::{DMat3, DVec3};
+
+mod contact;
+mod integrate;
+mod tyres;
+
+/// Defines the function `$name` with the body given, compiled twice: for x86-64's baseline and
+/// for AVX2; the AVX2 copy runs when the CPU has it. The lane loops need it: at the baseline
+/// (SSE2, two f64 per register) LLVM's cost model keeps them scalar; with AVX2 they run four
+/// bodies per instruction. Both copies give the same bits: the loops call the scalar physics of
+/// [`super::physics`], IEEE addition, multiplication, division and square root are exact in
+/// every lane, and Rust never fuses a multiply and an add on its own.
+macro_rules! dispatch {
+    ($(#[$m:meta])* $vis:vis fn $name:ident ( $($arg:ident : $ty:ty),* $(,)? ) $body:block) => {
+        $(#[$m])*
+        #[allow(clippy::too_many_arguments)]
+        $vis fn $name($($arg: $ty),*) {
+            #[inline(always)]
+            #[allow(clippy::too_many_arguments)]
+            fn kernel($($arg: $ty),*) $body
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                #[allow(clippy::too_many_arguments)]
+                fn avx2($($arg: $ty),*) {
+                    kernel($($arg),*)
+                }
+                if $crate::sim::stages::avx2_enabled() {
+                    // SAFETY: the CPU has AVX2, the only feature `avx2` is compiled for.
+                    unsafe { avx2($($arg),*) };
+                    return;
+                }
+            }
+            kernel($($arg),*)
+        }
+    };
+}
+pub(crate) use dispatch;
+
+/// Whether [`dispatch`] may take the AVX2 copies (see [`use_avx2`]).
+static AVX2_ALLOWED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Allow (the default) or forbid the AVX2 copies of the lane loops. The results are the same
+/// bits either way; this exists so that a test, or a user in doubt, can check that they are.
+pub fn use_avx2(allowed: bool) {
+    AVX2_ALLOWED.store(allowed, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// True when the AVX2 copies are allowed and the CPU has AVX2.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub fn avx2_enabled() -> bool {
+    AVX2_ALLOWED.load(std::sync::atomic::Ordering::Relaxed) && std::arch::is_x86_feature_detected!("avx2")
+}
+
+/// Chassis-terrain collisions are tested every this many steps (100 Hz at the default 5 ms:
+/// the chassis moves about 1.4 cm between tests at the paper's 5 km/h).
+pub const COLLISION_EVERY: u64 = 2;
+
+/// Control law for every body whose command changed: wheel rim speed, steering and the implicit
+/// tyre factors (they depend on the steering).
+pub fn control(m: &SimModel, terms: &mut BodyTerms, wheels: &mut WheelLanes) {
+    let v = &m.vehicle;
+    let dt = m.config.step;
+    for i in 0..terms.command.len() {
+        if !std::mem::take(&mut terms.command_new[i]) {
+            continue;
+        }
+        let r = &terms.response[i];
+        let mut cmd = clamp_command(terms.command[i], &v.limits);
+        // What the drive makes of the command (exact no-ops at the neutral gains of 1).
+        cmd.v *= r.speed_gain;
+        cmd.curvature *= r.curvature_gain;
+        for slot in 0..wheels.slots {
+            let c = wheel_command(&v.law, &v.geometry, v.wheels[slot].role, cmd);
+            let k = wheels.at(slot, i);
+            let (s, co) = c.steer.sin_cos();
+            let (long, lat) = v.implicit_factors(slot, c.steer, dt);
+            wheels.rim_cmd[k] = c.speed;
+            wheels.steer_sin[k] = s;
+            wheels.steer_cos[k] = co;
+            wheels.implicit_long[k] = long;
+            wheels.implicit_lat[k] = lat;
+        }
+    }
+}
+
+/// Raw suspension compression, ground normal and contact point of every wheel of a live body:
+/// per wheel slot, the hardpoints of every body (vectorised), the heightmap under them (a
+/// lookup per wheel), then compression and normal (vectorised) ([`contact`]).
+pub fn contact(m: &SimModel, c: &ChassisLanes, w: &mut WheelLanes) {
+    let (map, v) = (&m.terrain.map, &m.vehicle);
+    let n = c.len();
+    let frame = c.frame();
+    for (slot, wheel) in v.wheels.iter().enumerate() {
+        let r = slot * n..(slot + 1) * n;
+        let [hx, hy, hz] = w.hardpoint.range_mut(r.clone());
+        contact::hardpoints(&frame, wheel.hardpoint, hx, hy, hz);
+        let [gh, gx, gy] = w.ground.range_mut(r.clone());
+        let (hx, hy) = (&w.hardpoint.x[r.clone()], &w.hardpoint.y[r.clone()]);
+        for i in 0..n {
+            if frame.alive[i] {
+                (gh[i], gx[i], gy[i]) = map.height_and_gradient(hx[i], hy[i]);
+            }
+        }
+        let WheelLanes {
+            raw,
+            compression,
+            normal,
+            point,
+            hardpoint,
+            ground,
+            ..
+        } = &mut *w;
+        let [nx, ny, nz] = normal.range_mut(r.clone());
+        let [px, py, pz] = point.range_mut(r.clone());
+        contact::compressions(
+            &frame,
+            v.wheel_radius,
+            hardpoint.range(r.clone()),
+            ground.range(r.clone()),
+            &mut raw[r.clone()],
+            &mut compression[r.clone()],
+            nx,
+            ny,
+            nz,
+            px,
+            py,
+            pz,
+        );
+    }
+}
+
+/// Rocker-bogie conformity (6WRB): lift the wheels so the six springs share the load.
+pub fn conform(m: &SimModel, c: &ChassisLanes, records: &mut BodyRecords, w: &mut WheelLanes) {
+    let v = &m.vehicle;
+    let (Some(linkage), Some(slots)) = (v.linkage.as_ref(), v.linkage_slots) else {
+        return;
+    };
+    for i in 0..c.len() {
+        if !c.alive[i] {
+            continue;
+        }
+        let k = slots.map(|side| side.map(|slot| w.at(slot, i)));
+        let raw = k.map(|side| side.map(|k| w.raw[k]));
+        let (lifts, rocker, bogie) = physics::conform(linkage, raw);
+        records.linkage[i].rocker = rocker;
+        records.linkage[i].bogie = bogie;
+        for (side, lift) in k.iter().zip(lifts) {
+            for (&k, lift) in side.iter().zip(lift) {
+                w.compression[k] = w.raw[k] - lift;
+            }
+        }
+    }
+}
+
+/// Suspension load and friction-limited tyre force of every wheel of a live body, one wheel slot
+/// of every body at a time ([`tyres`]).
+pub fn traction(m: &SimModel, c: &ChassisLanes, terms: &BodyTerms, w: &mut WheelLanes) {
+    let v = &m.vehicle;
+    let consts = tyres::Constants {
+        stiffness: v.stiffness,
+        damping: v.damping,
+        lower: v.lower,
+        upper: v.upper,
+        max_force: v.limits.max_torque / v.wheel_radius,
+        inv_dt: 1.0 / m.config.step,
+    };
+    let n = c.len();
+    let friction = &m.terrain.friction;
+    let frame = c.frame();
+    for slot in 0..w.slots {
+        let r = slot * n..(slot + 1) * n;
+        // The terrain's friction patches (a search over shapes) stay out of the lane loop.
+        let mu = &mut w.mu[r.clone()];
+        if friction.is_uniform() {
+            mu.copy_from_slice(&terms.mu[..n]);
+        } else {
+            let (x, y) = (&w.point.x[r.clone()], &w.point.y[r.clone()]);
+            for (i, mu) in mu.iter_mut().enumerate() {
+                *mu = terms.mu[i] * friction.scale_at(x[i], y[i]);
+            }
+        }
+        let WheelLanes {
+            rim_cmd,
+            steer_sin,
+            steer_cos,
+            implicit_long,
+            implicit_lat,
+            raw,
+            compression,
+            previous,
+            normal,
+            point,
+            force,
+            load,
+            rim_speed,
+            ground_speed,
+            slipping,
+            mu,
+            ..
+        } = &mut *w;
+        let input = tyres::Inputs {
+            frame,
+            slip: &terms.slip[..n],
+            rolling: &terms.rolling[..n],
+            rim_cmd: &rim_cmd[r.clone()],
+            steer_sin: &steer_sin[r.clone()],
+            steer_cos: &steer_cos[r.clone()],
+            implicit_long: &implicit_long[r.clone()],
+            implicit_lat: &implicit_lat[r.clone()],
+            raw: &raw[r.clone()],
+            compression: &compression[r.clone()],
+            normal: normal.range(r.clone()),
+            point: point.range(r.clone()),
+            mu: &mu[r.clone()],
+        };
+        let [fx, fy, fz] = force.range_mut(r.clone());
+        tyres::run(
+            &consts,
+            &input,
+            &mut previous[r.clone()],
+            fx,
+            fy,
+            fz,
+            &mut load[r.clone()],
+            &mut rim_speed[r.clone()],
+            &mut ground_speed[r.clone()],
+            &mut slipping[r.clone()],
+        );
+    }
+}
+
+pub use integrate::integrate;
+
+/// Tip-over, leaving the map, collisions and lack of progress of every live body, at simulated
+/// time `t` (the end of this step); `collide` asks for the chassis-terrain test this step.
+pub fn detect(m: &SimModel, c: &mut ChassisLanes, terms: &BodyTerms, records: &mut BodyRecords, t: f64, collide: bool) {
+    let v = &m.vehicle;
+    let dt = m.config.step;
+    for i in 0..c.len() {
+        if !c.alive[i] {
+            continue;
+        }
+        let cmd = terms.command[i];
+        let health = &mut records.health[i];
+        let capped = cmd.v.signum() * cmd.v.abs().min(v.limits.max_velocity);
+        health.commanded += capped.abs() * dt;
+        health.window.command(capped, dt);
+        health.steps += 1;
+        health.failure = check(m, c.p.get(i), &c.rotation.get(i), health, t, collide);
+        c.alive[i] = health.failure.is_none();
+    }
+}
+
+fn check(m: &SimModel, p: DVec3, rotation: &DMat3, health: &mut Health, t: f64, collide: bool) -> Option<Failure> {
+    let v = &m.vehicle;
+    let map = &m.terrain.map;
+    if !map.contains(p.x, p.y) {
+        return Some(Failure::OutOfMap);
+    }
+    if physics::tipped(rotation, v.tan_max_roll, v.sin_max_pitch) {
+        return Some(Failure::TipOver);
+    }
+    // The chassis underside at its four corners.
+    let corners: &[(f64, f64)] = if collide {
+        &[(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+    } else {
+        &[]
+    };
+    for &(sx, sy) in corners {
+        let corner = p + *rotation * DVec3::new(sx * v.half_length, sy * v.half_width, v.underside);
+        if corner.z < map.height(corner.x, corner.y) {
+            return Some(Failure::RockCollision);
+        }
+        if m.keep_out.iter().any(|z| z.contains(corner.x, corner.y)) {
+            return Some(Failure::KeepOut);
+        }
+    }
+    let cfg = &m.config;
+    // The heading (a square root and a division) only when the window is to be judged.
+    if health.window.due(t, cfg.stuck_window) {
+        let heading = rotation.x_axis.truncate().normalize_or_zero();
+        if health
+            .window
+            .check(t, p.truncate(), heading, cfg.stuck_window, cfg.stuck_fraction)
+        {
+            return Some(Failure::Stuck);
+        }
+    }
+    None
+}

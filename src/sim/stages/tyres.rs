@@ -1,0 +1,115 @@
+//! The tyre stage for one wheel slot of every body of a batch, as one loop over the lanes that
+//! the compiler vectorises: the columns it writes come in as separate `&mut` slices, so the
+//! compiler knows no store can change what the loop reads, and every column is cut to exactly
+//! the batch's length, so the loop has no bounds checks ([`super::dispatch`]).
+
+use crate::sim::lanes::{FrameView, View3};
+use crate::sim::physics;
+use glam::DVec3;
+
+/// What every wheel of the vehicle shares.
+pub struct Constants {
+    pub stiffness: f64,
+    pub damping: f64,
+    pub lower: f64,
+    pub upper: f64,
+    /// Motor torque cap at the tyre, N.
+    pub max_force: f64,
+    pub inv_dt: f64,
+}
+
+/// The columns the stage reads, for one wheel slot (lane `i` is body `i`).
+pub struct Inputs<'a> {
+    pub frame: FrameView<'a>,
+    pub slip: &'a [f64],
+    pub rolling: &'a [f64],
+    pub rim_cmd: &'a [f64],
+    pub steer_sin: &'a [f64],
+    pub steer_cos: &'a [f64],
+    pub implicit_long: &'a [f64],
+    pub implicit_lat: &'a [f64],
+    pub raw: &'a [f64],
+    pub compression: &'a [f64],
+    pub normal: View3<'a>,
+    pub point: View3<'a>,
+    pub mu: &'a [f64],
+}
+
+super::dispatch! {
+    /// Suspension load and friction-limited tyre force of every live lane; `previous` sets the
+    /// number of lanes and every column is cut to it.
+    pub fn run(
+        k: &Constants,
+        input: &Inputs,
+        previous: &mut [f64],
+        fx: &mut [f64],
+        fy: &mut [f64],
+        fz: &mut [f64],
+        load_out: &mut [f64],
+        rim_speed: &mut [f64],
+        ground_speed: &mut [f64],
+        slipping: &mut [bool],
+    ) {
+        let n = previous.len();
+        let (fx, fy, fz) = (&mut fx[..n], &mut fy[..n], &mut fz[..n]);
+        let (load_out, rim_speed) = (&mut load_out[..n], &mut rim_speed[..n]);
+        let (ground_speed, slipping) = (&mut ground_speed[..n], &mut slipping[..n]);
+        let f = &input.frame;
+        let (px, py, pz) = (&f.p.x[..n], &f.p.y[..n], &f.p.z[..n]);
+        let (vx, vy, vz) = (&f.v.x[..n], &f.v.y[..n], &f.v.z[..n]);
+        let (wx, wy, wz) = (&f.w.x[..n], &f.w.y[..n], &f.w.z[..n]);
+        let [r0, r1, r2] = &f.rotation;
+        let (r0x, r0y, r0z) = (&r0.x[..n], &r0.y[..n], &r0.z[..n]);
+        let (r1x, r1y, r1z) = (&r1.x[..n], &r1.y[..n], &r1.z[..n]);
+        let (r2x, r2y, r2z) = (&r2.x[..n], &r2.y[..n], &r2.z[..n]);
+        let alive = &f.alive[..n];
+        let (slip, rolling, rim_cmd) = (&input.slip[..n], &input.rolling[..n], &input.rim_cmd[..n]);
+        let (steer_sin, steer_cos) = (&input.steer_sin[..n], &input.steer_cos[..n]);
+        let (implicit_long, implicit_lat) = (&input.implicit_long[..n], &input.implicit_lat[..n]);
+        let (raw, compression, mu) = (&input.raw[..n], &input.compression[..n], &input.mu[..n]);
+        let (nx, ny, nz) = (&input.normal.x[..n], &input.normal.y[..n], &input.normal.z[..n]);
+        let (cx, cy, cz) = (&input.point.x[..n], &input.point.y[..n], &input.point.z[..n]);
+        for i in 0..n {
+            let p = DVec3::new(px[i], py[i], pz[i]);
+            let vel = DVec3::new(vx[i], vy[i], vz[i]);
+            let spin = DVec3::new(wx[i], wy[i], wz[i]);
+            let rotation = glam::DMat3::from_cols(
+                DVec3::new(r0x[i], r0y[i], r0z[i]),
+                DVec3::new(r1x[i], r1y[i], r1z[i]),
+                DVec3::new(r2x[i], r2y[i], r2z[i]),
+            );
+            // The damper acts on the ground-relative motion of the hardpoint (the raw
+            // compression): the massless linkage re-solves every step and must not feed it.
+            let c_dot = (raw[i] - previous[i]) * k.inv_dt;
+            let spring = physics::suspension_force(compression[i], c_dot, k.stiffness, k.damping, k.lower, k.upper);
+            let n = DVec3::new(nx[i], ny[i], nz[i]);
+            // The ground pushes along its normal; its component along the suspension axis is
+            // the spring force (the spring force along the tilted body axis instead would push
+            // the chassis sideways on slopes).
+            let load = spring / n.dot(rotation.z_axis).max(0.2);
+            let (fwd, lat) = physics::wheel_axes(&rotation, (steer_sin[i], steer_cos[i]), n);
+            let point = DVec3::new(cx[i], cy[i], cz[i]);
+            let ground = vel + spin.cross(point - p);
+            let (v_long, v_lat) = (ground.dot(fwd), ground.dot(lat));
+            let stiffness = physics::implicit_stiffness_pair(slip[i] * load, (implicit_long[i], implicit_lat[i]));
+            let t = physics::traction(rim_cmd[i], v_long, v_lat, load, mu[i], k.max_force, stiffness);
+            let along = if rolling[i] != 0.0 {
+                t.longitudinal + physics::rolling_drag(rolling[i], load, v_long)
+            } else {
+                t.longitudinal
+            };
+            let force = n * load + fwd * along + lat * t.lateral;
+            // A failed body is frozen: its lanes keep what they hold.
+            let keep = |new: f64, old: f64| if alive[i] { new } else { old };
+            previous[i] = keep(raw[i], previous[i]);
+            fx[i] = keep(force.x, fx[i]);
+            fy[i] = keep(force.y, fy[i]);
+            fz[i] = keep(force.z, fz[i]);
+            load_out[i] = keep(load, load_out[i]);
+            rim_speed[i] = keep(t.rim_speed, rim_speed[i]);
+            ground_speed[i] = keep(v_long, ground_speed[i]);
+            // Bitwise, not a select: a select on bools keeps LLVM from vectorising the loop.
+            slipping[i] = (alive[i] & t.slipping) | (!alive[i] & slipping[i]);
+        }
+    }
+}
