@@ -34,11 +34,7 @@ impl Lanes3 {
     /// without bounds checks, and vectorise).
     #[inline(always)]
     pub fn view(&self, n: usize) -> View3<'_> {
-        View3 {
-            x: &self.x[..n],
-            y: &self.y[..n],
-            z: &self.z[..n],
-        }
+        self.range(0..n)
     }
     /// The lanes in `r`.
     #[inline(always)]
@@ -100,11 +96,26 @@ pub struct View3<'a> {
     pub z: &'a [f64],
 }
 
-impl View3<'_> {
+impl<'a> View3<'a> {
     #[inline(always)]
     pub fn get(&self, i: usize) -> DVec3 {
         DVec3::new(self.x[i], self.y[i], self.z[i])
     }
+    /// The first `n` lanes: inside a lane loop the compiler then knows every index is in bounds.
+    #[inline(always)]
+    pub fn cut(&self, n: usize) -> View3<'a> {
+        View3 {
+            x: &self.x[..n],
+            y: &self.y[..n],
+            z: &self.z[..n],
+        }
+    }
+}
+
+/// The matrix of lane `i` of a matrix given by its column views.
+#[inline(always)]
+pub fn matrix_at(cols: &[View3; 3], i: usize) -> DMat3 {
+    DMat3::from_cols(cols[0].get(i), cols[1].get(i), cols[2].get(i))
 }
 
 /// A 3x3 matrix per lane, by columns.
@@ -146,8 +157,7 @@ pub struct FrameView<'a> {
 impl FrameView<'_> {
     #[inline(always)]
     pub fn rotation(&self, i: usize) -> DMat3 {
-        let [a, b, c] = &self.rotation;
-        DMat3::from_cols(a.get(i), b.get(i), c.get(i))
+        matrix_at(&self.rotation, i)
     }
 }
 
@@ -330,7 +340,8 @@ pub struct WheelLanes {
     /// Ground speed along the wheel, m/s.
     pub ground_speed: Vec<f64>,
     pub slipping: Vec<bool>,
-    /// Scratch: the friction coefficient under each wheel this step.
+    /// Scratch: the friction coefficient under each wheel this step, on terrain with friction
+    /// patches.
     pub mu: Vec<f64>,
     /// Scratch: the wheel's hardpoint in the world this step, and the ground under it (height,
     /// dh/dx, dh/dy in x, y, z).

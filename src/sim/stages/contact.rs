@@ -2,9 +2,9 @@
 //! body `i`); the heightmap lookup between them stays a loop over the lanes, since it reads the
 //! map at scattered places. See [`super::dispatch`] for how these loops vectorise.
 
-use crate::sim::lanes::{FrameView, View3};
+use crate::sim::lanes::{FrameView, View3, matrix_at};
 use crate::sim::physics;
-use glam::{DMat3, DVec3};
+use glam::DVec3;
 
 super::dispatch! {
     /// Where the wheel's hardpoint (body frame) is in the world, for every lane.
@@ -12,16 +12,9 @@ super::dispatch! {
         let n = hx.len();
         let (hy, hz) = (&mut hy[..n], &mut hz[..n]);
         let (px, py, pz) = (&frame.p.x[..n], &frame.p.y[..n], &frame.p.z[..n]);
-        let [r0, r1, r2] = &frame.rotation;
-        let (r0x, r0y, r0z) = (&r0.x[..n], &r0.y[..n], &r0.z[..n]);
-        let (r1x, r1y, r1z) = (&r1.x[..n], &r1.y[..n], &r1.z[..n]);
-        let (r2x, r2y, r2z) = (&r2.x[..n], &r2.y[..n], &r2.z[..n]);
+        let rotation = frame.rotation.each_ref().map(|c| c.cut(n));
         for i in 0..n {
-            let rotation = DMat3::from_cols(
-                DVec3::new(r0x[i], r0y[i], r0z[i]),
-                DVec3::new(r1x[i], r1y[i], r1z[i]),
-                DVec3::new(r2x[i], r2y[i], r2z[i]),
-            );
+            let rotation = matrix_at(&rotation, i);
             let hp = DVec3::new(px[i], py[i], pz[i]) + rotation * hardpoint;
             (hx[i], hy[i], hz[i]) = (hp.x, hp.y, hp.z);
         }

@@ -11,7 +11,7 @@
 
 use crate::sim::components::Failure;
 use crate::sim::lanes::WheelLanes;
-use crate::sim::lanes::{BodyRecords, ChassisLanes, LanesQuat, View3};
+use crate::sim::lanes::{BodyRecords, ChassisLanes, LanesQuat, View3, matrix_at};
 use crate::sim::model::SimModel;
 use crate::sim::physics;
 use glam::{DMat3, DQuat, DVec2, DVec3};
@@ -144,25 +144,6 @@ pub fn integrate(m: &SimModel, c: &mut ChassisLanes, wheels: &WheelLanes, record
     );
 }
 
-#[inline(always)]
-fn get(v: &View3, i: usize) -> DVec3 {
-    DVec3::new(v.x[i], v.y[i], v.z[i])
-}
-
-#[inline(always)]
-fn cut<'a>(v: &View3<'a>, n: usize) -> View3<'a> {
-    View3 {
-        x: &v.x[..n],
-        y: &v.y[..n],
-        z: &v.z[..n],
-    }
-}
-
-#[inline(always)]
-fn matrix(m: &[View3; 3], i: usize) -> DMat3 {
-    DMat3::from_cols(get(&m[0], i), get(&m[1], i), get(&m[2], i))
-}
-
 super::dispatch! {
     /// Add one wheel slot's force, and its torque about the CoM at `p`, to every lane's sums.
     fn sum_wheels(
@@ -178,11 +159,11 @@ super::dispatch! {
     ) {
         let n = fx.len();
         let (fy, fz, tx, ty, tz) = (&mut fy[..n], &mut fz[..n], &mut tx[..n], &mut ty[..n], &mut tz[..n]);
-        let (p, force, point) = (cut(&p, n), cut(&force, n), cut(&point, n));
+        let (p, force, point) = (p.cut(n), force.cut(n), point.cut(n));
         for i in 0..n {
-            let f = get(&force, i);
+            let f = force.get(i);
             let total = DVec3::new(fx[i], fy[i], fz[i]) + f;
-            let torque = DVec3::new(tx[i], ty[i], tz[i]) + (get(&point, i) - get(&p, i)).cross(f);
+            let torque = DVec3::new(tx[i], ty[i], tz[i]) + (point.get(i) - p.get(i)).cross(f);
             (fx[i], fy[i], fz[i]) = (total.x, total.y, total.z);
             (tx[i], ty[i], tz[i]) = (torque.x, torque.y, torque.z);
         }
@@ -227,16 +208,16 @@ super::dispatch! {
         let (vx, vy, vz) = (&mut vx[..n], &mut vy[..n], &mut vz[..n]);
         let (wx, wy, wz) = (&mut wx[..n], &mut wy[..n], &mut wz[..n]);
         let (ux, uy, uz) = (&mut ux[..n], &mut uy[..n], &mut uz[..n]);
-        let (p, v, w) = (cut(&b.p, n), cut(&b.v, n), cut(&b.w, n));
-        let rotation = b.rotation.each_ref().map(|c| cut(c, n));
-        let inv_inertia = b.inv_inertia.each_ref().map(|c| cut(c, n));
-        let (force, torque) = (cut(&b.force, n), cut(&b.torque, n));
+        let (p, v, w) = (b.p.cut(n), b.v.cut(n), b.w.cut(n));
+        let rotation = b.rotation.each_ref().map(|c| c.cut(n));
+        let inv_inertia = b.inv_inertia.each_ref().map(|c| c.cut(n));
+        let (force, torque) = (b.force.cut(n), b.torque.cut(n));
         for i in 0..n {
             let (np, nv, nw) = physics::integrate_motion(
-                (get(&p, i), get(&v, i), get(&w, i)),
-                &matrix(&rotation, i),
-                &matrix(&inv_inertia, i),
-                (get(&force, i), get(&torque, i)),
+                (p.get(i), v.get(i), w.get(i)),
+                &matrix_at(&rotation, i),
+                &matrix_at(&inv_inertia, i),
+                (force.get(i), torque.get(i)),
                 (b.mass, b.inertia),
                 b.dt,
             );
@@ -278,20 +259,20 @@ super::dispatch! {
         let n = moved.len();
         let (qx, qy, qz, qw, finite) = (&mut qx[..n], &mut qy[..n], &mut qz[..n], &mut qw[..n], &mut finite[..n]);
         let (ox, oy, oz, ow) = (&t.q.x[..n], &t.q.y[..n], &t.q.z[..n], &t.q.w[..n]);
-        let (p, np) = (cut(&t.p, n), cut(&t.next_p, n));
-        let (nv, nw, turn) = (cut(&t.next_v, n), cut(&t.next_w, n), cut(&t.turn, n));
+        let (p, np) = (t.p.cut(n), t.next_p.cut(n));
+        let (nv, nw, turn) = (t.next_v.cut(n), t.next_w.cut(n), t.turn.cut(n));
         let (angle, sin, cos) = (&t.angle[..n], &t.sin[..n], &t.cos[..n]);
         for i in 0..n {
             let q = physics::turned(
                 DQuat::from_xyzw(ox[i], oy[i], oz[i], ow[i]),
-                get(&turn, i),
+                turn.get(i),
                 angle[i],
                 (sin[i], cos[i]),
             );
-            let (to, from) = (get(&np, i), get(&p, i));
+            let (to, from) = (np.get(i), p.get(i));
             moved[i] = (DVec2::new(to.x, to.y) - DVec2::new(from.x, from.y)).length();
             // Bitwise, not short-circuit: a branch here keeps LLVM from vectorising the loop.
-            finite[i] = to.is_finite() & q.is_finite() & get(&nv, i).is_finite() & get(&nw, i).is_finite();
+            finite[i] = to.is_finite() & q.is_finite() & nv.get(i).is_finite() & nw.get(i).is_finite();
             (qx[i], qy[i], qz[i], qw[i]) = (q.x, q.y, q.z, q.w);
         }
     }
@@ -361,9 +342,9 @@ super::dispatch! {
         let (i0x, i0y, i0z) = (&mut i0x[..n], &mut i0y[..n], &mut i0z[..n]);
         let (i1x, i1y, i1z) = (&mut i1x[..n], &mut i1y[..n], &mut i1z[..n]);
         let (i2x, i2y, i2z) = (&mut i2x[..n], &mut i2y[..n], &mut i2z[..n]);
-        let r = rotation.each_ref().map(|c| cut(c, n));
+        let r = rotation.each_ref().map(|c| c.cut(n));
         for i in 0..n {
-            let m = physics::inv_inertia_from_rotation(&matrix(&r, i), inertia);
+            let m = physics::inv_inertia_from_rotation(&matrix_at(&r, i), inertia);
             let keep = |new: f64, old: f64| if ok[i] { new } else { old };
             (i0x[i], i0y[i], i0z[i]) = (keep(m.x_axis.x, i0x[i]), keep(m.x_axis.y, i0y[i]), keep(m.x_axis.z, i0z[i]));
             (i1x[i], i1y[i], i1z[i]) = (keep(m.y_axis.x, i1x[i]), keep(m.y_axis.y, i1y[i]), keep(m.y_axis.z, i1z[i]));

@@ -182,13 +182,11 @@ pub fn traction(m: &SimModel, c: &ChassisLanes, terms: &BodyTerms, w: &mut Wheel
     let frame = c.frame();
     for slot in 0..w.slots {
         let r = slot * n..(slot + 1) * n;
-        // The terrain's friction patches (a search over shapes) stay out of the lane loop.
-        let mu = &mut w.mu[r.clone()];
-        if friction.is_uniform() {
-            mu.copy_from_slice(&terms.mu[..n]);
-        } else {
+        // The terrain's friction patches (a search over shapes) stay out of the lane loop; on
+        // uniform terrain the bodies' own coefficients are read as they are.
+        if !friction.is_uniform() {
             let (x, y) = (&w.point.x[r.clone()], &w.point.y[r.clone()]);
-            for (i, mu) in mu.iter_mut().enumerate() {
+            for (i, mu) in w.mu[r.clone()].iter_mut().enumerate() {
                 *mu = terms.mu[i] * friction.scale_at(x[i], y[i]);
             }
         }
@@ -224,7 +222,11 @@ pub fn traction(m: &SimModel, c: &ChassisLanes, terms: &BodyTerms, w: &mut Wheel
             compression: &compression[r.clone()],
             normal: normal.range(r.clone()),
             point: point.range(r.clone()),
-            mu: &mu[r.clone()],
+            mu: if friction.is_uniform() {
+                &terms.mu[..n]
+            } else {
+                &mu[r.clone()]
+            },
         };
         let [fx, fy, fz] = force.range_mut(r.clone());
         tyres::run(

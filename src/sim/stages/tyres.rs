@@ -3,7 +3,7 @@
 //! compiler knows no store can change what the loop reads, and every column is cut to exactly
 //! the batch's length, so the loop has no bounds checks ([`super::dispatch`]).
 
-use crate::sim::lanes::{FrameView, View3};
+use crate::sim::lanes::{FrameView, View3, matrix_at};
 use crate::sim::physics;
 use glam::DVec3;
 
@@ -58,10 +58,7 @@ super::dispatch! {
         let (px, py, pz) = (&f.p.x[..n], &f.p.y[..n], &f.p.z[..n]);
         let (vx, vy, vz) = (&f.v.x[..n], &f.v.y[..n], &f.v.z[..n]);
         let (wx, wy, wz) = (&f.w.x[..n], &f.w.y[..n], &f.w.z[..n]);
-        let [r0, r1, r2] = &f.rotation;
-        let (r0x, r0y, r0z) = (&r0.x[..n], &r0.y[..n], &r0.z[..n]);
-        let (r1x, r1y, r1z) = (&r1.x[..n], &r1.y[..n], &r1.z[..n]);
-        let (r2x, r2y, r2z) = (&r2.x[..n], &r2.y[..n], &r2.z[..n]);
+        let rotation = f.rotation.each_ref().map(|c| c.cut(n));
         let alive = &f.alive[..n];
         let (slip, rolling, rim_cmd) = (&input.slip[..n], &input.rolling[..n], &input.rim_cmd[..n]);
         let (steer_sin, steer_cos) = (&input.steer_sin[..n], &input.steer_cos[..n]);
@@ -73,11 +70,7 @@ super::dispatch! {
             let p = DVec3::new(px[i], py[i], pz[i]);
             let vel = DVec3::new(vx[i], vy[i], vz[i]);
             let spin = DVec3::new(wx[i], wy[i], wz[i]);
-            let rotation = glam::DMat3::from_cols(
-                DVec3::new(r0x[i], r0y[i], r0z[i]),
-                DVec3::new(r1x[i], r1y[i], r1z[i]),
-                DVec3::new(r2x[i], r2y[i], r2z[i]),
-            );
+            let rotation = matrix_at(&rotation, i);
             // The damper acts on the ground-relative motion of the hardpoint (the raw
             // compression): the massless linkage re-solves every step and must not feed it.
             let c_dot = (raw[i] - previous[i]) * k.inv_dt;
