@@ -299,12 +299,39 @@ impl BodyTerms {
 pub struct BodyRecords {
     pub health: Vec<Health>,
     pub linkage: Vec<LinkageAngles>,
+    /// The failure checks' working column (see `stages::detect`).
+    pub verdict: Vec<u8>,
+    /// The rocker-bogie stage's working columns (see `stages::conform`).
+    pub rocker: RockerLanes,
+}
+
+/// What the rocker-bogie stage computes before it lifts the wheels: every body's rocker angle
+/// with its sine and cosine, both bogie angles, and the six lifted compressions (wheel `k` of
+/// [left front, middle, rear, right front, middle, rear] of lane `i` at `k * lanes + i`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RockerLanes {
+    pub angle: Vec<f64>,
+    pub sin: Vec<f64>,
+    pub cos: Vec<f64>,
+    pub bogie: [Vec<f64>; 2],
+    pub lifted: Vec<f64>,
+}
+
+impl RockerLanes {
+    pub fn resize(&mut self, n: usize) {
+        let [left, right] = &mut self.bogie;
+        for c in [&mut self.angle, &mut self.sin, &mut self.cos, left, right] {
+            c.resize(n, 0.0);
+        }
+        self.lifted.resize(6 * n, 0.0);
+    }
 }
 
 impl BodyRecords {
     pub fn resize(&mut self, n: usize) {
         self.health.resize(n, Health::new(glam::DVec2::ZERO, 0.0));
         self.linkage.resize(n, LinkageAngles::default());
+        self.verdict.resize(n, 0);
     }
 }
 

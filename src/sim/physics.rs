@@ -278,15 +278,27 @@ pub struct Linkage {
 /// [front, middle, rear] for the left side then the right side. Returns the wheel lift offsets
 /// (m, + = up relative to the body) in the same order, and the rocker angle (left side).
 pub fn conform(l: &Linkage, raw: [[f64; 3]; 2]) -> ([[f64; 3]; 2], f64, [f64; 2]) {
-    let bogie_angle = |side: &[f64; 3], lift_bogie: f64| -> f64 {
-        let (m, n) = (l.middle, l.rear);
-        ((side[1] - lift_bogie) * m + (side[2] - lift_bogie) * n) / (m * m + n * n)
-    };
+    let t = rocker_angle(l, raw);
+    let (lifts, phis) = linkage_lifts(l, raw, t.sin_cos());
+    (lifts, t, phis)
+}
+
+/// The bogie angle of one side ([front, middle, rear] raw compressions) whose pivot carries no
+/// torque, with the bogie pivot lifted by `lift_bogie`.
+#[inline(always)]
+fn bogie_angle(l: &Linkage, side: &[f64; 3], lift_bogie: f64) -> f64 {
+    let (m, n) = (l.middle, l.rear);
+    ((side[1] - lift_bogie) * m + (side[2] - lift_bogie) * n) / (m * m + n * n)
+}
+
+/// The left rocker angle of [`conform`] (the right one is its negative).
+#[inline(always)]
+pub fn rocker_angle(l: &Linkage, raw: [[f64; 3]; 2]) -> f64 {
     // Rocker torque about the pivot (springs equal, so stiffness cancels) for rocker angle t.
     let torque = |side: &[f64; 3], t: f64| -> f64 {
         let lift_f = l.front * t;
         let lift_b = l.bogie * t;
-        let phi = bogie_angle(side, lift_b).clamp(-l.max_angle, l.max_angle);
+        let phi = bogie_angle(l, side, lift_b).clamp(-l.max_angle, l.max_angle);
         let c_f = side[0] - lift_f;
         let c_m = side[1] - lift_b - l.middle * phi;
         let c_r = side[2] - lift_b - l.rear * phi;
@@ -300,25 +312,30 @@ pub fn conform(l: &Linkage, raw: [[f64; 3]; 2]) -> ([[f64; 3]; 2], f64, [f64; 2]
     let dphi = -l.bogie * (m + n) / (m * m + n * n);
     let slope = 2.0 * (-l.front * l.front + l.bogie * (-2.0 * l.bogie - (m + n) * dphi));
     let g0 = torque(&raw[0], 0.0) - torque(&raw[1], 0.0);
-    let t = if slope.abs() > 1e-12 {
+    if slope.abs() > 1e-12 {
         (-g0 / slope).clamp(-l.max_angle, l.max_angle)
     } else {
         0.0
-    };
+    }
+}
+
+/// The wheel lifts and bogie angles of [`conform`] for the rocker angle whose sine and cosine
+/// are given.
+#[inline(always)]
+pub fn linkage_lifts(l: &Linkage, raw: [[f64; 3]; 2], (sin_t, cos_t): (f64, f64)) -> ([[f64; 3]; 2], [f64; 2]) {
     let mut lifts = [[0.0; 3]; 2];
     let mut phis = [0.0; 2];
-    let (sin_t, cos_t) = t.sin_cos();
     for (side, sign) in [(0usize, 1.0), (1, -1.0)] {
         let (sin_th, cos_th) = (sign * sin_t, cos_t);
         let lift_f = arc_lift(l.front, bar_drop(l.front, l.front_bar), sin_th, cos_th);
         let lift_b = arc_lift(l.bogie, bar_drop(l.bogie, l.rear_bar), sin_th, cos_th);
-        let phi = bogie_angle(&raw[side], lift_b).clamp(-l.max_angle, l.max_angle);
+        let phi = bogie_angle(l, &raw[side], lift_b).clamp(-l.max_angle, l.max_angle);
         phis[side] = phi;
         // The bogie's bar length is not in Table II: its wheels move on the lever model the
         // balance above was solved with (exactly balanced, no transcendental per step).
         lifts[side] = [lift_f, lift_b + l.middle * phi, lift_b + l.rear * phi];
     }
-    (lifts, t, phis)
+    (lifts, phis)
 }
 
 /// How far a bar end at horizontal lever `a` hangs below its pivot when the bar of length `len`

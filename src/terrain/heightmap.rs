@@ -65,54 +65,39 @@ impl Heightmap {
         )
     }
 
-    /// Cell index and fractional offsets of (x, y), clamped to the grid (outside the map the
-    /// terrain continues flat at the edge height; leaving the map is detected elsewhere).
+    /// The grid as the simulator's lane loops read it (see [`Grid`]).
     #[inline]
-    fn cell(&self, x: f64, y: f64) -> (usize, usize, f64, f64) {
-        let fx = ((x - self.origin.0) * self.inv_resolution).clamp(0.0, (self.nx - 1) as f64);
-        let fy = ((y - self.origin.1) * self.inv_resolution).clamp(0.0, (self.ny - 1) as f64);
-        let i = (fx as usize).min(self.nx.saturating_sub(2));
-        let j = (fy as usize).min(self.ny.saturating_sub(2));
-        (i, j, fx - i as f64, fy - j as f64)
-    }
-
-    /// The four samples around (x, y) and the fractional offsets inside their cell.
-    #[inline(always)]
-    fn corners(&self, x: f64, y: f64) -> ([f64; 4], f64, f64) {
-        let (i, j, tx, ty) = self.cell(x, y);
-        let base = j * self.nx + i;
-        let h = &self.heights;
-        (
-            [
-                h[base] as f64,
-                h[base + 1] as f64,
-                h[base + self.nx] as f64,
-                h[base + self.nx + 1] as f64,
-            ],
-            tx,
-            ty,
-        )
+    pub fn grid(&self) -> Grid<'_> {
+        assert!(
+            self.nx >= 2
+                && self.ny >= 2
+                && self.heights.len() == self.nx * self.ny
+                && self.heights.len() <= i32::MAX as usize,
+            "heightmap of {} x {} samples holding {}",
+            self.nx,
+            self.ny,
+            self.heights.len()
+        );
+        Grid {
+            heights: &self.heights,
+            nx: self.nx as i32,
+            origin: self.origin,
+            inv_resolution: self.inv_resolution,
+            max: ((self.nx - 1) as f64, (self.ny - 1) as f64),
+            last_cell: (self.nx as i32 - 2, self.ny as i32 - 2),
+        }
     }
 
     /// Bilinear height at (x, y).
     #[inline]
     pub fn height(&self, x: f64, y: f64) -> f64 {
-        let ([h00, h10, h01, h11], tx, ty) = self.corners(x, y);
-        let h0 = h00 + (h10 - h00) * tx;
-        let h1 = h01 + (h11 - h01) * tx;
-        h0 + (h1 - h0) * ty
+        self.grid().height(x, y)
     }
 
     /// Bilinear height and its gradient (dh/dx, dh/dy) at (x, y), in one lookup.
-    #[inline(always)]
+    #[inline]
     pub fn height_and_gradient(&self, x: f64, y: f64) -> (f64, f64, f64) {
-        let ([h00, h10, h01, h11], tx, ty) = self.corners(x, y);
-        let h0 = h00 + (h10 - h00) * tx;
-        let h1 = h01 + (h11 - h01) * tx;
-        let h = h0 + (h1 - h0) * ty;
-        let dx = ((h10 - h00) * (1.0 - ty) + (h11 - h01) * ty) * self.inv_resolution;
-        let dy = (h1 - h0) * self.inv_resolution;
-        (h, dx, dy)
+        self.grid().height_and_gradient(x, y)
     }
 
     /// Upward unit surface normal at (x, y).
@@ -136,6 +121,66 @@ impl Heightmap {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &h| {
                 (lo.min(h as f64), hi.max(h as f64))
             })
+    }
+}
+
+/// A [`Heightmap`] checked once for shape, then read without bounds checks: a lane loop that
+/// looks up a wheel of every body vectorises only when its reads cannot branch to a panic (the
+/// four samples of each lane become gathers). The cell of any query, NaN and infinities
+/// included, is clamped into the grid, so every read is in bounds by construction.
+#[derive(Clone, Copy)]
+pub struct Grid<'a> {
+    heights: &'a [f32],
+    nx: i32,
+    origin: (f64, f64),
+    inv_resolution: f64,
+    /// The largest sample index along x and y, as floats.
+    max: (f64, f64),
+    /// The last cell's lower-left sample index along x and y.
+    last_cell: (i32, i32),
+}
+
+impl Grid<'_> {
+    /// The four samples around (x, y) and the fractional offsets inside their cell (outside the
+    /// map the terrain continues flat at the edge height; leaving the map is detected elsewhere).
+    #[inline(always)]
+    fn corners(&self, x: f64, y: f64) -> ([f64; 4], f64, f64) {
+        let fx = ((x - self.origin.0) * self.inv_resolution).clamp(0.0, self.max.0);
+        let fy = ((y - self.origin.1) * self.inv_resolution).clamp(0.0, self.max.1);
+        // NaN converts to 0; anything else is in [0, max] already.
+        let i = (fx as i32).min(self.last_cell.0);
+        let j = (fy as i32).min(self.last_cell.1);
+        let base = (j * self.nx + i) as usize;
+        let nx = self.nx as usize;
+        // SAFETY: `Heightmap::grid` checked nx, ny >= 2 and len = nx * ny; 0 <= i <= nx - 2 and
+        // 0 <= j <= ny - 2, so base + nx + 1 <= (ny - 2) nx + (nx - 2) + nx + 1 = len - 1.
+        let at = |k: usize| unsafe { *self.heights.get_unchecked(k) } as f64;
+        (
+            [at(base), at(base + 1), at(base + nx), at(base + nx + 1)],
+            fx - i as f64,
+            fy - j as f64,
+        )
+    }
+
+    /// Bilinear height at (x, y).
+    #[inline(always)]
+    pub fn height(&self, x: f64, y: f64) -> f64 {
+        let ([h00, h10, h01, h11], tx, ty) = self.corners(x, y);
+        let h0 = h00 + (h10 - h00) * tx;
+        let h1 = h01 + (h11 - h01) * tx;
+        h0 + (h1 - h0) * ty
+    }
+
+    /// Bilinear height and its gradient (dh/dx, dh/dy) at (x, y), in one lookup.
+    #[inline(always)]
+    pub fn height_and_gradient(&self, x: f64, y: f64) -> (f64, f64, f64) {
+        let ([h00, h10, h01, h11], tx, ty) = self.corners(x, y);
+        let h0 = h00 + (h10 - h00) * tx;
+        let h1 = h01 + (h11 - h01) * tx;
+        let h = h0 + (h1 - h0) * ty;
+        let dx = ((h10 - h00) * (1.0 - ty) + (h11 - h01) * ty) * self.inv_resolution;
+        let dy = (h1 - h0) * self.inv_resolution;
+        (h, dx, dy)
     }
 }
 

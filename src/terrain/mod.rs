@@ -7,7 +7,7 @@ pub mod io;
 
 pub use friction::{FrictionField, FrictionPatch};
 pub use generate::{GeneratedTerrain, Layer, Rock};
-pub use heightmap::Heightmap;
+pub use heightmap::{Grid, Heightmap};
 
 /// Everything a simulator needs to know about the ground.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,9 +1,10 @@
-//! The vectorised parts of the contact stage, for one wheel slot of every body (lane `i` is
-//! body `i`); the heightmap lookup between them stays a loop over the lanes, since it reads the
-//! map at scattered places. See [`super::dispatch`] for how these loops vectorise.
+//! The contact stage's loops, for one wheel slot of every body (lane `i` is body `i`). See
+//! [`super::dispatch`] for how these loops vectorise; the heightmap lookup does through
+//! [`Grid`], whose reads are gathers.
 
 use crate::sim::lanes::{FrameView, View3, matrix_at};
 use crate::sim::physics;
+use crate::terrain::Grid;
 use glam::DVec3;
 
 super::dispatch! {
@@ -17,6 +18,19 @@ super::dispatch! {
             let rotation = matrix_at(&rotation, i);
             let hp = DVec3::new(px[i], py[i], pz[i]) + rotation * hardpoint;
             (hx[i], hy[i], hz[i]) = (hp.x, hp.y, hp.z);
+        }
+    }
+}
+
+super::dispatch! {
+    /// The ground under every lane's hardpoint: height, dh/dx and dh/dy. Failed bodies' lanes
+    /// are looked up too (their hardpoints are finite or clamp into the map), and ignored.
+    pub fn ground(grid: &Grid, hardpoint: View3, h: &mut [f64], dx: &mut [f64], dy: &mut [f64]) {
+        let n = h.len();
+        let (dx, dy) = (&mut dx[..n], &mut dy[..n]);
+        let (x, y) = (&hardpoint.x[..n], &hardpoint.y[..n]);
+        for i in 0..n {
+            (h[i], dx[i], dy[i]) = grid.height_and_gradient(x[i], y[i]);
         }
     }
 }

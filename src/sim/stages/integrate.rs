@@ -280,7 +280,7 @@ super::dispatch! {
 
 super::dispatch! {
     /// `to = from` in the lanes where `ok`.
-    fn blend(to: &mut [f64], from: &[f64], ok: &[bool]) {
+    pub(super) fn blend(to: &mut [f64], from: &[f64], ok: &[bool]) {
         let n = to.len();
         let (from, ok) = (&from[..n], &ok[..n]);
         for i in 0..n {

@@ -4,15 +4,14 @@
 //! floating-point order as the single-body functions, so a body's path does not depend on the
 //! batch it rides in.
 
-use super::components::{Failure, Health};
-use super::lanes::{BodyRecords, BodyTerms, ChassisLanes, WheelLanes};
+use super::lanes::{BodyTerms, ChassisLanes, WheelLanes};
 use super::model::SimModel;
-use super::physics;
 use crate::control::{clamp_command, wheel_command};
-use glam::{DMat3, DVec3};
 
 mod contact;
+mod detect;
 mod integrate;
+mod linkage;
 mod tyres;
 
 /// Defines the function `$name` with the body given, compiled twice: for x86-64's baseline and
@@ -97,10 +96,10 @@ pub fn control(m: &SimModel, terms: &mut BodyTerms, wheels: &mut WheelLanes) {
 }
 
 /// Raw suspension compression, ground normal and contact point of every wheel of a live body:
-/// per wheel slot, the hardpoints of every body (vectorised), the heightmap under them (a
-/// lookup per wheel), then compression and normal (vectorised) ([`contact`]).
+/// per wheel slot, the hardpoints of every body, the heightmap under them, then compression and
+/// normal, each a vectorised loop over the bodies ([`contact`]).
 pub fn contact(m: &SimModel, c: &ChassisLanes, w: &mut WheelLanes) {
-    let (map, v) = (&m.terrain.map, &m.vehicle);
+    let (grid, v) = (m.terrain.map.grid(), &m.vehicle);
     let n = c.len();
     let frame = c.frame();
     for (slot, wheel) in v.wheels.iter().enumerate() {
@@ -108,12 +107,7 @@ pub fn contact(m: &SimModel, c: &ChassisLanes, w: &mut WheelLanes) {
         let [hx, hy, hz] = w.hardpoint.range_mut(r.clone());
         contact::hardpoints(&frame, wheel.hardpoint, hx, hy, hz);
         let [gh, gx, gy] = w.ground.range_mut(r.clone());
-        let (hx, hy) = (&w.hardpoint.x[r.clone()], &w.hardpoint.y[r.clone()]);
-        for i in 0..n {
-            if frame.alive[i] {
-                (gh[i], gx[i], gy[i]) = map.height_and_gradient(hx[i], hy[i]);
-            }
-        }
+        contact::ground(&grid, w.hardpoint.range(r.clone()), gh, gx, gy);
         let WheelLanes {
             raw,
             compression,
@@ -142,28 +136,7 @@ pub fn contact(m: &SimModel, c: &ChassisLanes, w: &mut WheelLanes) {
     }
 }
 
-/// Rocker-bogie conformity (6WRB): lift the wheels so the six springs share the load.
-pub fn conform(m: &SimModel, c: &ChassisLanes, records: &mut BodyRecords, w: &mut WheelLanes) {
-    let v = &m.vehicle;
-    let (Some(linkage), Some(slots)) = (v.linkage.as_ref(), v.linkage_slots) else {
-        return;
-    };
-    for i in 0..c.len() {
-        if !c.alive[i] {
-            continue;
-        }
-        let k = slots.map(|side| side.map(|slot| w.at(slot, i)));
-        let raw = k.map(|side| side.map(|k| w.raw[k]));
-        let (lifts, rocker, bogie) = physics::conform(linkage, raw);
-        records.linkage[i].rocker = rocker;
-        records.linkage[i].bogie = bogie;
-        for (side, lift) in k.iter().zip(lifts) {
-            for (&k, lift) in side.iter().zip(lift) {
-                w.compression[k] = w.raw[k] - lift;
-            }
-        }
-    }
-}
+pub use linkage::conform;
 
 /// Suspension load and friction-limited tyre force of every wheel of a live body, one wheel slot
 /// of every body at a time ([`tyres`]).
@@ -246,60 +219,4 @@ pub fn traction(m: &SimModel, c: &ChassisLanes, terms: &BodyTerms, w: &mut Wheel
 
 pub use integrate::integrate;
 
-/// Tip-over, leaving the map, collisions and lack of progress of every live body, at simulated
-/// time `t` (the end of this step); `collide` asks for the chassis-terrain test this step.
-pub fn detect(m: &SimModel, c: &mut ChassisLanes, terms: &BodyTerms, records: &mut BodyRecords, t: f64, collide: bool) {
-    let v = &m.vehicle;
-    let dt = m.config.step;
-    for i in 0..c.len() {
-        if !c.alive[i] {
-            continue;
-        }
-        let cmd = terms.command[i];
-        let health = &mut records.health[i];
-        let capped = cmd.v.signum() * cmd.v.abs().min(v.limits.max_velocity);
-        health.commanded += capped.abs() * dt;
-        health.window.command(capped, dt);
-        health.steps += 1;
-        health.failure = check(m, c.p.get(i), &c.rotation.get(i), health, t, collide);
-        c.alive[i] = health.failure.is_none();
-    }
-}
-
-fn check(m: &SimModel, p: DVec3, rotation: &DMat3, health: &mut Health, t: f64, collide: bool) -> Option<Failure> {
-    let v = &m.vehicle;
-    let map = &m.terrain.map;
-    if !map.contains(p.x, p.y) {
-        return Some(Failure::OutOfMap);
-    }
-    if physics::tipped(rotation, v.tan_max_roll, v.sin_max_pitch) {
-        return Some(Failure::TipOver);
-    }
-    // The chassis underside at its four corners.
-    let corners: &[(f64, f64)] = if collide {
-        &[(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
-    } else {
-        &[]
-    };
-    for &(sx, sy) in corners {
-        let corner = p + *rotation * DVec3::new(sx * v.half_length, sy * v.half_width, v.underside);
-        if corner.z < map.height(corner.x, corner.y) {
-            return Some(Failure::RockCollision);
-        }
-        if m.keep_out.iter().any(|z| z.contains(corner.x, corner.y)) {
-            return Some(Failure::KeepOut);
-        }
-    }
-    let cfg = &m.config;
-    // The heading (a square root and a division) only when the window is to be judged.
-    if health.window.due(t, cfg.stuck_window) {
-        let heading = rotation.x_axis.truncate().normalize_or_zero();
-        if health
-            .window
-            .check(t, p.truncate(), heading, cfg.stuck_window, cfg.stuck_fraction)
-        {
-            return Some(Failure::Stuck);
-        }
-    }
-    None
-}
+pub use detect::detect;

@@ -1,0 +1,104 @@
+//! The rocker-bogie stage (6WRB) over a batch's columns: [`physics::conform`] cut into loops
+//! over the lanes that vectorise ([`super::dispatch`]) around the sine and cosine of each
+//! body's rocker angle, which stay a plain loop.
+
+use crate::sim::lanes::{BodyRecords, ChassisLanes, WheelLanes};
+use crate::sim::model::SimModel;
+use crate::sim::physics::{self, Linkage};
+
+/// Rocker-bogie conformity (6WRB): lift the wheels so the six springs share the load.
+pub fn conform(m: &SimModel, c: &ChassisLanes, records: &mut BodyRecords, w: &mut WheelLanes) {
+    let v = &m.vehicle;
+    let (Some(linkage), Some(slots)) = (v.linkage.as_ref(), v.linkage_slots) else {
+        return;
+    };
+    let n = c.len();
+    let alive = &c.alive[..n];
+    let lanes = |slot: usize| slot * n..(slot + 1) * n;
+    // [left front, middle, rear, right front, middle, rear] as wheel slots.
+    let [[lf, lm, lr], [rf, rm, rr]] = slots;
+    let order = [lf, lm, lr, rf, rm, rr];
+    let scratch = &mut records.rocker;
+    scratch.resize(n);
+    let raw = order.map(|slot| &w.raw[lanes(slot)]);
+    rocker_angles(linkage, &raw, &mut scratch.angle[..n]);
+    for (i, _) in alive.iter().enumerate().filter(|(_, alive)| **alive) {
+        (scratch.sin[i], scratch.cos[i]) = scratch.angle[i].sin_cos();
+    }
+    let [lb, rb] = &mut scratch.bogie;
+    let (lifted, a) = (&mut scratch.lifted[..6 * n], &scratch.angle);
+    {
+        let mut six = lifted.chunks_exact_mut(n.max(1));
+        let mut next = || six.next().unwrap_or_default();
+        let (l0, l1, l2, l3, l4, l5) = (next(), next(), next(), next(), next(), next());
+        let sin_cos = (&scratch.sin[..n], &scratch.cos[..n]);
+        lifts(
+            linkage,
+            &raw,
+            sin_cos,
+            alive,
+            l0,
+            l1,
+            l2,
+            l3,
+            l4,
+            l5,
+            &mut lb[..n],
+            &mut rb[..n],
+        );
+    }
+    for (k, &slot) in order.iter().enumerate() {
+        super::integrate::blend(&mut w.compression[lanes(slot)], &lifted[k * n..(k + 1) * n], alive);
+    }
+    for (i, _) in alive.iter().enumerate().filter(|(_, alive)| **alive) {
+        records.linkage[i].rocker = a[i];
+        records.linkage[i].bogie = [lb[i], rb[i]];
+    }
+}
+
+super::dispatch! {
+    /// The left rocker angle of every lane, from the raw compressions of its six wheels.
+    fn rocker_angles(l: &Linkage, raw: &[&[f64]; 6], angle: &mut [f64]) {
+        let n = angle.len();
+        let raw = raw.map(|c| &c[..n]);
+        for i in 0..n {
+            let side = |s: usize| [raw[3 * s][i], raw[3 * s + 1][i], raw[3 * s + 2][i]];
+            angle[i] = physics::rocker_angle(l, [side(0), side(1)]);
+        }
+    }
+}
+
+super::dispatch! {
+    /// The six compressions after the lift, [left front, middle, rear, right front, middle,
+    /// rear], and both bogie angles of every lane, for the rocker angle's sine and cosine; a
+    /// failed body's bogie angles are kept (its compressions are kept by the caller).
+    fn lifts(
+        l: &Linkage,
+        raw: &[&[f64]; 6],
+        sin_cos: (&[f64], &[f64]),
+        alive: &[bool],
+        l0: &mut [f64],
+        l1: &mut [f64],
+        l2: &mut [f64],
+        l3: &mut [f64],
+        l4: &mut [f64],
+        l5: &mut [f64],
+        left_bogie: &mut [f64],
+        right_bogie: &mut [f64],
+    ) {
+        let n = alive.len();
+        let raw = raw.map(|c| &c[..n]);
+        let (sin, cos, left_bogie, right_bogie) = (&sin_cos.0[..n], &sin_cos.1[..n], &mut left_bogie[..n], &mut right_bogie[..n]);
+        let (l0, l1, l2, l3, l4, l5) = (&mut l0[..n], &mut l1[..n], &mut l2[..n], &mut l3[..n], &mut l4[..n], &mut l5[..n]);
+        for i in 0..n {
+            let side = |s: usize| [raw[3 * s][i], raw[3 * s + 1][i], raw[3 * s + 2][i]];
+            let ([[a, b, c], [d, e, f]], phis) = physics::linkage_lifts(l, [side(0), side(1)], (sin[i], cos[i]));
+            // Column by column: an array of the six columns keeps LLVM from vectorising.
+            (l0[i], l1[i], l2[i]) = (raw[0][i] - a, raw[1][i] - b, raw[2][i] - c);
+            (l3[i], l4[i], l5[i]) = (raw[3][i] - d, raw[4][i] - e, raw[5][i] - f);
+            let keep = |new: f64, old: f64| if alive[i] { new } else { old };
+            left_bogie[i] = keep(phis[0], left_bogie[i]);
+            right_bogie[i] = keep(phis[1], right_bogie[i]);
+        }
+    }
+}
