@@ -91,13 +91,16 @@ impl Propagator for Kinematic {
         _frictions: &[f64],
         _responses: &[crate::vehicle::Response],
         action: &Action,
-    ) -> Propagation<CarState> {
-        let (mut ends, mut failed, mut paths) = (Vec::new(), Vec::new(), Vec::new());
+        out: &mut Propagation<CarState>,
+    ) {
+        out.ends.clear();
+        out.failed.clear();
+        out.paths.resize_with(starts.len(), Vec::new);
         let mut applied = action.steps;
         let mut sim_steps = 0;
-        for &s in starts {
+        for (&s, path) in starts.iter().zip(out.paths.iter_mut()) {
             let mut cur = s;
-            let mut path = Vec::with_capacity(action.steps as usize);
+            path.clear();
             let mut valid = 0;
             for _ in 0..action.steps {
                 let next = step(cur, action.v, action.curvature, self.car.step);
@@ -110,24 +113,17 @@ impl Propagator for Kinematic {
                 valid += 1;
             }
             applied = applied.min(valid);
-            failed.push(valid == 0);
-            ends.push(cur);
-            paths.push(path);
+            out.failed.push(valid == 0);
+            out.ends.push(cur);
         }
         // The car's only obstacles are the keep-out discs (and the map's edge).
-        let mut failures = [0; 6];
-        failures[crate::sim::Failure::KeepOut.index()] = failed.iter().filter(|f| **f).count() as u64;
-        Propagation {
-            ends,
-            failed,
-            failures,
-            paths,
-            action: Action {
-                steps: applied,
-                ..*action
-            },
-            sim_steps,
-        }
+        out.failures = [0; 6];
+        out.failures[crate::sim::Failure::KeepOut.index()] = out.failed.iter().filter(|f| **f).count() as u64;
+        out.action = Action {
+            steps: applied,
+            ..*action
+        };
+        out.sim_steps = sim_steps;
     }
 
     fn step_seconds(&self) -> f64 {

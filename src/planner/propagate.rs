@@ -28,6 +28,23 @@ pub struct Propagation<S> {
     pub failures: [u64; 6],
 }
 
+impl<S> Default for Propagation<S> {
+    fn default() -> Self {
+        Propagation {
+            ends: Vec::new(),
+            failed: Vec::new(),
+            paths: Vec::new(),
+            action: Action {
+                v: 0.0,
+                curvature: 0.0,
+                steps: 0,
+            },
+            sim_steps: 0,
+            failures: [0; 6],
+        }
+    }
+}
+
 /// A model the planner can grow a tree in.
 pub trait Propagator: Send + Sync + 'static {
     type State: Copy + Send + Sync + std::fmt::Debug + PartialEq + 'static;
@@ -38,14 +55,16 @@ pub trait Propagator: Send + Sync + 'static {
     fn pose(&self, s: &Self::State) -> Pose2;
     /// The action to try from `from` towards `target`; `None` when there is nothing to do.
     fn choose(&self, from: Pose2, target: &Target, rng: &mut Xoshiro256PlusPlus) -> Option<Action>;
-    /// Simulate every start with its friction and response terms under `action`.
+    /// Simulate every start with its friction and response terms under `action`, into `out`
+    /// (whose vectors are reused: the planner hands back the previous iteration's).
     fn propagate(
         &mut self,
         starts: &[Self::State],
         frictions: &[f64],
         responses: &[Response],
         action: &Action,
-    ) -> Propagation<Self::State>;
+        out: &mut Propagation<Self::State>,
+    );
     /// Seconds per action step.
     fn step_seconds(&self) -> f64;
     /// Time the planner's stages on one iteration in this many: 1 (every iteration) unless an
@@ -117,32 +136,29 @@ impl Propagator for Dynamic {
         frictions: &[f64],
         responses: &[Response],
         action: &Action,
-    ) -> Propagation<BodyState> {
+        out: &mut Propagation<BodyState>,
+    ) {
         let cmd = DriveCommand {
             v: action.v,
             curvature: action.curvature,
         };
-        let out = self
+        let run = self
             .runner
             .run_drawn(starts, frictions, responses, cmd, action.steps, Some(self.record_every));
-        let failed = out.states.iter().map(|s| s.health.failure.is_some()).collect();
-        let mut failures = [0; 6];
-        for f in out.states.iter().filter_map(|s| s.health.failure) {
-            failures[f.index()] += 1;
+        out.failed.clear();
+        out.failed.extend(run.states.iter().map(|s| s.health.failure.is_some()));
+        out.failures = [0; 6];
+        for f in run.states.iter().filter_map(|s| s.health.failure) {
+            out.failures[f.index()] += 1;
         }
-        let paths = out
-            .paths
-            .iter()
-            .map(|p| p.iter().map(|q| Pose2::new(q[0], q[1], q[3])).collect())
-            .collect();
-        Propagation {
-            sim_steps: action.steps * starts.len() as u64,
-            ends: out.states,
-            failed,
-            paths,
-            action: *action,
-            failures,
+        out.paths.resize_with(run.paths.len(), Vec::new);
+        for (to, from) in out.paths.iter_mut().zip(&run.paths) {
+            to.clear();
+            to.extend(from.iter().map(|q| Pose2::new(q[0], q[1], q[3])));
         }
+        out.sim_steps = action.steps * starts.len() as u64;
+        out.ends = run.states;
+        out.action = *action;
     }
 
     fn step_seconds(&self) -> f64 {

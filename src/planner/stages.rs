@@ -81,19 +81,20 @@ pub fn segment_length(from: Pose2, segment: &[Pose2]) -> f64 {
     length
 }
 
-/// Point-wise mean of particle tracks (circular mean of the heading), as long as the shortest.
-pub fn mean_segment(paths: &[&[Pose2]]) -> Vec<Pose2> {
+/// Point-wise mean of the tracks `paths[i]` of the `members` (circular mean of the heading), as
+/// long as the shortest.
+pub fn mean_segment(paths: &[Vec<Pose2>], members: &[usize]) -> Vec<Pose2> {
     use super::cluster::mean_pose;
-    if let [one] = paths {
-        return one.iter().map(|&p| mean_pose(&[p], &[1.0])).collect();
+    if let [one] = members {
+        return paths[*one].iter().map(|&p| mean_pose(&[p], &[1.0])).collect();
     }
-    let len = paths.iter().map(|p| p.len()).min().unwrap_or(0);
-    let weights = vec![1.0; paths.len()];
-    let mut pts = Vec::with_capacity(paths.len());
+    let len = members.iter().map(|&i| paths[i].len()).min().unwrap_or(0);
+    let weights = vec![1.0; members.len()];
+    let mut pts = Vec::with_capacity(members.len());
     (0..len)
         .map(|k| {
             pts.clear();
-            pts.extend(paths.iter().map(|p| p[k]));
+            pts.extend(members.iter().map(|&i| paths[i][k]));
             mean_pose(&pts, &weights)
         })
         .collect()
@@ -213,11 +214,12 @@ mod tests {
             Pose2::new(2.0, 0.0, 0.0),
         ];
         let b = [Pose2::new(0.0, 2.0, -3.0), Pose2::new(1.0, 2.0, 0.0)];
-        let m = mean_segment(&[&a, &b]);
+        let tracks = [a.to_vec(), b.to_vec()];
+        let m = mean_segment(&tracks, &[0, 1]);
         assert_eq!(m.len(), 2);
         assert_eq!((m[1].x, m[1].y), (1.0, 1.0));
         // Headings 3 and -3 average across the seam, to pi, not to 0.
         assert!((m[0].yaw.abs() - std::f64::consts::PI).abs() < 1e-12, "{:?}", m[0]);
-        assert_eq!(mean_segment(&[&a]), a.to_vec());
+        assert_eq!(mean_segment(&tracks, &[0]), a.to_vec());
     }
 }

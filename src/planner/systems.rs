@@ -6,7 +6,7 @@
 use super::cluster::{covariance, mean_pose, single_linkage};
 use super::components::*;
 use super::config::{Bias, Clustering, Params};
-use super::propagate::Propagator;
+use super::propagate::{Propagation, Propagator};
 use super::stages::{mean_segment, sample_target, segment_length, systematic_resample};
 use super::steer::{accept, cost, quality};
 use crate::geom::Pose2;
@@ -152,6 +152,26 @@ pub fn steer<P: Propagator>(
     }
 }
 
+/// What propagation keeps between iterations so that it allocates nothing in the usual case:
+/// the node's particles and weights, the start states, and the vectors of the last batch.
+pub struct PropagateScratch<S> {
+    pool: Vec<Entity>,
+    weights: Vec<f64>,
+    starts: Vec<S>,
+    spare: Propagation<S>,
+}
+
+impl<S> Default for PropagateScratch<S> {
+    fn default() -> Self {
+        PropagateScratch {
+            pool: Vec::new(),
+            weights: Vec::new(),
+            starts: Vec::new(),
+            spare: Propagation::default(),
+        }
+    }
+}
+
 /// Monte Carlo propagation: N start particles by systematic resampling of the node's
 /// particles, each with its friction from the friction source.
 #[allow(clippy::too_many_arguments)]
@@ -165,13 +185,21 @@ pub fn propagate<P: Propagator>(
     mut stats: ResMut<Stats>,
     mut kinds: ResMut<FailureKinds>,
     mut out: ResMut<Batch<P::State>>,
-    mut starts: Local<Vec<P::State>>,
-    mut weights: Local<Vec<f64>>,
+    mut scratch: Local<PropagateScratch<P::State>>,
     clock: Local<ClockHandle>,
 ) {
     let _lap = Lap::new(&clock.0, PlanSet::Propagate);
+    let PropagateScratch {
+        pool,
+        weights,
+        starts,
+        spare,
+    } = &mut *scratch;
     out.node = None;
-    out.out = None;
+    // The last batch's vectors are kept for this one (the planner's loop allocates little).
+    if let Some(last) = out.out.take() {
+        *spare = last;
+    }
     out.frictions.clear();
     out.responses.clear();
     let (Some(id), Some(action)) = (ext.node, ext.action) else {
@@ -180,24 +208,32 @@ pub fn propagate<P: Propagator>(
     let Ok(list) = nodes.get(tree.entities[id as usize]) else {
         return;
     };
-    let pool: Vec<(&Particle, &ParticleState<P::State>)> = list.iter().filter_map(|e| particles.get(e).ok()).collect();
+    pool.clear();
+    weights.clear();
+    for e in list.iter() {
+        if let Ok((p, _)) = particles.get(e) {
+            pool.push(e);
+            weights.push(p.weight);
+        }
+    }
     if pool.is_empty() {
         return;
     }
     let n = params.particles;
     let mut rng = stage_stream(params.seed, stream::PROPAGATE, stats.iterations);
-    weights.clear();
-    weights.extend(pool.iter().map(|p| p.0.weight));
     let u0 = rng.random::<f64>() / n as f64;
     starts.clear();
-    for j in systematic_resample(&weights, n, u0) {
-        starts.push(pool[j].1.0);
-        let mu = params.friction.for_child(pool[j].0.friction, &mut rng);
+    for j in systematic_resample(weights, n, u0) {
+        let (p, s) = particles.get(pool[j]).expect("pooled particles exist");
+        starts.push(s.0);
+        let mu = params.friction.for_child(p.friction, &mut rng);
         out.frictions.push(mu);
-        let r = params.response.for_child(pool[j].0.response, &mut rng);
+        let r = params.response.for_child(p.response, &mut rng);
         out.responses.push(r);
     }
-    let res = prop.0.propagate(&starts, &out.frictions, &out.responses, &action);
+    let mut res = std::mem::take(spare);
+    prop.0
+        .propagate(starts, &out.frictions, &out.responses, &action, &mut res);
     stats.particles_simulated += n as u64;
     stats.simulator_steps += res.sim_steps;
     stats.failed_particles += res.failed.iter().filter(|f| **f).count() as u64;
@@ -214,23 +250,34 @@ pub fn cluster<P: Propagator>(
     prop: Res<Prop<P>>,
     batch: Res<Batch<P::State>>,
     mut out: ResMut<Clusters>,
+    mut alive: Local<Vec<usize>>,
     clock: Local<ClockHandle>,
 ) {
     let _lap = Lap::new(&clock.0, PlanSet::Cluster);
     out.poses.clear();
     out.failed.clear();
-    out.members.clear();
-    let Some(res) = &batch.out else { return };
+    let Some(res) = &batch.out else {
+        out.members.clear();
+        return;
+    };
     out.poses.extend(res.ends.iter().map(|s| prop.0.pose(s)));
     out.failed.extend_from_slice(&res.failed);
-    let alive: Vec<usize> = (0..res.ends.len()).filter(|&i| !res.failed[i]).collect();
+    alive.clear();
+    alive.extend((0..res.ends.len()).filter(|&i| !res.failed[i]));
     out.members = match params.clustering {
         Clustering::None => {
-            if alive.is_empty() {
-                vec![]
-            } else {
-                vec![alive]
+            // One cluster of every survivor, in last iteration's vector.
+            let mut members = std::mem::take(&mut out.members);
+            members.truncate(1);
+            match members.first_mut() {
+                _ if alive.is_empty() => members.clear(),
+                Some(one) => {
+                    one.clear();
+                    one.extend_from_slice(&alive);
+                }
+                None => members.push(alive.clone()),
             }
+            members
         }
         Clustering::SingleLinkage { eps, min_size } => {
             let pts: Vec<Pose2> = alive.iter().map(|&i| out.poses[i]).collect();
@@ -240,6 +287,13 @@ pub fn cluster<P: Propagator>(
                 .collect()
         }
     };
+}
+
+/// Insertion's working vectors, kept between iterations: a cluster's weights and end poses.
+#[derive(Default)]
+pub struct Scratch {
+    weights: Vec<f64>,
+    poses: Vec<Pose2>,
 }
 
 /// Turn each cluster into a child node: P_reach in log space, pruning, mean and covariance,
@@ -254,6 +308,7 @@ pub fn insert<P: Propagator>(
     nodes: Query<&TreeNode>,
     mut stats: ResMut<Stats>,
     mut out: ResMut<NewNodes>,
+    mut scratch: Local<Scratch>,
     clock: Local<ClockHandle>,
 ) {
     let _lap = Lap::new(&clock.0, PlanSet::Insert);
@@ -274,18 +329,20 @@ pub fn insert<P: Propagator>(
         Bias::Quality { lambda, .. } => lambda,
         Bias::None => 0.0,
     };
+    let Scratch { weights, poses } = &mut *scratch;
     for members in &clusters.members {
-        let weights = vec![1.0; members.len()];
+        weights.clear();
+        weights.resize(members.len(), 1.0);
         let ln_p = parent.ln_p + (members.len() as f64 / n).ln();
         if ln_p.exp() < params.p_prune {
             stats.pruned += 1;
             continue;
         }
-        let poses: Vec<Pose2> = members.iter().map(|&i| clusters.poses[i]).collect();
-        let mean = mean_pose(&poses, &weights);
-        let cov = covariance(&poses, &weights, mean);
-        let tracks: Vec<&[Pose2]> = members.iter().map(|&i| res.paths[i].as_slice()).collect();
-        let segment = mean_segment(&tracks);
+        poses.clear();
+        poses.extend(members.iter().map(|&i| clusters.poses[i]));
+        let mean = mean_pose(poses, weights);
+        let cov = covariance(poses, weights, mean);
+        let segment = mean_segment(&res.paths, members);
         let length = segment_length(parent.mean, &segment);
         let inside = poses.iter().filter(|p| params.goal.contains(**p)).count();
         let node = TreeNode {
@@ -318,12 +375,13 @@ pub fn insert<P: Propagator>(
                 (p, ParticleState(res.ends[i]))
             })
             .collect();
-        // The node is spawned with its particles in one bundle, so it never changes archetype
-        // when they are linked to it.
+        // The node is spawned with its particles in one bundle, and with its (empty) list of
+        // children, so it never changes archetype when particles or children are linked to it.
         let entity = commands
             .spawn((
                 node,
                 NodeParent(parent_entity),
+                NodeChildren::default(),
                 Segment(segment),
                 NodeParticles::spawn(SpawnIter(particles.into_iter())),
             ))
