@@ -112,6 +112,14 @@ impl<'a> View3<'a> {
     }
 }
 
+/// A matrix's three column views cut to `n` lanes. Written out rather than with `array::map`:
+/// that call is not always inlined, and then the compiler no longer knows the views' lengths,
+/// so the lane loops keep bounds checks and always end on a scalar tail of up to four lanes.
+#[inline(always)]
+pub fn cut3<'a>(cols: &[View3<'a>; 3], n: usize) -> [View3<'a>; 3] {
+    [cols[0].cut(n), cols[1].cut(n), cols[2].cut(n)]
+}
+
 /// The matrix of lane `i` of a matrix given by its column views.
 #[inline(always)]
 pub fn matrix_at(cols: &[View3; 3], i: usize) -> DMat3 {
@@ -137,7 +145,7 @@ impl LanesMat3 {
     }
     #[inline(always)]
     pub fn view(&self, n: usize) -> [View3<'_>; 3] {
-        self.cols.each_ref().map(|c| c.view(n))
+        [self.cols[0].view(n), self.cols[1].view(n), self.cols[2].view(n)]
     }
     fn resize(&mut self, n: usize) {
         self.cols.iter_mut().for_each(|c| c.resize(n));

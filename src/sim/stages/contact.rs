@@ -2,7 +2,7 @@
 //! [`super::dispatch`] for how these loops vectorise; the heightmap lookup does through
 //! [`Grid`], whose reads are gathers.
 
-use crate::sim::lanes::{FrameView, View3, matrix_at};
+use crate::sim::lanes::{FrameView, View3, cut3, matrix_at};
 use crate::sim::physics;
 use crate::terrain::Grid;
 use glam::DVec3;
@@ -13,7 +13,7 @@ super::dispatch! {
         let n = hx.len();
         let (hy, hz) = (&mut hy[..n], &mut hz[..n]);
         let (px, py, pz) = (&frame.p.x[..n], &frame.p.y[..n], &frame.p.z[..n]);
-        let rotation = frame.rotation.each_ref().map(|c| c.cut(n));
+        let rotation = cut3(&frame.rotation, n);
         for i in 0..n {
             let rotation = matrix_at(&rotation, i);
             let hp = DVec3::new(px[i], py[i], pz[i]) + rotation * hardpoint;

@@ -5,7 +5,7 @@
 //! shapes, the stuck window, the records) is a plain loop over the lanes that reads it.
 
 use crate::sim::components::{Failure, Health};
-use crate::sim::lanes::{BodyRecords, BodyTerms, ChassisLanes, View3, matrix_at};
+use crate::sim::lanes::{BodyRecords, BodyTerms, ChassisLanes, View3, cut3, matrix_at};
 use crate::sim::model::SimModel;
 use crate::sim::physics;
 use crate::terrain::Grid;
@@ -115,7 +115,7 @@ super::dispatch! {
     fn verdicts(checks: &Checks, p: View3, rotation: &[View3; 3], verdict: &mut [u8]) {
         let n = verdict.len();
         let p = p.cut(n);
-        let rotation = rotation.each_ref().map(|c| c.cut(n));
+        let rotation = cut3(rotation, n);
         let (x0, y0, x1, y1) = checks.bounds;
         for (i, verdict) in verdict.iter_mut().enumerate() {
             let (p, r) = (p.get(i), matrix_at(&rotation, i));

@@ -11,7 +11,7 @@
 
 use crate::sim::components::Failure;
 use crate::sim::lanes::WheelLanes;
-use crate::sim::lanes::{BodyRecords, ChassisLanes, LanesQuat, View3, matrix_at};
+use crate::sim::lanes::{BodyRecords, ChassisLanes, LanesQuat, View3, cut3, matrix_at};
 use crate::sim::model::SimModel;
 use crate::sim::physics;
 use glam::{DMat3, DQuat, DVec2, DVec3};
@@ -209,8 +209,8 @@ super::dispatch! {
         let (wx, wy, wz) = (&mut wx[..n], &mut wy[..n], &mut wz[..n]);
         let (ux, uy, uz) = (&mut ux[..n], &mut uy[..n], &mut uz[..n]);
         let (p, v, w) = (b.p.cut(n), b.v.cut(n), b.w.cut(n));
-        let rotation = b.rotation.each_ref().map(|c| c.cut(n));
-        let inv_inertia = b.inv_inertia.each_ref().map(|c| c.cut(n));
+        let rotation = cut3(&b.rotation, n);
+        let inv_inertia = cut3(&b.inv_inertia, n);
         let (force, torque) = (b.force.cut(n), b.torque.cut(n));
         for i in 0..n {
             let (np, nv, nw) = physics::integrate_motion(
@@ -342,7 +342,7 @@ super::dispatch! {
         let (i0x, i0y, i0z) = (&mut i0x[..n], &mut i0y[..n], &mut i0z[..n]);
         let (i1x, i1y, i1z) = (&mut i1x[..n], &mut i1y[..n], &mut i1z[..n]);
         let (i2x, i2y, i2z) = (&mut i2x[..n], &mut i2y[..n], &mut i2z[..n]);
-        let r = rotation.each_ref().map(|c| c.cut(n));
+        let r = cut3(rotation, n);
         for i in 0..n {
             let m = physics::inv_inertia_from_rotation(&matrix_at(&r, i), inertia);
             let keep = |new: f64, old: f64| if ok[i] { new } else { old };

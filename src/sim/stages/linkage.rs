@@ -60,7 +60,7 @@ super::dispatch! {
     /// The left rocker angle of every lane, from the raw compressions of its six wheels.
     fn rocker_angles(l: &Linkage, raw: &[&[f64]; 6], angle: &mut [f64]) {
         let n = angle.len();
-        let raw = raw.map(|c| &c[..n]);
+        let raw = [&raw[0][..n], &raw[1][..n], &raw[2][..n], &raw[3][..n], &raw[4][..n], &raw[5][..n]];
         for i in 0..n {
             let side = |s: usize| [raw[3 * s][i], raw[3 * s + 1][i], raw[3 * s + 2][i]];
             angle[i] = physics::rocker_angle(l, [side(0), side(1)]);
@@ -87,7 +87,7 @@ super::dispatch! {
         right_bogie: &mut [f64],
     ) {
         let n = alive.len();
-        let raw = raw.map(|c| &c[..n]);
+        let raw = [&raw[0][..n], &raw[1][..n], &raw[2][..n], &raw[3][..n], &raw[4][..n], &raw[5][..n]];
         let (sin, cos, left_bogie, right_bogie) = (&sin_cos.0[..n], &sin_cos.1[..n], &mut left_bogie[..n], &mut right_bogie[..n]);
         let (l0, l1, l2, l3, l4, l5) = (&mut l0[..n], &mut l1[..n], &mut l2[..n], &mut l3[..n], &mut l4[..n], &mut l5[..n]);
         for i in 0..n {

@@ -3,7 +3,7 @@
 //! compiler knows no store can change what the loop reads, and every column is cut to exactly
 //! the batch's length, so the loop has no bounds checks ([`super::dispatch`]).
 
-use crate::sim::lanes::{FrameView, View3, matrix_at};
+use crate::sim::lanes::{FrameView, View3, cut3, matrix_at};
 use crate::sim::physics;
 use glam::DVec3;
 
@@ -58,7 +58,7 @@ super::dispatch! {
         let (px, py, pz) = (&f.p.x[..n], &f.p.y[..n], &f.p.z[..n]);
         let (vx, vy, vz) = (&f.v.x[..n], &f.v.y[..n], &f.v.z[..n]);
         let (wx, wy, wz) = (&f.w.x[..n], &f.w.y[..n], &f.w.z[..n]);
-        let rotation = f.rotation.each_ref().map(|c| c.cut(n));
+        let rotation = cut3(&f.rotation, n);
         let alive = &f.alive[..n];
         let (slip, rolling, rim_cmd) = (&input.slip[..n], &input.rolling[..n], &input.rim_cmd[..n]);
         let (steer_sin, steer_cos) = (&input.steer_sin[..n], &input.steer_cos[..n]);
