@@ -378,10 +378,6 @@ pub struct WheelLanes {
     /// Scratch: the friction coefficient under each wheel this step, on terrain with friction
     /// patches.
     pub mu: Vec<f64>,
-    /// Scratch: the wheel's hardpoint in the world this step, and the ground under it (height,
-    /// dh/dx, dh/dy in x, y, z).
-    pub hardpoint: Lanes3,
-    pub ground: Lanes3,
 }
 
 impl WheelLanes {
@@ -415,13 +411,7 @@ impl WheelLanes {
         ] {
             c.resize(n, 0.0);
         }
-        for c in [
-            &mut self.normal,
-            &mut self.point,
-            &mut self.force,
-            &mut self.hardpoint,
-            &mut self.ground,
-        ] {
+        for c in [&mut self.normal, &mut self.point, &mut self.force] {
             c.resize(n);
         }
         self.slipping.resize(n, false);

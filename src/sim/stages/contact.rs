@@ -1,49 +1,28 @@
-//! The contact stage's loops, for one wheel slot of every body (lane `i` is body `i`). See
-//! [`super::dispatch`] for how these loops vectorise; the heightmap lookup does through
-//! [`Grid`], whose reads are gathers.
+//! The contact stage's loop, for one wheel slot of every body (lane `i` is body `i`): hardpoint,
+//! the ground under it, compression and contact, in one pass. See [`super::dispatch`] for how
+//! the loop vectorises; the heightmap lookup does too, through [`Grid`], whose reads cannot
+//! branch to a panic.
 
-use crate::sim::lanes::{FrameView, View3, cut3, matrix_at};
+use crate::sim::lanes::{FrameView, cut3, matrix_at};
 use crate::sim::physics;
 use crate::terrain::Grid;
 use glam::DVec3;
 
-super::dispatch! {
-    /// Where the wheel's hardpoint (body frame) is in the world, for every lane.
-    pub fn hardpoints(frame: &FrameView, hardpoint: DVec3, hx: &mut [f64], hy: &mut [f64], hz: &mut [f64]) {
-        let n = hx.len();
-        let (hy, hz) = (&mut hy[..n], &mut hz[..n]);
-        let (px, py, pz) = (&frame.p.x[..n], &frame.p.y[..n], &frame.p.z[..n]);
-        let rotation = cut3(&frame.rotation, n);
-        for i in 0..n {
-            let rotation = matrix_at(&rotation, i);
-            let hp = DVec3::new(px[i], py[i], pz[i]) + rotation * hardpoint;
-            (hx[i], hy[i], hz[i]) = (hp.x, hp.y, hp.z);
-        }
-    }
-}
-
-super::dispatch! {
-    /// The ground under every lane's hardpoint: height, dh/dx and dh/dy. Failed bodies' lanes
-    /// are looked up too (their hardpoints are finite or clamp into the map), and ignored.
-    pub fn ground(grid: &Grid, hardpoint: View3, h: &mut [f64], dx: &mut [f64], dy: &mut [f64]) {
-        let n = h.len();
-        let (dx, dy) = (&mut dx[..n], &mut dy[..n]);
-        let (x, y) = (&hardpoint.x[..n], &hardpoint.y[..n]);
-        for i in 0..n {
-            (h[i], dx[i], dy[i]) = grid.height_and_gradient(x[i], y[i]);
-        }
-    }
+/// What every lane's wheel of this slot shares.
+pub struct Wheel<'a> {
+    pub grid: Grid<'a>,
+    /// The wheel's hardpoint in the body frame.
+    pub hardpoint: DVec3,
+    pub radius: f64,
 }
 
 super::dispatch! {
     /// Raw compression (also the compression, before any linkage lifts the wheel), ground
-    /// normal and contact point of every live lane, from its hardpoint and the ground under it
-    /// (`ground`: height, dh/dx, dh/dy); a failed body's lanes keep what they hold.
-    pub fn compressions(
+    /// normal and contact point of every live lane, from where its hardpoint is in the world and
+    /// the ground under it; a failed body's lanes keep what they hold.
+    pub fn wheels(
         frame: &FrameView,
-        wheel_radius: f64,
-        hardpoint: View3,
-        ground: View3,
+        wheel: &Wheel,
         raw: &mut [f64],
         compression: &mut [f64],
         nx: &mut [f64],
@@ -57,13 +36,17 @@ super::dispatch! {
         let compression = &mut compression[..n];
         let (nx, ny, nz) = (&mut nx[..n], &mut ny[..n], &mut nz[..n]);
         let (px, py, pz) = (&mut px[..n], &mut py[..n], &mut pz[..n]);
-        let (hx, hy, hz) = (&hardpoint.x[..n], &hardpoint.y[..n], &hardpoint.z[..n]);
-        let (gh, gx, gy) = (&ground.x[..n], &ground.y[..n], &ground.z[..n]);
-        let (up_z, alive) = (&frame.rotation[2].z[..n], &frame.alive[..n]);
+        let p = frame.p.cut(n);
+        let rotation = cut3(&frame.rotation, n);
+        let alive = &frame.alive[..n];
         for i in 0..n {
-            let hp = DVec3::new(hx[i], hy[i], hz[i]);
-            let r = physics::raw_compression(hp, up_z[i], gh[i], wheel_radius);
-            let normal = DVec3::new(-gx[i], -gy[i], 1.0).normalize();
+            let rotation = matrix_at(&rotation, i);
+            let hp = p.get(i) + rotation * wheel.hardpoint;
+            // Failed bodies' lanes are looked up too (their hardpoints are finite or clamp into
+            // the map), and their results dropped below.
+            let (gh, gx, gy) = wheel.grid.height_and_gradient(hp.x, hp.y);
+            let r = physics::raw_compression(hp, rotation.z_axis.z, gh, wheel.radius);
+            let normal = DVec3::new(-gx, -gy, 1.0).normalize();
             let keep = |new: f64, old: f64| if alive[i] { new } else { old };
             raw[i] = keep(r, raw[i]);
             compression[i] = keep(r, compression[i]);
@@ -72,7 +55,7 @@ super::dispatch! {
             nz[i] = keep(normal.z, nz[i]);
             px[i] = keep(hp.x, px[i]);
             py[i] = keep(hp.y, py[i]);
-            pz[i] = keep(gh[i], pz[i]);
+            pz[i] = keep(gh, pz[i]);
         }
     }
 }

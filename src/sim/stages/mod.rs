@@ -96,36 +96,25 @@ pub fn control(m: &SimModel, terms: &mut BodyTerms, wheels: &mut WheelLanes) {
 }
 
 /// Raw suspension compression, ground normal and contact point of every wheel of a live body:
-/// per wheel slot, the hardpoints of every body, the heightmap under them, then compression and
-/// normal, each a vectorised loop over the bodies ([`contact`]).
+/// per wheel slot, one vectorised loop over the bodies ([`contact`]).
 pub fn contact(m: &SimModel, c: &ChassisLanes, w: &mut WheelLanes) {
     let (grid, v) = (m.terrain.map.grid(), &m.vehicle);
     let n = c.len();
     let frame = c.frame();
-    for (slot, wheel) in v.wheels.iter().enumerate() {
+    for (slot, spec) in v.wheels.iter().enumerate() {
         let r = slot * n..(slot + 1) * n;
-        let [hx, hy, hz] = w.hardpoint.range_mut(r.clone());
-        contact::hardpoints(&frame, wheel.hardpoint, hx, hy, hz);
-        let [gh, gx, gy] = w.ground.range_mut(r.clone());
-        contact::ground(&grid, w.hardpoint.range(r.clone()), gh, gx, gy);
-        let WheelLanes {
-            raw,
-            compression,
-            normal,
-            point,
-            hardpoint,
-            ground,
-            ..
-        } = &mut *w;
-        let [nx, ny, nz] = normal.range_mut(r.clone());
-        let [px, py, pz] = point.range_mut(r.clone());
-        contact::compressions(
+        let wheel = contact::Wheel {
+            grid,
+            hardpoint: spec.hardpoint,
+            radius: v.wheel_radius,
+        };
+        let [nx, ny, nz] = w.normal.range_mut(r.clone());
+        let [px, py, pz] = w.point.range_mut(r.clone());
+        contact::wheels(
             &frame,
-            v.wheel_radius,
-            hardpoint.range(r.clone()),
-            ground.range(r.clone()),
-            &mut raw[r.clone()],
-            &mut compression[r.clone()],
+            &wheel,
+            &mut w.raw[r.clone()],
+            &mut w.compression[r.clone()],
             nx,
             ny,
             nz,
