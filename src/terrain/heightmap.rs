@@ -211,6 +211,21 @@ mod tests {
         assert!((m.slope(1.0, 4.0) - (0.25f64 * 0.25 + 0.25).sqrt().atan()).abs() < 1e-6);
     }
 
+    /// `Grid` reads without bounds checks because every query's cell is clamped into the grid:
+    /// infinities land on the edge, NaN on the first cell (and stays NaN).
+    #[test]
+    fn any_query_reads_inside_the_grid() {
+        let mut m = Heightmap::flat(3, 2, (0.0, 0.0), 1.0);
+        m.set(2, 1, 4.0);
+        assert_eq!(m.height(f64::INFINITY, f64::INFINITY), 4.0);
+        assert_eq!(m.height(f64::NEG_INFINITY, 1e300), 0.0);
+        assert_eq!(m.height(1e18, -1e18), 0.0);
+        assert!(m.height(f64::NAN, 0.5).is_nan());
+        let (h, dx, dy) = m.height_and_gradient(f64::INFINITY, 0.5);
+        // The edge cell's slope continues: its samples 0, 0 (y = 0) and 0, 4 (y = 1).
+        assert_eq!((h, dx, dy), (2.0, 2.0, 4.0));
+    }
+
     #[test]
     fn bilinear_interpolates_a_bump() {
         let mut m = Heightmap::flat(3, 3, (0.0, 0.0), 1.0);
