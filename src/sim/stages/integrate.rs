@@ -9,6 +9,7 @@
 //! 5. the bookkeeping: a non-finite step fails the body, else the odometer runs on;
 //! 6. the step committed to every live body, with its rotation and inverse inertia.
 
+use super::blend;
 use crate::sim::components::Failure;
 use crate::sim::lanes::WheelLanes;
 use crate::sim::lanes::{BodyRecords, ChassisLanes, LanesQuat, View3, cut3, matrix_at};
@@ -274,19 +275,6 @@ super::dispatch! {
             // Bitwise, not short-circuit: a branch here keeps LLVM from vectorising the loop.
             finite[i] = to.is_finite() & q.is_finite() & nv.get(i).is_finite() & nw.get(i).is_finite();
             (qx[i], qy[i], qz[i], qw[i]) = (q.x, q.y, q.z, q.w);
-        }
-    }
-}
-
-super::dispatch! {
-    /// `to = from` in the lanes where `ok`.
-    pub(super) fn blend(to: &mut [f64], from: &[f64], ok: &[bool]) {
-        let n = to.len();
-        let (from, ok) = (&from[..n], &ok[..n]);
-        for i in 0..n {
-            // On the bits, not a select on the bool: the select keeps LLVM from vectorising.
-            let mask = 0u64.wrapping_sub(ok[i] as u64);
-            to[i] = f64::from_bits((from[i].to_bits() & mask) | (to[i].to_bits() & !mask));
         }
     }
 }

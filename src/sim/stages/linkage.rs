@@ -48,7 +48,7 @@ pub fn conform(m: &SimModel, c: &ChassisLanes, records: &mut BodyRecords, w: &mu
         );
     }
     for (k, &slot) in order.iter().enumerate() {
-        super::integrate::blend(&mut w.compression[lanes(slot)], &lifted[k * n..(k + 1) * n], alive);
+        super::blend(&mut w.compression[lanes(slot)], &lifted[k * n..(k + 1) * n], alive);
     }
     for (i, _) in alive.iter().enumerate().filter(|(_, alive)| **alive) {
         records.linkage[i].rocker = a[i];

@@ -47,6 +47,19 @@ macro_rules! dispatch {
 }
 pub(crate) use dispatch;
 
+dispatch! {
+    /// `to = from` in the lanes where `ok`.
+    pub(crate) fn blend(to: &mut [f64], from: &[f64], ok: &[bool]) {
+        let n = to.len();
+        let (from, ok) = (&from[..n], &ok[..n]);
+        for i in 0..n {
+            // On the bits, not a select on the bool: the select keeps LLVM from vectorising.
+            let mask = 0u64.wrapping_sub(ok[i] as u64);
+            to[i] = f64::from_bits((from[i].to_bits() & mask) | (to[i].to_bits() & !mask));
+        }
+    }
+}
+
 /// Whether [`dispatch`] may take the AVX2 copies (see [`use_avx2`]).
 static AVX2_ALLOWED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
 
