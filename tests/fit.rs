@@ -210,18 +210,24 @@ fn bad_and_inconsistent_logs_are_located() {
 /// scenario's path relative to itself: `../scenarios/...`). Declaring no uncertain term draws
 /// no random number.
 /// (The default scenario was pinned too until #16 made it another scenario.)
+///
+/// Re-pinned once, on 2026-12-17 (#17): the simulator's half-turn sine and cosine became a
+/// series within an ulp of libm's (`physics::small_sin_cos`), which moves every rover plan by
+/// a few ulps. The f81a696 digests (atrv_test1 c2474966..., atrv_test3 0ba5482a...,
+/// fig2_slope 2058682b...) still came out of that build with `SMALL_HALF_TURN` set to -1
+/// (libm for every turn), so nothing else about these plans changed since f81a696.
 const PLANS_BEFORE_MODEL_UNCERTAINTY: [(&str, &str); 3] = [
     (
         "scenarios/atrv_test1.ron",
-        "c2474966a9a210a3cd5073bad1cdc10877f5a91d6bb14820e4397362156cb7d4",
+        "984bf1110c0123d5060a7009f64aa55ead9656ffc415b25bf27cc5fbc8149c91",
     ),
     (
         "scenarios/atrv_test3.ron",
-        "0ba5482ae5b456f1531f12272e3fdc8c35729c35666744057cdc1d657825d085",
+        "4c1b5ebd928bf0dd951d725862a4137676ef63ea25c27ad9d4a140347d3c0c78",
     ),
     (
         "scenarios/fig2_slope.ron",
-        "2058682b11d6b621e876f19b6d42f390de730dea36e564c17cab13c9c9366639",
+        "ec5d14372261b5b24b52a9e3cd590a1898145f27c7ffd0384786a33061a74b17",
     ),
 ];
 

@@ -305,14 +305,19 @@ fn a_body_moves_the_same_alone_in_any_batch_and_in_either_copy() {
         let edge = BodyState::at_rest(&m, 13.9, 0.0, 0.0);
         let mut starts = vec![edge, BodyState::at_rest(&m, 2.0, 1.0, -1.0), here, edge, here];
         starts.extend((0..6).map(|k| BodyState::at_rest(&m, 0.5 * k as f64, -1.0, 0.2 * k as f64)));
-        let mus = [0.9, 0.0, 0.6, 0.4, 0.2, 0.3, 0.35, 0.4, 0.5, 0.7, 0.8];
+        // Dropped in spinning at 60 rad/s: its first turns are too large for the series sine,
+        // so its lane takes libm's, between lanes that take the series.
+        let mut spinning = BodyState::at_rest(&m, 4.0, 2.0, 0.0);
+        spinning.rigid.w = glam::DVec3::new(0.0, 0.0, 60.0);
+        starts.push(spinning);
+        let mus = [0.9, 0.0, 0.6, 0.4, 0.2, 0.3, 0.35, 0.4, 0.5, 0.7, 0.8, 0.6];
         let other = prrt::vehicle::Response {
             rolling_resistance: 0.05,
             speed_gain: 0.9,
             ..m.vehicle.response
         };
-        let responses: Vec<_> = (0..11)
-            .map(|k| if k == 2 { m.vehicle.response } else { other })
+        let responses: Vec<_> = (0..12)
+            .map(|k| if k == 2 || k == 11 { m.vehicle.response } else { other })
             .collect();
         let run = |avx2: bool| {
             prrt::sim::stages::use_avx2(avx2);
@@ -328,6 +333,16 @@ fn a_body_moves_the_same_alone_in_any_batch_and_in_either_copy() {
             (&alone.states[0], &alone.paths[0]),
             "{name}"
         );
+        let spun = BatchRunner::new(m.clone()).run(&[spinning], &[0.6], cmd, 300, Some(7));
+        assert_eq!(
+            (&batch.states[11], &batch.paths[11]),
+            (&spun.states[0], &spun.paths[0]),
+            "{name}: the spinning body"
+        );
+        // Its yaw after the first 7 steps: on average more than the series' bound per step.
+        let yaw = spun.paths[0][0][3];
+        let bound = 7.0 * 2.0 * prrt::sim::physics::SMALL_HALF_TURN;
+        assert!(yaw > bound && yaw < std::f64::consts::PI, "{name}: yaw {yaw}");
         assert_eq!(batch.states[0].health.failure, Some(Failure::OutOfMap), "{name}");
         assert_ne!(
             batch.states[4], alone.states[0],

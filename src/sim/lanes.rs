@@ -110,6 +110,17 @@ impl<'a> View3<'a> {
             z: &self.z[..n],
         }
     }
+    /// Wheel slot `slot` of a slot-major column of `n` lanes per slot, exactly `n` long (as
+    /// [`cut`](Self::cut) is).
+    #[inline(always)]
+    pub fn slot(&self, slot: usize, n: usize) -> View3<'a> {
+        let o = slot * n;
+        View3 {
+            x: &self.x[o..][..n],
+            y: &self.y[o..][..n],
+            z: &self.z[o..][..n],
+        }
+    }
 }
 
 /// A matrix's three column views cut to `n` lanes. Written out rather than with `array::map`:

@@ -142,8 +142,10 @@ pub struct SimWorld {
 impl SimWorld {
     pub fn new(model: Arc<SimModel>) -> SimWorld {
         let mut world = World::new();
-        world.insert_resource(Model(model.clone()));
-        world.insert_resource(Clock::default());
+        world.insert_resource(Clock {
+            step: model.config.step,
+            ..Clock::default()
+        });
         let mut schedule = Schedule::new(Step);
         // Bodies in a world are few and a step is short: one thread per world, many worlds.
         schedule.set_executor(SingleThreadedExecutor::new());
@@ -164,11 +166,12 @@ impl SimWorld {
             rocker_bogie.in_set(SimSet::Conform),
             wheel_traction.in_set(SimSet::Traction),
             integrate_bodies.in_set(SimSet::Integrate),
-            (detect_failures, advance_clock).chain().in_set(SimSet::Detect),
+            detect_failures.in_set(SimSet::Detect),
         ));
         let batch = world
             .spawn((
                 Batch,
+                Model(model.clone()),
                 ChassisLanes::default(),
                 BodyTerms::default(),
                 BodyRecords::default(),
@@ -207,6 +210,7 @@ impl SimWorld {
         *self.world.resource_mut::<Clock>() = Clock {
             t,
             steps: (t / self.model.config.step).round() as u64,
+            step: self.model.config.step,
         };
         let v = &self.model.vehicle;
         let mut e = self.world.entity_mut(self.batch);

@@ -1,5 +1,5 @@
-//! The contact stage's loop, for one wheel slot of every body (lane `i` is body `i`): hardpoint,
-//! the ground under it, compression and contact, in one pass. See [`super::dispatch`] for how
+//! The contact stage's loop, for every wheel of every body, one slot after another (in a slot,
+//! lane `i` is body `i`): hardpoint, the ground under it, compression and contact, in one pass. See [`super::dispatch`] for how
 //! the loop vectorises; the heightmap lookup does too, through [`Grid`], whose reads cannot
 //! branch to a panic.
 
@@ -8,21 +8,22 @@ use crate::sim::physics;
 use crate::terrain::Grid;
 use glam::DVec3;
 
-/// What every lane's wheel of this slot shares.
-pub struct Wheel<'a> {
+/// What every body's wheels share.
+pub struct Wheels<'a> {
     pub grid: Grid<'a>,
-    /// The wheel's hardpoint in the body frame.
-    pub hardpoint: DVec3,
+    /// Each slot's hardpoint in the body frame.
+    pub hardpoints: &'a [DVec3],
     pub radius: f64,
 }
 
 super::dispatch! {
     /// Raw compression (also the compression, before any linkage lifts the wheel), ground
-    /// normal and contact point of every live lane, from where its hardpoint is in the world and
-    /// the ground under it; a failed body's lanes keep what they hold.
+    /// normal and contact point of every live body's wheels, from where each hardpoint is in
+    /// the world and the ground under it; a failed body's wheels keep what they hold. The
+    /// columns hold the slots one after another, as many lanes each as `frame` has.
     pub fn wheels(
         frame: &FrameView,
-        wheel: &Wheel,
+        wheels: &Wheels,
         raw: &mut [f64],
         compression: &mut [f64],
         nx: &mut [f64],
@@ -32,30 +33,34 @@ super::dispatch! {
         py: &mut [f64],
         pz: &mut [f64],
     ) {
-        let n = raw.len();
-        let compression = &mut compression[..n];
-        let (nx, ny, nz) = (&mut nx[..n], &mut ny[..n], &mut nz[..n]);
-        let (px, py, pz) = (&mut px[..n], &mut py[..n], &mut pz[..n]);
+        let n = frame.alive.len();
         let p = frame.p.cut(n);
         let rotation = cut3(&frame.rotation, n);
         let alive = &frame.alive[..n];
-        for i in 0..n {
-            let rotation = matrix_at(&rotation, i);
-            let hp = p.get(i) + rotation * wheel.hardpoint;
-            // Failed bodies' lanes are looked up too (their hardpoints are finite or clamp into
-            // the map), and their results dropped below.
-            let (gh, gx, gy) = wheel.grid.height_and_gradient(hp.x, hp.y);
-            let r = physics::raw_compression(hp, rotation.z_axis.z, gh, wheel.radius);
-            let normal = DVec3::new(-gx, -gy, 1.0).normalize();
-            let keep = |new: f64, old: f64| if alive[i] { new } else { old };
-            raw[i] = keep(r, raw[i]);
-            compression[i] = keep(r, compression[i]);
-            nx[i] = keep(normal.x, nx[i]);
-            ny[i] = keep(normal.y, ny[i]);
-            nz[i] = keep(normal.z, nz[i]);
-            px[i] = keep(hp.x, px[i]);
-            py[i] = keep(hp.y, py[i]);
-            pz[i] = keep(gh, pz[i]);
+        for (slot, &hardpoint) in wheels.hardpoints.iter().enumerate() {
+            // `[o..][..n]`: exactly `n` long, which the compiler sees, so the loop has no checks.
+            let o = slot * n;
+            let (raw, compression) = (&mut raw[o..][..n], &mut compression[o..][..n]);
+            let (nx, ny, nz) = (&mut nx[o..][..n], &mut ny[o..][..n], &mut nz[o..][..n]);
+            let (px, py, pz) = (&mut px[o..][..n], &mut py[o..][..n], &mut pz[o..][..n]);
+            for i in 0..n {
+                let rotation = matrix_at(&rotation, i);
+                let hp = p.get(i) + rotation * hardpoint;
+                // Failed bodies' lanes are looked up too (their hardpoints are finite or clamp
+                // into the map), and their results dropped below.
+                let (gh, gx, gy) = wheels.grid.height_and_gradient(hp.x, hp.y);
+                let r = physics::raw_compression(hp, rotation.z_axis.z, gh, wheels.radius);
+                let normal = DVec3::new(-gx, -gy, 1.0).normalize();
+                let keep = |new: f64, old: f64| if alive[i] { new } else { old };
+                raw[i] = keep(r, raw[i]);
+                compression[i] = keep(r, compression[i]);
+                nx[i] = keep(normal.x, nx[i]);
+                ny[i] = keep(normal.y, ny[i]);
+                nz[i] = keep(normal.z, nz[i]);
+                px[i] = keep(hp.x, px[i]);
+                py[i] = keep(hp.y, py[i]);
+                pz[i] = keep(gh, pz[i]);
+            }
         }
     }
 }

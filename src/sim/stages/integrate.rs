@@ -1,15 +1,17 @@
 //! The integration stage over a batch's columns: the chassis step of [`physics::integrate`]
-//! cut into loops over the lanes that vectorise ([`super::dispatch`]) around the one thing that
-//! does not, the sine and cosine of each body's turn.
+//! cut into four loops over the lanes that vectorise ([`super::dispatch`]):
 //!
-//! 1. the wheels' forces and torques summed per body, slot after slot (as the scalar step does);
-//! 2. new position and velocities ([`physics::integrate_motion`]) and the turn of the step;
-//! 3. sine and cosine of half the turn, lane by lane;
-//! 4. the turned orientation ([`physics::turned`]), the distance moved, finiteness;
-//! 5. the bookkeeping: a non-finite step fails the body, else the odometer runs on;
-//! 6. the step committed to every live body, with its rotation and inverse inertia.
+//! 1. the wheels' forces and torques summed per body, slot after slot (as the one-body step
+//!    does);
+//! 2. new position and velocities ([`physics::integrate_motion`]), the turn of the step, and the
+//!    sine and cosine of half of it by [`physics::small_sin_cos`] (a plain loop after it hands
+//!    the rare large turn to libm, as [`physics::half_turn`] does);
+//! 3. the turned orientation ([`physics::turned`]), the distance moved and finiteness, and the
+//!    step committed in place to every live body whose new state is finite;
+//! 4. after the bookkeeping (a non-finite step fails the body, else the odometer runs on), the
+//!    rotation and world inverse inertia of every live body.
 
-use super::blend;
+use super::pick;
 use crate::sim::components::Failure;
 use crate::sim::lanes::WheelLanes;
 use crate::sim::lanes::{BodyRecords, ChassisLanes, LanesQuat, View3, cut3, matrix_at};
@@ -33,15 +35,10 @@ pub fn integrate(m: &SimModel, c: &mut ChassisLanes, wheels: &WheelLanes, record
         alive,
         next,
     } = c;
-    for col in [&mut next.force, &mut next.torque] {
-        for x in [&mut col.x, &mut col.y, &mut col.z] {
-            x[..n].fill(0.0);
-        }
-    }
-    for slot in 0..wheels.slots {
-        let r = slot * n..(slot + 1) * n;
+    {
         let [fx, fy, fz] = next.force.range_mut(0..n);
         let [tx, ty, tz] = next.torque.range_mut(0..n);
+        let r = 0..wheels.slots * n;
         sum_wheels(
             p.view(n),
             wheels.force.range(r.clone()),
@@ -70,28 +67,18 @@ pub fn integrate(m: &SimModel, c: &mut ChassisLanes, wheels: &WheelLanes, record
     let [nvx, nvy, nvz] = next.v.range_mut(0..n);
     let [nwx, nwy, nwz] = next.w.range_mut(0..n);
     let [ux, uy, uz] = next.turn.range_mut(0..n);
+    let (angle, sin, cos) = (&mut next.angle[..n], &mut next.sin[..n], &mut next.cos[..n]);
     motion(
-        &body,
-        npx,
-        npy,
-        npz,
-        nvx,
-        nvy,
-        nvz,
-        nwx,
-        nwy,
-        nwz,
-        ux,
-        uy,
-        uz,
-        &mut next.angle[..n],
+        &body, npx, npy, npz, nvx, nvy, nvz, nwx, nwy, nwz, ux, uy, uz, angle, sin, cos,
     );
-    for (i, _) in alive[..n].iter().enumerate().filter(|(_, alive)| **alive) {
-        (next.sin[i], next.cos[i]) = (next.angle[i] * 0.5).sin_cos();
+    // The rare turn too large for the series: libm, as `physics::half_turn` does.
+    for i in 0..n {
+        if !physics::is_small_turn(next.angle[i]) {
+            (next.sin[i], next.cos[i]) = physics::half_turn(next.angle[i]);
+        }
     }
     let turn = Turn {
-        q,
-        p: p.view(n),
+        alive: &alive[..n],
         next_p: next.p.view(n),
         next_v: next.v.view(n),
         next_w: next.w.view(n),
@@ -100,8 +87,29 @@ pub fn integrate(m: &SimModel, c: &mut ChassisLanes, wheels: &WheelLanes, record
         sin: &next.sin[..n],
         cos: &next.cos[..n],
     };
-    let LanesQuat { x, y, z, w: qw } = &mut next.q;
-    orientation(&turn, x, y, z, qw, &mut next.moved[..n], &mut next.finite[..n]);
+    let [px, py, pz] = p.range_mut(0..n);
+    let [vx, vy, vz] = v.range_mut(0..n);
+    let [wx, wy, wz] = w.range_mut(0..n);
+    let LanesQuat { x, y, z, w: qw } = &mut *q;
+    let (qx, qy, qz, qw) = (&mut x[..n], &mut y[..n], &mut z[..n], &mut qw[..n]);
+    commit(
+        &turn,
+        px,
+        py,
+        pz,
+        vx,
+        vy,
+        vz,
+        wx,
+        wy,
+        wz,
+        qx,
+        qy,
+        qz,
+        qw,
+        &mut next.moved[..n],
+        &mut next.finite[..n],
+    );
     for (i, alive) in alive[..n].iter_mut().enumerate().filter(|(_, alive)| **alive) {
         let health = &mut records.health[i];
         if next.finite[i] {
@@ -111,28 +119,21 @@ pub fn integrate(m: &SimModel, c: &mut ChassisLanes, wheels: &WheelLanes, record
             *alive = false;
         }
     }
-    let alive = &alive[..n];
-    for (to, from) in [(&mut *p, &next.p), (&mut *v, &next.v), (&mut *w, &next.w)] {
-        for (to, from) in [(&mut to.x, &from.x), (&mut to.y, &from.y), (&mut to.z, &from.z)] {
-            blend(&mut to[..n], &from[..n], alive);
-        }
-    }
-    for (to, from) in [
-        (&mut q.x, &next.q.x),
-        (&mut q.y, &next.q.y),
-        (&mut q.z, &next.q.z),
-        (&mut q.w, &next.q.w),
-    ] {
-        blend(&mut to[..n], &from[..n], alive);
-    }
     let [[r0x, r0y, r0z], [r1x, r1y, r1z], [r2x, r2y, r2z]] = rotation.cols.each_mut().map(|c| c.range_mut(0..n));
-    rotations(q, alive, r0x, r0y, r0z, r1x, r1y, r1z, r2x, r2y, r2z);
     let [[i0x, i0y, i0z], [i1x, i1y, i1z], [i2x, i2y, i2z]] = inv_inertia.cols.each_mut().map(|c| c.range_mut(0..n));
-    let rotation = rotation.view(n);
-    inv_inertias(
-        &rotation,
+    frames(
+        q,
         vehicle.inertia,
-        alive,
+        &alive[..n],
+        r0x,
+        r0y,
+        r0z,
+        r1x,
+        r1y,
+        r1z,
+        r2x,
+        r2y,
+        r2z,
         i0x,
         i0y,
         i0z,
@@ -146,7 +147,9 @@ pub fn integrate(m: &SimModel, c: &mut ChassisLanes, wheels: &WheelLanes, record
 }
 
 super::dispatch! {
-    /// Add one wheel slot's force, and its torque about the CoM at `p`, to every lane's sums.
+    /// The sum of every wheel slot's force, and of its torque about the CoM at `p`, per lane,
+    /// slot after slot from zero (the order of the one-body step). `force` and `point` hold
+    /// the slots one after another, `n` lanes each.
     fn sum_wheels(
         p: View3,
         force: View3,
@@ -160,13 +163,19 @@ super::dispatch! {
     ) {
         let n = fx.len();
         let (fy, fz, tx, ty, tz) = (&mut fy[..n], &mut fz[..n], &mut tx[..n], &mut ty[..n], &mut tz[..n]);
-        let (p, force, point) = (p.cut(n), force.cut(n), point.cut(n));
-        for i in 0..n {
-            let f = force.get(i);
-            let total = DVec3::new(fx[i], fy[i], fz[i]) + f;
-            let torque = DVec3::new(tx[i], ty[i], tz[i]) + (point.get(i) - p.get(i)).cross(f);
-            (fx[i], fy[i], fz[i]) = (total.x, total.y, total.z);
-            (tx[i], ty[i], tz[i]) = (torque.x, torque.y, torque.z);
+        let p = p.cut(n);
+        for c in [&mut *fx, &mut *fy, &mut *fz, &mut *tx, &mut *ty, &mut *tz] {
+            c.fill(0.0);
+        }
+        for slot in 0..force.x.len() / n.max(1) {
+            let (force, point) = (force.slot(slot, n), point.slot(slot, n));
+            for i in 0..n {
+                let f = force.get(i);
+                let total = DVec3::new(fx[i], fy[i], fz[i]) + f;
+                let torque = DVec3::new(tx[i], ty[i], tz[i]) + (point.get(i) - p.get(i)).cross(f);
+                (fx[i], fy[i], fz[i]) = (total.x, total.y, total.z);
+                (tx[i], ty[i], tz[i]) = (torque.x, torque.y, torque.z);
+            }
         }
     }
 }
@@ -186,8 +195,9 @@ struct Body<'a> {
 }
 
 super::dispatch! {
-    /// New position and velocities of every lane, and the rotation vector of its step with
-    /// that vector's length.
+    /// New position and velocities of every lane, the rotation vector of its step with that
+    /// vector's length, and the sine and cosine of half of it by the small-turn series (the
+    /// caller redoes the rare lane beyond [`physics::SMALL_HALF_TURN`]).
     fn motion(
         b: &Body,
         px: &mut [f64],
@@ -203,12 +213,15 @@ super::dispatch! {
         uy: &mut [f64],
         uz: &mut [f64],
         angle: &mut [f64],
+        sin: &mut [f64],
+        cos: &mut [f64],
     ) {
         let n = angle.len();
         let (px, py, pz) = (&mut px[..n], &mut py[..n], &mut pz[..n]);
         let (vx, vy, vz) = (&mut vx[..n], &mut vy[..n], &mut vz[..n]);
         let (wx, wy, wz) = (&mut wx[..n], &mut wy[..n], &mut wz[..n]);
         let (ux, uy, uz) = (&mut ux[..n], &mut uy[..n], &mut uz[..n]);
+        let (sin, cos) = (&mut sin[..n], &mut cos[..n]);
         let (p, v, w) = (b.p.cut(n), b.v.cut(n), b.w.cut(n));
         let rotation = cut3(&b.rotation, n);
         let inv_inertia = cut3(&b.inv_inertia, n);
@@ -228,14 +241,14 @@ super::dispatch! {
             (wx[i], wy[i], wz[i]) = (nw.x, nw.y, nw.z);
             (ux[i], uy[i], uz[i]) = (turn.x, turn.y, turn.z);
             angle[i] = turn.length();
+            (sin[i], cos[i]) = physics::small_sin_cos(angle[i] * 0.5);
         }
     }
 }
 
-/// What the orientation step reads.
+/// What the commit step reads besides the state it updates.
 struct Turn<'a> {
-    q: &'a LanesQuat,
-    p: View3<'a>,
+    alive: &'a [bool],
     next_p: View3<'a>,
     next_v: View3<'a>,
     next_w: View3<'a>,
@@ -246,10 +259,20 @@ struct Turn<'a> {
 }
 
 super::dispatch! {
-    /// The turned orientation of every lane, the plane distance its centre moved, and whether
-    /// its new state is finite.
-    fn orientation(
+    /// The step of every live lane whose new state is finite, committed in place: position,
+    /// velocities and the turned orientation ([`physics::turned`]); with the plane distance
+    /// the centre moved and whether the new state is finite, for the bookkeeping.
+    fn commit(
         t: &Turn,
+        px: &mut [f64],
+        py: &mut [f64],
+        pz: &mut [f64],
+        vx: &mut [f64],
+        vy: &mut [f64],
+        vz: &mut [f64],
+        wx: &mut [f64],
+        wy: &mut [f64],
+        wz: &mut [f64],
         qx: &mut [f64],
         qy: &mut [f64],
         qz: &mut [f64],
@@ -258,31 +281,44 @@ super::dispatch! {
         finite: &mut [bool],
     ) {
         let n = moved.len();
+        let (px, py, pz) = (&mut px[..n], &mut py[..n], &mut pz[..n]);
+        let (vx, vy, vz) = (&mut vx[..n], &mut vy[..n], &mut vz[..n]);
+        let (wx, wy, wz) = (&mut wx[..n], &mut wy[..n], &mut wz[..n]);
         let (qx, qy, qz, qw, finite) = (&mut qx[..n], &mut qy[..n], &mut qz[..n], &mut qw[..n], &mut finite[..n]);
-        let (ox, oy, oz, ow) = (&t.q.x[..n], &t.q.y[..n], &t.q.z[..n], &t.q.w[..n]);
-        let (p, np) = (t.p.cut(n), t.next_p.cut(n));
-        let (nv, nw, turn) = (t.next_v.cut(n), t.next_w.cut(n), t.turn.cut(n));
+        let alive = &t.alive[..n];
+        let (np, nv, nw, turn) = (t.next_p.cut(n), t.next_v.cut(n), t.next_w.cut(n), t.turn.cut(n));
         let (angle, sin, cos) = (&t.angle[..n], &t.sin[..n], &t.cos[..n]);
         for i in 0..n {
             let q = physics::turned(
-                DQuat::from_xyzw(ox[i], oy[i], oz[i], ow[i]),
+                DQuat::from_xyzw(qx[i], qy[i], qz[i], qw[i]),
                 turn.get(i),
                 angle[i],
                 (sin[i], cos[i]),
             );
-            let (to, from) = (np.get(i), p.get(i));
-            moved[i] = (DVec2::new(to.x, to.y) - DVec2::new(from.x, from.y)).length();
+            let (to, v, w) = (np.get(i), nv.get(i), nw.get(i));
+            moved[i] = (DVec2::new(to.x, to.y) - DVec2::new(px[i], py[i])).length();
             // Bitwise, not short-circuit: a branch here keeps LLVM from vectorising the loop.
-            finite[i] = to.is_finite() & q.is_finite() & nv.get(i).is_finite() & nw.get(i).is_finite();
-            (qx[i], qy[i], qz[i], qw[i]) = (q.x, q.y, q.z, q.w);
+            finite[i] = to.is_finite() & q.is_finite() & v.is_finite() & w.is_finite();
+            let ok = alive[i] & finite[i];
+            (px[i], py[i], pz[i]) = (pick(ok, to.x, px[i]), pick(ok, to.y, py[i]), pick(ok, to.z, pz[i]));
+            (vx[i], vy[i], vz[i]) = (pick(ok, v.x, vx[i]), pick(ok, v.y, vy[i]), pick(ok, v.z, vz[i]));
+            (wx[i], wy[i], wz[i]) = (pick(ok, w.x, wx[i]), pick(ok, w.y, wy[i]), pick(ok, w.z, wz[i]));
+            (qx[i], qy[i], qz[i], qw[i]) = (
+                pick(ok, q.x, qx[i]),
+                pick(ok, q.y, qy[i]),
+                pick(ok, q.z, qz[i]),
+                pick(ok, q.w, qw[i]),
+            );
         }
     }
 }
 
 super::dispatch! {
-    /// The rotation matrix of every lane where `ok`, from its orientation.
-    fn rotations(
+    /// The rotation matrix and world-frame inverse inertia of every lane where `ok`, from its
+    /// orientation.
+    fn frames(
         q: &LanesQuat,
+        inertia: DVec3,
         ok: &[bool],
         r0x: &mut [f64],
         r0y: &mut [f64],
@@ -293,29 +329,6 @@ super::dispatch! {
         r2x: &mut [f64],
         r2y: &mut [f64],
         r2z: &mut [f64],
-    ) {
-        let n = ok.len();
-        let (r0x, r0y, r0z) = (&mut r0x[..n], &mut r0y[..n], &mut r0z[..n]);
-        let (r1x, r1y, r1z) = (&mut r1x[..n], &mut r1y[..n], &mut r1z[..n]);
-        let (r2x, r2y, r2z) = (&mut r2x[..n], &mut r2y[..n], &mut r2z[..n]);
-        let (qx, qy, qz, qw) = (&q.x[..n], &q.y[..n], &q.z[..n], &q.w[..n]);
-        for i in 0..n {
-            let m = DMat3::from_quat(DQuat::from_xyzw(qx[i], qy[i], qz[i], qw[i]));
-            // Column by column: an array of the nine columns keeps LLVM from vectorising.
-            let keep = |new: f64, old: f64| if ok[i] { new } else { old };
-            (r0x[i], r0y[i], r0z[i]) = (keep(m.x_axis.x, r0x[i]), keep(m.x_axis.y, r0y[i]), keep(m.x_axis.z, r0z[i]));
-            (r1x[i], r1y[i], r1z[i]) = (keep(m.y_axis.x, r1x[i]), keep(m.y_axis.y, r1y[i]), keep(m.y_axis.z, r1z[i]));
-            (r2x[i], r2y[i], r2z[i]) = (keep(m.z_axis.x, r2x[i]), keep(m.z_axis.y, r2y[i]), keep(m.z_axis.z, r2z[i]));
-        }
-    }
-}
-
-super::dispatch! {
-    /// The world-frame inverse inertia of every lane where `ok`, from its rotation.
-    fn inv_inertias(
-        rotation: &[View3; 3],
-        inertia: DVec3,
-        ok: &[bool],
         i0x: &mut [f64],
         i0y: &mut [f64],
         i0z: &mut [f64],
@@ -327,16 +340,24 @@ super::dispatch! {
         i2z: &mut [f64],
     ) {
         let n = ok.len();
+        let (r0x, r0y, r0z) = (&mut r0x[..n], &mut r0y[..n], &mut r0z[..n]);
+        let (r1x, r1y, r1z) = (&mut r1x[..n], &mut r1y[..n], &mut r1z[..n]);
+        let (r2x, r2y, r2z) = (&mut r2x[..n], &mut r2y[..n], &mut r2z[..n]);
         let (i0x, i0y, i0z) = (&mut i0x[..n], &mut i0y[..n], &mut i0z[..n]);
         let (i1x, i1y, i1z) = (&mut i1x[..n], &mut i1y[..n], &mut i1z[..n]);
         let (i2x, i2y, i2z) = (&mut i2x[..n], &mut i2y[..n], &mut i2z[..n]);
-        let r = cut3(rotation, n);
+        let (qx, qy, qz, qw) = (&q.x[..n], &q.y[..n], &q.z[..n], &q.w[..n]);
         for i in 0..n {
-            let m = physics::inv_inertia_from_rotation(&matrix_at(&r, i), inertia);
-            let keep = |new: f64, old: f64| if ok[i] { new } else { old };
-            (i0x[i], i0y[i], i0z[i]) = (keep(m.x_axis.x, i0x[i]), keep(m.x_axis.y, i0y[i]), keep(m.x_axis.z, i0z[i]));
-            (i1x[i], i1y[i], i1z[i]) = (keep(m.y_axis.x, i1x[i]), keep(m.y_axis.y, i1y[i]), keep(m.y_axis.z, i1z[i]));
-            (i2x[i], i2y[i], i2z[i]) = (keep(m.z_axis.x, i2x[i]), keep(m.z_axis.y, i2y[i]), keep(m.z_axis.z, i2z[i]));
+            let m = DMat3::from_quat(DQuat::from_xyzw(qx[i], qy[i], qz[i], qw[i]));
+            let inv = physics::inv_inertia_from_rotation(&m, inertia);
+            // Column by column: an array of the columns keeps LLVM from vectorising.
+            let ok = ok[i];
+            (r0x[i], r0y[i], r0z[i]) = (pick(ok, m.x_axis.x, r0x[i]), pick(ok, m.x_axis.y, r0y[i]), pick(ok, m.x_axis.z, r0z[i]));
+            (r1x[i], r1y[i], r1z[i]) = (pick(ok, m.y_axis.x, r1x[i]), pick(ok, m.y_axis.y, r1y[i]), pick(ok, m.y_axis.z, r1z[i]));
+            (r2x[i], r2y[i], r2z[i]) = (pick(ok, m.z_axis.x, r2x[i]), pick(ok, m.z_axis.y, r2y[i]), pick(ok, m.z_axis.z, r2z[i]));
+            (i0x[i], i0y[i], i0z[i]) = (pick(ok, inv.x_axis.x, i0x[i]), pick(ok, inv.x_axis.y, i0y[i]), pick(ok, inv.x_axis.z, i0z[i]));
+            (i1x[i], i1y[i], i1z[i]) = (pick(ok, inv.y_axis.x, i1x[i]), pick(ok, inv.y_axis.y, i1y[i]), pick(ok, inv.y_axis.z, i1z[i]));
+            (i2x[i], i2y[i], i2z[i]) = (pick(ok, inv.z_axis.x, i2x[i]), pick(ok, inv.z_axis.y, i2y[i]), pick(ok, inv.z_axis.z, i2z[i]));
         }
     }
 }

@@ -47,15 +47,21 @@ macro_rules! dispatch {
 }
 pub(crate) use dispatch;
 
+/// `new` where `ok`, else `old`. On the bits, not a select on the bool: in some loops the
+/// select keeps LLVM from vectorising.
+#[inline(always)]
+pub(crate) fn pick(ok: bool, new: f64, old: f64) -> f64 {
+    let mask = 0u64.wrapping_sub(ok as u64);
+    f64::from_bits((new.to_bits() & mask) | (old.to_bits() & !mask))
+}
+
 dispatch! {
     /// `to = from` in the lanes where `ok`.
     pub(crate) fn blend(to: &mut [f64], from: &[f64], ok: &[bool]) {
         let n = to.len();
         let (from, ok) = (&from[..n], &ok[..n]);
         for i in 0..n {
-            // On the bits, not a select on the bool: the select keeps LLVM from vectorising.
-            let mask = 0u64.wrapping_sub(ok[i] as u64);
-            to[i] = f64::from_bits((from[i].to_bits() & mask) | (to[i].to_bits() & !mask));
+            to[i] = pick(ok[i], from[i], to[i]);
         }
     }
 }
@@ -108,40 +114,40 @@ pub fn control(m: &SimModel, terms: &mut BodyTerms, wheels: &mut WheelLanes) {
     }
 }
 
-/// Raw suspension compression, ground normal and contact point of every wheel of a live body:
-/// per wheel slot, one vectorised loop over the bodies ([`contact`]).
+/// Raw suspension compression, ground normal and contact point of every wheel of a live body,
+/// in one vectorised loop per wheel slot ([`contact`]).
 pub fn contact(m: &SimModel, c: &ChassisLanes, w: &mut WheelLanes) {
-    let (grid, v) = (m.terrain.map.grid(), &m.vehicle);
-    let n = c.len();
-    let frame = c.frame();
-    for (slot, spec) in v.wheels.iter().enumerate() {
-        let r = slot * n..(slot + 1) * n;
-        let wheel = contact::Wheel {
-            grid,
-            hardpoint: spec.hardpoint,
-            radius: v.wheel_radius,
-        };
-        let [nx, ny, nz] = w.normal.range_mut(r.clone());
-        let [px, py, pz] = w.point.range_mut(r.clone());
-        contact::wheels(
-            &frame,
-            &wheel,
-            &mut w.raw[r.clone()],
-            &mut w.compression[r.clone()],
-            nx,
-            ny,
-            nz,
-            px,
-            py,
-            pz,
-        );
+    let v = &m.vehicle;
+    let mut hardpoints = [glam::DVec3::ZERO; crate::sim::MAX_WHEELS];
+    for (to, spec) in hardpoints.iter_mut().zip(&v.wheels) {
+        *to = spec.hardpoint;
     }
+    let wheels = contact::Wheels {
+        grid: m.terrain.map.grid(),
+        hardpoints: &hardpoints[..v.wheels.len()],
+        radius: v.wheel_radius,
+    };
+    let r = 0..v.wheels.len() * c.len();
+    let [nx, ny, nz] = w.normal.range_mut(r.clone());
+    let [px, py, pz] = w.point.range_mut(r.clone());
+    contact::wheels(
+        &c.frame(),
+        &wheels,
+        &mut w.raw[r.clone()],
+        &mut w.compression[r],
+        nx,
+        ny,
+        nz,
+        px,
+        py,
+        pz,
+    );
 }
 
 pub use linkage::conform;
 
-/// Suspension load and friction-limited tyre force of every wheel of a live body, one wheel slot
-/// of every body at a time ([`tyres`]).
+/// Suspension load and friction-limited tyre force of every wheel of a live body, in one
+/// vectorised loop per wheel slot ([`tyres`]).
 pub fn traction(m: &SimModel, c: &ChassisLanes, terms: &BodyTerms, w: &mut WheelLanes) {
     let v = &m.vehicle;
     let consts = tyres::Constants {
@@ -153,70 +159,67 @@ pub fn traction(m: &SimModel, c: &ChassisLanes, terms: &BodyTerms, w: &mut Wheel
         inv_dt: 1.0 / m.config.step,
     };
     let n = c.len();
+    let r = 0..w.slots * n;
     let friction = &m.terrain.friction;
-    let frame = c.frame();
-    for slot in 0..w.slots {
-        let r = slot * n..(slot + 1) * n;
-        // The terrain's friction patches (a search over shapes) stay out of the lane loop; on
-        // uniform terrain the bodies' own coefficients are read as they are.
-        if !friction.is_uniform() {
-            let (x, y) = (&w.point.x[r.clone()], &w.point.y[r.clone()]);
-            for (i, mu) in w.mu[r.clone()].iter_mut().enumerate() {
-                *mu = terms.mu[i] * friction.scale_at(x[i], y[i]);
-            }
+    // The terrain's friction patches (a search over shapes) stay out of the lane loop; on
+    // uniform terrain the bodies' own coefficients are read as they are.
+    if !friction.is_uniform() {
+        let (x, y) = (&w.point.x[r.clone()], &w.point.y[r.clone()]);
+        for (k, mu) in w.mu[r.clone()].iter_mut().enumerate() {
+            *mu = terms.mu[k % n] * friction.scale_at(x[k], y[k]);
         }
-        let WheelLanes {
-            rim_cmd,
-            steer_sin,
-            steer_cos,
-            implicit_long,
-            implicit_lat,
-            raw,
-            compression,
-            previous,
-            normal,
-            point,
-            force,
-            load,
-            rim_speed,
-            ground_speed,
-            slipping,
-            mu,
-            ..
-        } = &mut *w;
-        let input = tyres::Inputs {
-            frame,
-            slip: &terms.slip[..n],
-            rolling: &terms.rolling[..n],
-            rim_cmd: &rim_cmd[r.clone()],
-            steer_sin: &steer_sin[r.clone()],
-            steer_cos: &steer_cos[r.clone()],
-            implicit_long: &implicit_long[r.clone()],
-            implicit_lat: &implicit_lat[r.clone()],
-            raw: &raw[r.clone()],
-            compression: &compression[r.clone()],
-            normal: normal.range(r.clone()),
-            point: point.range(r.clone()),
-            mu: if friction.is_uniform() {
-                &terms.mu[..n]
-            } else {
-                &mu[r.clone()]
-            },
-        };
-        let [fx, fy, fz] = force.range_mut(r.clone());
-        tyres::run(
-            &consts,
-            &input,
-            &mut previous[r.clone()],
-            fx,
-            fy,
-            fz,
-            &mut load[r.clone()],
-            &mut rim_speed[r.clone()],
-            &mut ground_speed[r.clone()],
-            &mut slipping[r.clone()],
-        );
     }
+    let WheelLanes {
+        rim_cmd,
+        steer_sin,
+        steer_cos,
+        implicit_long,
+        implicit_lat,
+        raw,
+        compression,
+        previous,
+        normal,
+        point,
+        force,
+        load,
+        rim_speed,
+        ground_speed,
+        slipping,
+        mu,
+        ..
+    } = &mut *w;
+    let input = tyres::Inputs {
+        frame: c.frame(),
+        slip: &terms.slip[..n],
+        rolling: &terms.rolling[..n],
+        rim_cmd: &rim_cmd[r.clone()],
+        steer_sin: &steer_sin[r.clone()],
+        steer_cos: &steer_cos[r.clone()],
+        implicit_long: &implicit_long[r.clone()],
+        implicit_lat: &implicit_lat[r.clone()],
+        raw: &raw[r.clone()],
+        compression: &compression[r.clone()],
+        normal: normal.range(r.clone()),
+        point: point.range(r.clone()),
+        mu: if friction.is_uniform() {
+            &terms.mu[..n]
+        } else {
+            &mu[r.clone()]
+        },
+    };
+    let [fx, fy, fz] = force.range_mut(r.clone());
+    tyres::run(
+        &consts,
+        &input,
+        &mut previous[r.clone()],
+        fx,
+        fy,
+        fz,
+        &mut load[r.clone()],
+        &mut rim_speed[r.clone()],
+        &mut ground_speed[r.clone()],
+        &mut slipping[r],
+    );
 }
 
 pub use integrate::integrate;

@@ -1,5 +1,5 @@
-//! The tyre stage for one wheel slot of every body of a batch, as one loop over the lanes that
-//! the compiler vectorises: the columns it writes come in as separate `&mut` slices, so the
+//! The tyre stage for every wheel of a batch, one slot after another, each slot one loop over
+//! the lanes that the compiler vectorises: the columns it writes come in as separate `&mut` slices, so the
 //! compiler knows no store can change what the loop reads, and every column is cut to exactly
 //! the batch's length, so the loop has no bounds checks ([`super::dispatch`]).
 
@@ -18,7 +18,8 @@ pub struct Constants {
     pub inv_dt: f64,
 }
 
-/// The columns the stage reads, for one wheel slot (lane `i` is body `i`).
+/// The columns the stage reads: the bodies' (`frame`, `slip`, `rolling`), and the wheels', slot
+/// after slot, as many lanes each as `frame` has.
 pub struct Inputs<'a> {
     pub frame: FrameView<'a>,
     pub slip: &'a [f64],
@@ -32,12 +33,13 @@ pub struct Inputs<'a> {
     pub compression: &'a [f64],
     pub normal: View3<'a>,
     pub point: View3<'a>,
+    /// Per wheel, or per body when it is only a lane per body (uniform terrain).
     pub mu: &'a [f64],
 }
 
 super::dispatch! {
-    /// Suspension load and friction-limited tyre force of every live lane; `previous` sets the
-    /// number of lanes and every column is cut to it.
+    /// Suspension load and friction-limited tyre force of every live body's wheels; a failed
+    /// body's wheels keep what they hold.
     pub fn run(
         k: &Constants,
         input: &Inputs,
@@ -50,59 +52,67 @@ super::dispatch! {
         ground_speed: &mut [f64],
         slipping: &mut [bool],
     ) {
-        let n = previous.len();
-        let (fx, fy, fz) = (&mut fx[..n], &mut fy[..n], &mut fz[..n]);
-        let (load_out, rim_speed) = (&mut load_out[..n], &mut rim_speed[..n]);
-        let (ground_speed, slipping) = (&mut ground_speed[..n], &mut slipping[..n]);
+        let n = input.frame.alive.len();
         let f = &input.frame;
         let (px, py, pz) = (&f.p.x[..n], &f.p.y[..n], &f.p.z[..n]);
         let (vx, vy, vz) = (&f.v.x[..n], &f.v.y[..n], &f.v.z[..n]);
         let (wx, wy, wz) = (&f.w.x[..n], &f.w.y[..n], &f.w.z[..n]);
         let rotation = cut3(&f.rotation, n);
         let alive = &f.alive[..n];
-        let (slip, rolling, rim_cmd) = (&input.slip[..n], &input.rolling[..n], &input.rim_cmd[..n]);
-        let (steer_sin, steer_cos) = (&input.steer_sin[..n], &input.steer_cos[..n]);
-        let (implicit_long, implicit_lat) = (&input.implicit_long[..n], &input.implicit_lat[..n]);
-        let (raw, compression, mu) = (&input.raw[..n], &input.compression[..n], &input.mu[..n]);
-        let (nx, ny, nz) = (&input.normal.x[..n], &input.normal.y[..n], &input.normal.z[..n]);
-        let (cx, cy, cz) = (&input.point.x[..n], &input.point.y[..n], &input.point.z[..n]);
-        for i in 0..n {
-            let p = DVec3::new(px[i], py[i], pz[i]);
-            let vel = DVec3::new(vx[i], vy[i], vz[i]);
-            let spin = DVec3::new(wx[i], wy[i], wz[i]);
-            let rotation = matrix_at(&rotation, i);
-            // The damper acts on the ground-relative motion of the hardpoint (the raw
-            // compression): the massless linkage re-solves every step and must not feed it.
-            let c_dot = (raw[i] - previous[i]) * k.inv_dt;
-            let spring = physics::suspension_force(compression[i], c_dot, k.stiffness, k.damping, k.lower, k.upper);
-            let n = DVec3::new(nx[i], ny[i], nz[i]);
-            // The ground pushes along its normal; its component along the suspension axis is
-            // the spring force (the spring force along the tilted body axis instead would push
-            // the chassis sideways on slopes).
-            let load = spring / n.dot(rotation.z_axis).max(0.2);
-            let (fwd, lat) = physics::wheel_axes(&rotation, (steer_sin[i], steer_cos[i]), n);
-            let point = DVec3::new(cx[i], cy[i], cz[i]);
-            let ground = vel + spin.cross(point - p);
-            let (v_long, v_lat) = (ground.dot(fwd), ground.dot(lat));
-            let stiffness = physics::implicit_stiffness_pair(slip[i] * load, (implicit_long[i], implicit_lat[i]));
-            let t = physics::traction(rim_cmd[i], v_long, v_lat, load, mu[i], k.max_force, stiffness);
-            let along = if rolling[i] != 0.0 {
-                t.longitudinal + physics::rolling_drag(rolling[i], load, v_long)
-            } else {
-                t.longitudinal
-            };
-            let force = n * load + fwd * along + lat * t.lateral;
-            // A failed body is frozen: its lanes keep what they hold.
-            let keep = |new: f64, old: f64| if alive[i] { new } else { old };
-            previous[i] = keep(raw[i], previous[i]);
-            fx[i] = keep(force.x, fx[i]);
-            fy[i] = keep(force.y, fy[i]);
-            fz[i] = keep(force.z, fz[i]);
-            load_out[i] = keep(load, load_out[i]);
-            rim_speed[i] = keep(t.rim_speed, rim_speed[i]);
-            ground_speed[i] = keep(v_long, ground_speed[i]);
-            // Bitwise, not a select: a select on bools keeps LLVM from vectorising the loop.
-            slipping[i] = (alive[i] & t.slipping) | (!alive[i] & slipping[i]);
+        let (slip, rolling) = (&input.slip[..n], &input.rolling[..n]);
+        for slot in 0..previous.len() / n.max(1) {
+            // `[o..][..n]`: exactly `n` long, which the compiler sees, so the loop has no checks.
+            let o = slot * n;
+            let previous = &mut previous[o..][..n];
+            let (fx, fy, fz) = (&mut fx[o..][..n], &mut fy[o..][..n], &mut fz[o..][..n]);
+            let (load_out, rim_speed) = (&mut load_out[o..][..n], &mut rim_speed[o..][..n]);
+            let (ground_speed, slipping) = (&mut ground_speed[o..][..n], &mut slipping[o..][..n]);
+            let rim_cmd = &input.rim_cmd[o..][..n];
+            let (steer_sin, steer_cos) = (&input.steer_sin[o..][..n], &input.steer_cos[o..][..n]);
+            let (implicit_long, implicit_lat) = (&input.implicit_long[o..][..n], &input.implicit_lat[o..][..n]);
+            let (raw, compression) = (&input.raw[o..][..n], &input.compression[o..][..n]);
+            let mu = if input.mu.len() == n { &input.mu[..n] } else { &input.mu[o..][..n] };
+            let (normal, point) = (input.normal.slot(slot, n), input.point.slot(slot, n));
+            let (nx, ny, nz) = (normal.x, normal.y, normal.z);
+            let (cx, cy, cz) = (point.x, point.y, point.z);
+            for i in 0..n {
+                let p = DVec3::new(px[i], py[i], pz[i]);
+                let vel = DVec3::new(vx[i], vy[i], vz[i]);
+                let spin = DVec3::new(wx[i], wy[i], wz[i]);
+                let rotation = matrix_at(&rotation, i);
+                // The damper acts on the ground-relative motion of the hardpoint (the raw
+                // compression): the massless linkage re-solves every step and must not feed it.
+                let c_dot = (raw[i] - previous[i]) * k.inv_dt;
+                let spring = physics::suspension_force(compression[i], c_dot, k.stiffness, k.damping, k.lower, k.upper);
+                let n = DVec3::new(nx[i], ny[i], nz[i]);
+                // The ground pushes along its normal; its component along the suspension axis is
+                // the spring force (the spring force along the tilted body axis instead would push
+                // the chassis sideways on slopes).
+                let load = spring / n.dot(rotation.z_axis).max(0.2);
+                let (fwd, lat) = physics::wheel_axes(&rotation, (steer_sin[i], steer_cos[i]), n);
+                let point = DVec3::new(cx[i], cy[i], cz[i]);
+                let ground = vel + spin.cross(point - p);
+                let (v_long, v_lat) = (ground.dot(fwd), ground.dot(lat));
+                let stiffness = physics::implicit_stiffness_pair(slip[i] * load, (implicit_long[i], implicit_lat[i]));
+                let t = physics::traction(rim_cmd[i], v_long, v_lat, load, mu[i], k.max_force, stiffness);
+                let along = if rolling[i] != 0.0 {
+                    t.longitudinal + physics::rolling_drag(rolling[i], load, v_long)
+                } else {
+                    t.longitudinal
+                };
+                let force = n * load + fwd * along + lat * t.lateral;
+                // A failed body is frozen: its lanes keep what they hold.
+                let keep = |new: f64, old: f64| if alive[i] { new } else { old };
+                previous[i] = keep(raw[i], previous[i]);
+                fx[i] = keep(force.x, fx[i]);
+                fy[i] = keep(force.y, fy[i]);
+                fz[i] = keep(force.z, fz[i]);
+                load_out[i] = keep(load, load_out[i]);
+                rim_speed[i] = keep(t.rim_speed, rim_speed[i]);
+                ground_speed[i] = keep(v_long, ground_speed[i]);
+                // Bitwise, not a select: a select on bools keeps LLVM from vectorising the loop.
+                slipping[i] = (alive[i] & t.slipping) | (!alive[i] & slipping[i]);
+            }
         }
     }
 }

@@ -11,6 +11,9 @@
 //! - the chassis integrates gravity, suspension and tyre forces and their moments (semi-implicit
 //!   Euler), which is where pitch and roll come from.
 
+mod turn;
+pub use turn::{SMALL_HALF_TURN, half_turn, is_small_turn, small_sin_cos, turned};
+
 use glam::{DMat3, DQuat, DVec3, EulerRot};
 
 /// Tyre force per unit load per m/s of slip velocity (1/(m/s)): full friction at 0.2 m/s slip.
@@ -219,7 +222,7 @@ pub fn integrate(
     );
     let turn = w * dt;
     let angle = turn.length();
-    let q = turned(s.q, turn, angle, (angle * 0.5).sin_cos());
+    let q = turned(s.q, turn, angle, half_turn(angle));
     RigidState { p, q, v, w }
 }
 
@@ -239,20 +242,6 @@ pub fn integrate_motion(
     let w = w + *inv_inertia_world * (torque - w.cross(iw)) * dt;
     let p = p + v * dt;
     (p, v, w)
-}
-
-/// `q` turned by the rotation vector `turn` (its length `angle`, and the sine and cosine of
-/// half of it): `DQuat::from_scaled_axis(turn) * q`, normalised, with the trigonometry passed
-/// in so that a batch can take it out of its vectorised loops.
-#[inline(always)]
-pub fn turned(q: DQuat, turn: DVec3, angle: f64, (sin, cos): (f64, f64)) -> DQuat {
-    let spin = if angle == 0.0 {
-        DQuat::IDENTITY
-    } else {
-        let v = (turn / angle) * sin;
-        DQuat::from_xyzw(v.x, v.y, v.z, cos)
-    };
-    (spin * q).normalize()
 }
 
 /// Rocker-bogie geometry of one side, as horizontal lever arms (m) in the body frame.
