@@ -149,6 +149,8 @@ impl SimWorld {
         let mut schedule = Schedule::new(Step);
         // Bodies in a world are few and a step is short: one thread per world, many worlds.
         schedule.set_executor(SingleThreadedExecutor::new());
+        // No system defers work (no commands), so the step need not end by applying any.
+        schedule.set_apply_final_deferred(false);
         schedule.configure_sets(
             (
                 SimSet::Control,
