@@ -214,7 +214,7 @@ fn bad_and_inconsistent_logs_are_located() {
 /// Re-pinned once, on 2026-12-17 (#17): the simulator's half-turn sine and cosine became a
 /// series within an ulp of libm's (`physics::small_sin_cos`), which moves every rover plan by
 /// a few ulps. The f81a696 digests (atrv_test1 c2474966..., atrv_test3 0ba5482a...,
-/// fig2_slope 2058682b...) still came out of that build with `SMALL_HALF_TURN` set to -1
+/// fig2_slope 2058682b...) still came out of that build with `SMALL_HALF_TURN` (now `SMALL_ANGLE`) set to -1
 /// (libm for every turn), so nothing else about these plans changed since f81a696.
 const PLANS_BEFORE_MODEL_UNCERTAINTY: [(&str, &str); 3] = [
     (

@@ -341,7 +341,7 @@ fn a_body_moves_the_same_alone_in_any_batch_and_in_either_copy() {
         );
         // Its yaw after the first 7 steps: on average more than the series' bound per step.
         let yaw = spun.paths[0][0][3];
-        let bound = 7.0 * 2.0 * prrt::sim::physics::SMALL_HALF_TURN;
+        let bound = 7.0 * 2.0 * prrt::sim::physics::SMALL_ANGLE;
         assert!(yaw > bound && yaw < std::f64::consts::PI, "{name}: yaw {yaw}");
         assert_eq!(batch.states[0].health.failure, Some(Failure::OutOfMap), "{name}");
         assert_ne!(

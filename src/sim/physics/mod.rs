@@ -12,7 +12,7 @@
 //!   Euler), which is where pitch and roll come from.
 
 mod turn;
-pub use turn::{SMALL_HALF_TURN, half_turn, is_small_turn, small_sin_cos, turned};
+pub use turn::{SMALL_ANGLE, is_small_angle, sin_cos, small_sin_cos, turned};
 
 use glam::{DMat3, DQuat, DVec3, EulerRot};
 
@@ -222,7 +222,7 @@ pub fn integrate(
     );
     let turn = w * dt;
     let angle = turn.length();
-    let q = turned(s.q, turn, angle, half_turn(angle));
+    let q = turned(s.q, turn, angle, sin_cos(angle * 0.5));
     RigidState { p, q, v, w }
 }
 
@@ -268,7 +268,7 @@ pub struct Linkage {
 /// (m, + = up relative to the body) in the same order, and the rocker angle (left side).
 pub fn conform(l: &Linkage, raw: [[f64; 3]; 2]) -> ([[f64; 3]; 2], f64, [f64; 2]) {
     let t = rocker_angle(l, raw);
-    let (lifts, phis) = linkage_lifts(l, raw, t.sin_cos());
+    let (lifts, phis) = linkage_lifts(l, raw, sin_cos(t));
     (lifts, t, phis)
 }
 

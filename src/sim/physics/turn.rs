@@ -1,6 +1,6 @@
 //! The orientation update of a chassis step: the step's rotation vector applied to the
-//! orientation as a quaternion, with the trigonometry of the half-turn in a form that
-//! vectorises.
+//! orientation as a quaternion; and the trigonometry of the small angles a step meets (half of
+//! its turn, the rocker's angle) in a form that vectorises.
 
 use glam::{DQuat, DVec3};
 
@@ -18,30 +18,30 @@ pub fn turned(q: DQuat, turn: DVec3, angle: f64, (sin, cos): (f64, f64)) -> DQua
     (spin * q).normalize()
 }
 
-/// A step's half-turn is at most this in practice (1/16 rad: 25 rad/s at the default 5 ms), and
-/// up to it [`small_sin_cos`]'s series are exact to the last bit or so.
-pub const SMALL_HALF_TURN: f64 = 0.0625;
+/// The half-turn of a step is at most this in practice (1/16 rad: 25 rad/s at the default 5
+/// ms), and so is a rocker angle on all but the roughest ground; up to it the series of
+/// [`small_sin_cos`] are within an ulp of libm.
+pub const SMALL_ANGLE: f64 = 0.0625;
 
-/// Sine and cosine of half of `angle` (a step's turn), the quaternion of the turn needs them.
-/// By the series of [`small_sin_cos`] where the half-turn is small, which is every step but a
-/// wild one, so that a batch computes them in its vector loops; by libm beyond that, and for
-/// NaN.
+/// Sine and cosine of `x`: by the series of [`small_sin_cos`] where `x` is small, so that a
+/// batch computes them in its vector loops; by libm beyond that, and for NaN. The one-body step
+/// and the batch both use it, and so they agree bit for bit.
 #[inline(always)]
-pub fn half_turn(angle: f64) -> (f64, f64) {
-    if is_small_turn(angle) {
-        small_sin_cos(angle * 0.5)
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if is_small_angle(x) {
+        small_sin_cos(x)
     } else {
-        (angle * 0.5).sin_cos()
+        x.sin_cos()
     }
 }
 
-/// Whether [`half_turn`] takes the series for a turn of `angle` (false for NaN).
+/// Whether [`sin_cos`] takes the series for `x` (false for NaN).
 #[inline(always)]
-pub fn is_small_turn(angle: f64) -> bool {
-    (angle * 0.5).abs() <= SMALL_HALF_TURN
+pub fn is_small_angle(x: f64) -> bool {
+    x.abs() <= SMALL_ANGLE
 }
 
-/// Sine and cosine of `h` for |h| <= [`SMALL_HALF_TURN`], by their Taylor series to the h^9 and
+/// Sine and cosine of `h` for |h| <= [`SMALL_ANGLE`], by their Taylor series to the h^9 and
 /// h^8 terms: the first term left out is below 1e-19 of the result, so what remains is the
 /// rounding of a few operations (within 1 ulp of libm, `small_sin_cos_is_within_an_ulp_of_libm`).
 /// Plain arithmetic, so it vectorises where libm's calls do not.
@@ -67,8 +67,8 @@ mod tests {
     fn small_sin_cos_is_within_an_ulp_of_libm() {
         let mut worst = (0, 0);
         // Evenly over the range, and densely near 0 where the relative error of sin matters.
-        let even = (-100_000..=100_000).map(|k| SMALL_HALF_TURN * k as f64 / 100_000.0);
-        let tiny = (1..2_000).map(|k| SMALL_HALF_TURN * 0.99f64.powi(k));
+        let even = (-100_000..=100_000).map(|k| SMALL_ANGLE * k as f64 / 100_000.0);
+        let tiny = (1..2_000).map(|k| SMALL_ANGLE * 0.99f64.powi(k));
         for h in even.chain(tiny).chain([f64::MIN_POSITIVE, 1e-300, 0.0, -0.0]) {
             let (s, c) = small_sin_cos(h);
             let (ls, lc) = h.sin_cos();
@@ -79,14 +79,14 @@ mod tests {
     }
 
     #[test]
-    fn half_turn_leaves_large_angles_and_nan_to_libm() {
-        for angle in [0.2, -3.0, 100.0] {
-            assert_eq!(half_turn(angle), (angle * 0.5).sin_cos());
+    fn sin_cos_leaves_large_angles_and_nan_to_libm() {
+        for x in [0.1, -1.5, 50.0] {
+            assert_eq!(sin_cos(x), x.sin_cos());
         }
-        for angle in [f64::NAN, f64::INFINITY] {
-            let (s, c) = half_turn(angle);
+        for x in [f64::NAN, f64::INFINITY] {
+            let (s, c) = sin_cos(x);
             assert!(s.is_nan() && c.is_nan());
         }
-        assert_eq!(half_turn(0.0), (0.0, 1.0));
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
     }
 }

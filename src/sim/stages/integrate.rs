@@ -5,7 +5,7 @@
 //!    does);
 //! 2. new position and velocities ([`physics::integrate_motion`]), the turn of the step, and the
 //!    sine and cosine of half of it by [`physics::small_sin_cos`] (a plain loop after it hands
-//!    the rare large turn to libm, as [`physics::half_turn`] does);
+//!    the rare large turn to libm, as [`physics::sin_cos`] does);
 //! 3. the turned orientation ([`physics::turned`]), the distance moved and finiteness, and the
 //!    step committed in place to every live body whose new state is finite;
 //! 4. after the bookkeeping (a non-finite step fails the body, else the odometer runs on), the
@@ -71,10 +71,11 @@ pub fn integrate(m: &SimModel, c: &mut ChassisLanes, wheels: &WheelLanes, record
     motion(
         &body, npx, npy, npz, nvx, nvy, nvz, nwx, nwy, nwz, ux, uy, uz, angle, sin, cos,
     );
-    // The rare turn too large for the series: libm, as `physics::half_turn` does.
+    // The rare turn too large for the series: libm, as `physics::sin_cos` does.
     for i in 0..n {
-        if !physics::is_small_turn(next.angle[i]) {
-            (next.sin[i], next.cos[i]) = physics::half_turn(next.angle[i]);
+        let h = next.angle[i] * 0.5;
+        if !physics::is_small_angle(h) {
+            (next.sin[i], next.cos[i]) = h.sin_cos();
         }
     }
     let turn = Turn {
@@ -197,7 +198,7 @@ struct Body<'a> {
 super::dispatch! {
     /// New position and velocities of every lane, the rotation vector of its step with that
     /// vector's length, and the sine and cosine of half of it by the small-turn series (the
-    /// caller redoes the rare lane beyond [`physics::SMALL_HALF_TURN`]).
+    /// caller redoes the rare lane beyond [`physics::SMALL_ANGLE`]).
     fn motion(
         b: &Body,
         px: &mut [f64],

@@ -1,6 +1,7 @@
 //! The rocker-bogie stage (6WRB) over a batch's columns: [`physics::conform`] cut into loops
-//! over the lanes that vectorise ([`super::dispatch`]) around the sine and cosine of each
-//! body's rocker angle, which stay a plain loop.
+//! over the lanes that vectorise ([`super::dispatch`]). The first also takes the sine and
+//! cosine of each body's rocker angle by the series of [`physics::sin_cos`]; a plain loop
+//! hands the rare large angle to libm.
 
 use crate::sim::lanes::{BodyRecords, ChassisLanes, WheelLanes};
 use crate::sim::model::SimModel;
@@ -21,9 +22,18 @@ pub fn conform(m: &SimModel, c: &ChassisLanes, records: &mut BodyRecords, w: &mu
     let scratch = &mut records.rocker;
     scratch.resize(n);
     let raw = order.map(|slot| &w.raw[lanes(slot)]);
-    rocker_angles(linkage, &raw, &mut scratch.angle[..n]);
-    for (i, _) in alive.iter().enumerate().filter(|(_, alive)| **alive) {
-        (scratch.sin[i], scratch.cos[i]) = scratch.angle[i].sin_cos();
+    rocker_angles(
+        linkage,
+        &raw,
+        &mut scratch.angle[..n],
+        &mut scratch.sin[..n],
+        &mut scratch.cos[..n],
+    );
+    for i in 0..n {
+        let a = scratch.angle[i];
+        if !physics::is_small_angle(a) {
+            (scratch.sin[i], scratch.cos[i]) = a.sin_cos();
+        }
     }
     let [lb, rb] = &mut scratch.bogie;
     let (lifted, a) = (&mut scratch.lifted[..6 * n], &scratch.angle);
@@ -57,13 +67,17 @@ pub fn conform(m: &SimModel, c: &ChassisLanes, records: &mut BodyRecords, w: &mu
 }
 
 super::dispatch! {
-    /// The left rocker angle of every lane, from the raw compressions of its six wheels.
-    fn rocker_angles(l: &Linkage, raw: &[&[f64]; 6], angle: &mut [f64]) {
+    /// The left rocker angle of every lane, from the raw compressions of its six wheels, with
+    /// its sine and cosine by the small-angle series (the caller redoes the rare lane beyond
+    /// [`physics::SMALL_ANGLE`]).
+    fn rocker_angles(l: &Linkage, raw: &[&[f64]; 6], angle: &mut [f64], sin: &mut [f64], cos: &mut [f64]) {
         let n = angle.len();
+        let (sin, cos) = (&mut sin[..n], &mut cos[..n]);
         let raw = [&raw[0][..n], &raw[1][..n], &raw[2][..n], &raw[3][..n], &raw[4][..n], &raw[5][..n]];
         for i in 0..n {
             let side = |s: usize| [raw[3 * s][i], raw[3 * s + 1][i], raw[3 * s + 2][i]];
             angle[i] = physics::rocker_angle(l, [side(0), side(1)]);
+            (sin[i], cos[i]) = physics::small_sin_cos(angle[i]);
         }
     }
 }
