@@ -1,4 +1,4 @@
-//! Per-body records, the batch's model and the simulator world's clock; the batch's columns are in
+//! Per-body records and the resources of the simulator world; the batch's columns are in
 //! [`super::lanes`].
 
 use super::model::SimModel;
@@ -85,17 +85,13 @@ pub struct LinkageAngles {
     pub bogie: [f64; 2],
 }
 
-/// The read-only simulation constants a batch runs under: a component of the batch entity, so
-/// the systems read it with the columns they query (a resource costs each system a separate
-/// lookup every step, since bevy_ecs 0.20 keeps resources on entities of their own).
-#[derive(Component, Clone)]
+/// Shared, read-only simulation constants.
+#[derive(Resource, Clone)]
 pub struct Model(pub Arc<SimModel>);
 
-/// Simulated time, and the step it advances by (the model's).
+/// Simulated time.
 #[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
 pub struct Clock {
     pub t: f64,
     pub steps: u64,
-    /// s.
-    pub step: f64,
 }
