@@ -266,16 +266,12 @@ pub fn cluster<P: Propagator>(
     alive.extend((0..res.ends.len()).filter(|&i| !res.failed[i]));
     out.members = match params.clustering {
         Clustering::None => {
-            // One cluster of every survivor, in the last iteration's vector.
+            // One cluster of every survivor (none without one), in the last iteration's vector.
             let mut members = std::mem::take(&mut out.members);
-            members.truncate(1);
-            if alive.is_empty() {
-                members.clear();
-            } else if let Some(one) = members.first_mut() {
+            members.resize_with(usize::from(!alive.is_empty()), Vec::new);
+            if let Some(one) = members.first_mut() {
                 one.clear();
                 one.extend_from_slice(&alive);
-            } else {
-                members.push(alive.clone());
             }
             members
         }

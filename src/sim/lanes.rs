@@ -110,17 +110,23 @@ impl<'a> View3<'a> {
             z: &self.z[..n],
         }
     }
-    /// Wheel slot `slot` of a slot-major column of `n` lanes per slot, exactly `n` long (as
-    /// [`cut`](Self::cut) is).
+    /// Wheel slot `slot` of a slot-major column of `n` lanes per slot ([`slot_of`]).
     #[inline(always)]
     pub fn slot(&self, slot: usize, n: usize) -> View3<'a> {
-        let o = slot * n;
         View3 {
-            x: &self.x[o..][..n],
-            y: &self.y[o..][..n],
-            z: &self.z[o..][..n],
+            x: slot_of(self.x, slot, n),
+            y: slot_of(self.y, slot, n),
+            z: slot_of(self.z, slot, n),
         }
     }
+}
+
+/// The `n` lanes of wheel slot `slot` in a slot-major column, as a slice exactly `n` long that
+/// the compiler sees (so a loop over `0..n` has no bounds checks); `stages::cut!` does the same
+/// for `&mut` columns.
+#[inline(always)]
+pub fn slot_of<T>(col: &[T], slot: usize, n: usize) -> &[T] {
+    &col[slot * n..][..n]
 }
 
 /// A matrix's three column views cut to `n` lanes. Written out rather than with `array::map`:

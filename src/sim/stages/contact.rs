@@ -1,8 +1,9 @@
 //! The contact stage's loop, for every wheel of every body, one slot after another (in a slot,
-//! lane `i` is body `i`): hardpoint, the ground under it, compression and contact, in one pass. See [`super::dispatch`] for how
-//! the loop vectorises; the heightmap lookup does too, through [`Grid`], whose reads cannot
-//! branch to a panic.
+//! lane `i` is body `i`): hardpoint, the ground under it, compression and contact, in one
+//! pass. See [`super::dispatch`] for how the loop vectorises; the heightmap lookup does too,
+//! through [`Grid`], whose reads cannot branch to a panic.
 
+use super::cut;
 use crate::sim::lanes::{FrameView, cut3, matrix_at};
 use crate::sim::physics;
 use crate::terrain::Grid;
@@ -38,11 +39,9 @@ super::dispatch! {
         let rotation = cut3(&frame.rotation, n);
         let alive = &frame.alive[..n];
         for (slot, &hardpoint) in wheels.hardpoints.iter().enumerate() {
-            // `[o..][..n]`: exactly `n` long, which the compiler sees, so the loop has no checks.
-            let o = slot * n;
-            let (raw, compression) = (&mut raw[o..][..n], &mut compression[o..][..n]);
-            let (nx, ny, nz) = (&mut nx[o..][..n], &mut ny[o..][..n], &mut nz[o..][..n]);
-            let (px, py, pz) = (&mut px[o..][..n], &mut py[o..][..n], &mut pz[o..][..n]);
+            cut!(n, slot slot; raw, compression);
+            cut!(n, slot slot; nx, ny, nz);
+            cut!(n, slot slot; px, py, pz);
             for i in 0..n {
                 let rotation = matrix_at(&rotation, i);
                 let hp = p.get(i) + rotation * hardpoint;

@@ -11,7 +11,7 @@
 //! 4. after the bookkeeping (a non-finite step fails the body, else the odometer runs on), the
 //!    rotation and world inverse inertia of every live body.
 
-use super::pick;
+use super::{cut, pick};
 use crate::sim::components::Failure;
 use crate::sim::lanes::WheelLanes;
 use crate::sim::lanes::{BodyRecords, ChassisLanes, LanesQuat, View3, cut3, matrix_at};
@@ -71,13 +71,7 @@ pub fn integrate(m: &SimModel, c: &mut ChassisLanes, wheels: &WheelLanes, record
     motion(
         &body, npx, npy, npz, nvx, nvy, nvz, nwx, nwy, nwz, ux, uy, uz, angle, sin, cos,
     );
-    // The rare turn too large for the series: libm, as `physics::sin_cos` does.
-    for i in 0..n {
-        let h = next.angle[i] * 0.5;
-        if !physics::is_small_angle(h) {
-            (next.sin[i], next.cos[i]) = h.sin_cos();
-        }
-    }
+    super::large_angles_by_libm(&next.angle[..n], 0.5, &mut next.sin[..n], &mut next.cos[..n]);
     let turn = Turn {
         alive: &alive[..n],
         next_p: next.p.view(n),
@@ -163,7 +157,7 @@ super::dispatch! {
         tz: &mut [f64],
     ) {
         let n = fx.len();
-        let (fy, fz, tx, ty, tz) = (&mut fy[..n], &mut fz[..n], &mut tx[..n], &mut ty[..n], &mut tz[..n]);
+        cut!(n; fy, fz, tx, ty, tz);
         let p = p.cut(n);
         for c in [&mut *fx, &mut *fy, &mut *fz, &mut *tx, &mut *ty, &mut *tz] {
             c.fill(0.0);
@@ -218,11 +212,11 @@ super::dispatch! {
         cos: &mut [f64],
     ) {
         let n = angle.len();
-        let (px, py, pz) = (&mut px[..n], &mut py[..n], &mut pz[..n]);
-        let (vx, vy, vz) = (&mut vx[..n], &mut vy[..n], &mut vz[..n]);
-        let (wx, wy, wz) = (&mut wx[..n], &mut wy[..n], &mut wz[..n]);
-        let (ux, uy, uz) = (&mut ux[..n], &mut uy[..n], &mut uz[..n]);
-        let (sin, cos) = (&mut sin[..n], &mut cos[..n]);
+        cut!(n; px, py, pz);
+        cut!(n; vx, vy, vz);
+        cut!(n; wx, wy, wz);
+        cut!(n; ux, uy, uz);
+        cut!(n; sin, cos);
         let (p, v, w) = (b.p.cut(n), b.v.cut(n), b.w.cut(n));
         let rotation = cut3(&b.rotation, n);
         let inv_inertia = cut3(&b.inv_inertia, n);
@@ -282,10 +276,10 @@ super::dispatch! {
         finite: &mut [bool],
     ) {
         let n = moved.len();
-        let (px, py, pz) = (&mut px[..n], &mut py[..n], &mut pz[..n]);
-        let (vx, vy, vz) = (&mut vx[..n], &mut vy[..n], &mut vz[..n]);
-        let (wx, wy, wz) = (&mut wx[..n], &mut wy[..n], &mut wz[..n]);
-        let (qx, qy, qz, qw, finite) = (&mut qx[..n], &mut qy[..n], &mut qz[..n], &mut qw[..n], &mut finite[..n]);
+        cut!(n; px, py, pz);
+        cut!(n; vx, vy, vz);
+        cut!(n; wx, wy, wz);
+        cut!(n; qx, qy, qz, qw, finite);
         let alive = &t.alive[..n];
         let (np, nv, nw, turn) = (t.next_p.cut(n), t.next_v.cut(n), t.next_w.cut(n), t.turn.cut(n));
         let (angle, sin, cos) = (&t.angle[..n], &t.sin[..n], &t.cos[..n]);
@@ -341,12 +335,12 @@ super::dispatch! {
         i2z: &mut [f64],
     ) {
         let n = ok.len();
-        let (r0x, r0y, r0z) = (&mut r0x[..n], &mut r0y[..n], &mut r0z[..n]);
-        let (r1x, r1y, r1z) = (&mut r1x[..n], &mut r1y[..n], &mut r1z[..n]);
-        let (r2x, r2y, r2z) = (&mut r2x[..n], &mut r2y[..n], &mut r2z[..n]);
-        let (i0x, i0y, i0z) = (&mut i0x[..n], &mut i0y[..n], &mut i0z[..n]);
-        let (i1x, i1y, i1z) = (&mut i1x[..n], &mut i1y[..n], &mut i1z[..n]);
-        let (i2x, i2y, i2z) = (&mut i2x[..n], &mut i2y[..n], &mut i2z[..n]);
+        cut!(n; r0x, r0y, r0z);
+        cut!(n; r1x, r1y, r1z);
+        cut!(n; r2x, r2y, r2z);
+        cut!(n; i0x, i0y, i0z);
+        cut!(n; i1x, i1y, i1z);
+        cut!(n; i2x, i2y, i2z);
         let (qx, qy, qz, qw) = (&q.x[..n], &q.y[..n], &q.z[..n], &q.w[..n]);
         for i in 0..n {
             let m = DMat3::from_quat(DQuat::from_xyzw(qx[i], qy[i], qz[i], qw[i]));

@@ -3,6 +3,7 @@
 //! cosine of each body's rocker angle by the series of [`physics::sin_cos`]; a plain loop
 //! hands the rare large angle to libm.
 
+use super::cut;
 use crate::sim::lanes::{BodyRecords, ChassisLanes, WheelLanes};
 use crate::sim::model::SimModel;
 use crate::sim::physics::{self, Linkage};
@@ -29,12 +30,7 @@ pub fn conform(m: &SimModel, c: &ChassisLanes, records: &mut BodyRecords, w: &mu
         &mut scratch.sin[..n],
         &mut scratch.cos[..n],
     );
-    for i in 0..n {
-        let a = scratch.angle[i];
-        if !physics::is_small_angle(a) {
-            (scratch.sin[i], scratch.cos[i]) = a.sin_cos();
-        }
-    }
+    super::large_angles_by_libm(&scratch.angle[..n], 1.0, &mut scratch.sin[..n], &mut scratch.cos[..n]);
     let [lb, rb] = &mut scratch.bogie;
     let (lifted, a) = (&mut scratch.lifted[..6 * n], &scratch.angle);
     {
@@ -72,7 +68,7 @@ super::dispatch! {
     /// [`physics::SMALL_ANGLE`]).
     fn rocker_angles(l: &Linkage, raw: &[&[f64]; 6], angle: &mut [f64], sin: &mut [f64], cos: &mut [f64]) {
         let n = angle.len();
-        let (sin, cos) = (&mut sin[..n], &mut cos[..n]);
+        cut!(n; sin, cos);
         let raw = [&raw[0][..n], &raw[1][..n], &raw[2][..n], &raw[3][..n], &raw[4][..n], &raw[5][..n]];
         for i in 0..n {
             let side = |s: usize| [raw[3 * s][i], raw[3 * s + 1][i], raw[3 * s + 2][i]];
@@ -103,7 +99,7 @@ super::dispatch! {
         let n = alive.len();
         let raw = [&raw[0][..n], &raw[1][..n], &raw[2][..n], &raw[3][..n], &raw[4][..n], &raw[5][..n]];
         let (sin, cos, left_bogie, right_bogie) = (&sin_cos.0[..n], &sin_cos.1[..n], &mut left_bogie[..n], &mut right_bogie[..n]);
-        let (l0, l1, l2, l3, l4, l5) = (&mut l0[..n], &mut l1[..n], &mut l2[..n], &mut l3[..n], &mut l4[..n], &mut l5[..n]);
+        cut!(n; l0, l1, l2, l3, l4, l5);
         for i in 0..n {
             let side = |s: usize| [raw[3 * s][i], raw[3 * s + 1][i], raw[3 * s + 2][i]];
             let ([[a, b, c], [d, e, f]], phis) = physics::linkage_lifts(l, [side(0), side(1)], (sin[i], cos[i]));

@@ -6,6 +6,7 @@
 
 use super::lanes::{BodyTerms, ChassisLanes, WheelLanes};
 use super::model::SimModel;
+use super::physics;
 use crate::control::{clamp_command, wheel_command};
 
 mod contact;
@@ -47,6 +48,15 @@ macro_rules! dispatch {
 }
 pub(crate) use dispatch;
 
+/// Re-borrows each named `&mut` column as exactly `n` lanes (`cut!(n; a, b)`), or as the `n`
+/// lanes of wheel slot `s` in a slot-major column (`cut!(n, slot s; a, b)`). The compiler then
+/// sees every length, so a loop over `0..n` has no bounds checks and no scalar tail.
+macro_rules! cut {
+    ($n:expr; $($c:ident),+ $(,)?) => { $(let $c = &mut $c[..$n];)+ };
+    ($n:expr, slot $s:expr; $($c:ident),+ $(,)?) => { $(let $c = &mut $c[$s * $n..][..$n];)+ };
+}
+pub(crate) use cut;
+
 /// `new` where `ok`, else `old`. On the bits, not a select on the bool: in some loops the
 /// select keeps LLVM from vectorising.
 #[inline(always)]
@@ -62,6 +72,20 @@ dispatch! {
         let (from, ok) = (&from[..n], &ok[..n]);
         for i in 0..n {
             to[i] = pick(ok[i], from[i], to[i]);
+        }
+    }
+}
+
+/// After a vector loop gave every lane the small-angle series' sine and cosine of `scale *
+/// angle[i]`, the rare lane beyond the series' range gets libm's, as [`physics::sin_cos`]
+/// would have given it.
+pub(crate) fn large_angles_by_libm(angle: &[f64], scale: f64, sin: &mut [f64], cos: &mut [f64]) {
+    let n = angle.len();
+    cut!(n; sin, cos);
+    for (i, &a) in angle.iter().enumerate() {
+        let x = a * scale;
+        if !physics::is_small_angle(x) {
+            (sin[i], cos[i]) = x.sin_cos();
         }
     }
 }

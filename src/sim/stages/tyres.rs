@@ -1,8 +1,9 @@
 //! The tyre stage for every wheel of a batch, one slot after another, each slot one loop over
-//! the lanes that the compiler vectorises: the columns it writes come in as separate `&mut` slices, so the
-//! compiler knows no store can change what the loop reads, and every column is cut to exactly
-//! the batch's length, so the loop has no bounds checks ([`super::dispatch`]).
+//! the lanes that the compiler vectorises: the columns it writes come in as separate `&mut`
+//! slices, so the compiler knows no store can change what the loop reads, and every column is
+//! cut to exactly the batch's length, so the loop has no bounds checks ([`super::dispatch`]).
 
+use super::cut;
 use crate::sim::lanes::{FrameView, View3, cut3, matrix_at};
 use crate::sim::physics;
 use glam::DVec3;
@@ -61,12 +62,11 @@ super::dispatch! {
         let alive = &f.alive[..n];
         let (slip, rolling) = (&input.slip[..n], &input.rolling[..n]);
         for slot in 0..previous.len() / n.max(1) {
-            // `[o..][..n]`: exactly `n` long, which the compiler sees, so the loop has no checks.
+            cut!(n, slot slot; previous);
+            cut!(n, slot slot; fx, fy, fz);
+            cut!(n, slot slot; load_out, rim_speed);
+            cut!(n, slot slot; ground_speed, slipping);
             let o = slot * n;
-            let previous = &mut previous[o..][..n];
-            let (fx, fy, fz) = (&mut fx[o..][..n], &mut fy[o..][..n], &mut fz[o..][..n]);
-            let (load_out, rim_speed) = (&mut load_out[o..][..n], &mut rim_speed[o..][..n]);
-            let (ground_speed, slipping) = (&mut ground_speed[o..][..n], &mut slipping[o..][..n]);
             let rim_cmd = &input.rim_cmd[o..][..n];
             let (steer_sin, steer_cos) = (&input.steer_sin[o..][..n], &input.steer_cos[o..][..n]);
             let (implicit_long, implicit_lat) = (&input.implicit_long[o..][..n], &input.implicit_lat[o..][..n]);
