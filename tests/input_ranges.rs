@@ -251,6 +251,7 @@ fn every_numeric_flag_has_a_range_checked_before_work() {
     let count = ["-1", "1e300", "NaN", "99999999999999999999999"];
     let cases: Vec<(Vec<&str>, &str, &[&str])> = vec![
         (vec!["plan"], "--particles", &["0", "10000000", "-1", "NaN"]),
+        (vec!["plan"], "--evaluate", &["0", "10000000", "-1", "NaN"]),
         (vec!["plan"], "--threads", &["0", "100000", "NaN"]),
         (vec!["plan"], "--seconds", &float),
         (vec!["plan"], "--seed", &["-1", "1e300", "NaN"]),

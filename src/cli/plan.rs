@@ -36,6 +36,10 @@ pub struct Args {
     /// Add a time budget, s (the plan then depends on machine speed).
     #[arg(long, allow_hyphen_values = true)]
     pub seconds: Option<f64>,
+    /// Re-estimate the chosen plan's P_succ on N fresh particles replayed open loop (the
+    /// scenario's `planner.evaluate`; docs/PLANNER.md).
+    #[arg(long, value_name = "N")]
+    pub evaluate: Option<usize>,
     #[command(flatten)]
     pub record: crate::record::RecordArgs,
 }
@@ -66,6 +70,14 @@ pub fn run(a: Args) -> super::CliResult {
             format!("expected 1..=1000000 particles (as the scenario field), got {n}"),
         ));
     }
+    if let Some(n) = a.evaluate
+        && !(1..=crate::budget::MAX_PARTICLES).contains(&n)
+    {
+        return Err(bad(
+            "--evaluate",
+            format!("expected 1..=1000000 evaluation particles (as the scenario field), got {n}"),
+        ));
+    }
     if let Some(s) = a.seconds {
         super::flag_in(
             "--seconds",
@@ -81,6 +93,7 @@ pub fn run(a: Args) -> super::CliResult {
         seed: a.seed,
         particles: a.particles,
         budget_seconds: a.seconds,
+        evaluate: a.evaluate,
         ..Default::default()
     };
     let rec = super::open_recording(&a.record, &loaded.scenario.name, &loaded.terrain)?;
@@ -169,6 +182,14 @@ fn summary(path: &Path, out: &planner::Outcome) -> String {
                 p.actions.len(),
                 p.duration()
             );
+            if let Some(v) = &p.evaluation {
+                let (lo, hi) = crate::experiments::reliability::wilson(v.successes, v.particles);
+                let _ = writeln!(
+                    s,
+                    "  P_succ evaluated open loop on {} fresh particles: {} reached the goal, 95 % interval [{lo:.4}, {hi:.4}]; the tree's estimate was {:.4}",
+                    v.particles, v.successes, v.tree_p_succ
+                );
+            }
             let e = p.end();
             let _ = writeln!(
                 s,

@@ -43,6 +43,10 @@ pub struct CalibrationConfig {
     /// (the spreads `prrt fit` prints).
     #[serde(default)]
     pub uncertainty: Vec<crate::scenario::Uncertain>,
+    /// Evaluate each chosen plan on this many fresh particles (the scenario's
+    /// `planner.evaluate`; docs/PLANNER.md): the P_succ that is binned is then the evaluation's.
+    #[serde(default)]
+    pub evaluate: Option<usize>,
 }
 
 /// results.csv: what a trial writes (trial, p_succ, executions, successes, the mean endpoint
@@ -115,6 +119,9 @@ impl Experiment for Calibration {
         count(c, "executions", cfg.executions, 10_000);
         count(c, "bins", cfg.bins, 100);
         super::experiment::particles(c, cfg.particles);
+        if let Some(n) = cfg.evaluate {
+            count(c, "evaluate", n, crate::budget::MAX_PARTICLES);
+        }
         crate::scenario::validate_uncertainty(&cfg.uncertainty, c);
     }
 
@@ -127,6 +134,9 @@ impl Experiment for Calibration {
             planning.vehicle = crate::scenario::load_vehicle(path)?;
         }
         planning.scenario.uncertainty.extend(cfg.uncertainty.iter().cloned());
+        if cfg.evaluate.is_some() {
+            planning.scenario.planner.evaluate = cfg.evaluate;
+        }
         Ok(Calibration {
             cfg,
             l,
@@ -169,8 +179,12 @@ impl Experiment for Calibration {
             .iter()
             .map(|u| format!("{:?}", u.term))
             .collect();
+        let evaluation = match self.planning.scenario.planner.evaluate {
+            Some(n) => format!("P_succ evaluated open loop on {n} fresh particles per plan."),
+            None => "P_succ: the tree's estimate.".to_owned(),
+        };
         format!(
-            "Plant: {:?}. Planning model: {}. Uncertain besides friction: {}. Particles: {}. {}",
+            "Plant: {:?}. Planning model: {}. Uncertain besides friction: {}. Particles: {}. {} {evaluation}",
             cfg.plant,
             cfg.model.as_deref().unwrap_or("the scenario's vehicle"),
             if terms.is_empty() {

@@ -22,6 +22,8 @@ pub struct Overrides {
     /// Skip the goal test (tree-growth benchmarks).
     pub disable_goal: bool,
     pub budget_seconds: Option<f64>,
+    /// Evaluate the chosen plan on this many fresh particles (the scenario's `evaluate`).
+    pub evaluate: Option<usize>,
 }
 
 /// Where each particle's response terms come from: the vehicle's, with the scenario's
@@ -174,6 +176,17 @@ pub struct Params {
     pub goal: GoalRegion,
     /// Skip the goal test (tree-growth benchmarks).
     pub goal_disabled: bool,
+    /// The chosen plan's independent evaluation, if asked for.
+    pub evaluation: Option<Evaluation>,
+}
+
+/// How the chosen plan is evaluated (`super::evaluate`): on this many fresh particles, drawn
+/// from the scenario's priors as pRRT's are.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Evaluation {
+    pub particles: usize,
+    pub friction: FrictionSource,
+    pub response: ResponseSource,
 }
 
 impl Params {
@@ -185,21 +198,32 @@ impl Params {
         let rrt = algorithm == Algorithm::Rrt;
         let particles = if rrt { 1 } else { o.particles.unwrap_or(p.particles) };
         let prior = sc.friction.prior.clone();
-        let friction = match (rrt, p.friction_mode) {
-            (true, _) => FrictionSource::Fixed(sc.friction.nominal),
-            (false, FrictionMode::PerLineage) => FrictionSource::PerLineage(prior),
-            (false, FrictionMode::PerExtension) => FrictionSource::PerExtension(prior),
+        // What pRRT's particles draw; RRT plans on the nominal friction and the vehicle's own
+        // terms, and an evaluation draws as pRRT does whichever algorithm planned.
+        let drawn = match p.friction_mode {
+            FrictionMode::PerLineage => FrictionSource::PerLineage(prior),
+            FrictionMode::PerExtension => FrictionSource::PerExtension(prior),
         };
-        // RRT plans on the vehicle's own terms, as it plans on the nominal friction.
-        let response = ResponseSource {
+        let per_extension = p.friction_mode == FrictionMode::PerExtension;
+        let drawn_response = ResponseSource {
             base: l.vehicle.response,
-            terms: if rrt {
-                Vec::new()
-            } else {
-                sc.uncertainty.iter().map(|u| (u.term, u.prior.clone())).collect()
-            },
-            per_extension: p.friction_mode == FrictionMode::PerExtension,
+            terms: sc.uncertainty.iter().map(|u| (u.term, u.prior.clone())).collect(),
+            per_extension,
         };
+        let (friction, response) = if rrt {
+            let fixed = ResponseSource {
+                terms: Vec::new(),
+                ..drawn_response.clone()
+            };
+            (FrictionSource::Fixed(sc.friction.nominal), fixed)
+        } else {
+            (drawn.clone(), drawn_response.clone())
+        };
+        let evaluation = o.evaluate.or(p.evaluate).map(|particles| Evaluation {
+            particles,
+            friction: drawn,
+            response: drawn_response,
+        });
         let (bias, clustering) = if rrt {
             (Bias::None, Clustering::None)
         } else {
@@ -249,6 +273,7 @@ impl Params {
                 heading_tolerance: sc.goal.heading_tolerance.unwrap_or(std::f64::consts::PI),
             },
             goal_disabled: o.disable_goal,
+            evaluation,
         }
     }
 }

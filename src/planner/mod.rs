@@ -10,6 +10,7 @@
 pub mod cluster;
 pub mod components;
 pub mod config;
+pub mod evaluate;
 pub mod export;
 pub mod index;
 pub mod kinematic;
@@ -23,8 +24,8 @@ pub mod termination;
 pub mod timing;
 
 pub use components::{Best, FailureKinds, Solution, Stats, Stop};
-pub use config::{Bias, Clustering, FrictionSource, GoalRegion, Overrides, Params};
-pub use plan::{MAX_CURVATURE, MAX_PLAN_SECONDS, MAX_SPEED, Plan, PlanGoal, PlanNode, Timing};
+pub use config::{Bias, Clustering, Evaluation, FrictionSource, GoalRegion, Overrides, Params};
+pub use plan::{MAX_CURVATURE, MAX_PLAN_SECONDS, MAX_SPEED, Plan, PlanEvaluation, PlanGoal, PlanNode, Timing};
 pub use propagate::{Dynamic, Propagation, Propagator};
 pub use solver::{Outcome, Planner, plan};
 pub use steer::Action;

@@ -109,6 +109,27 @@ pub struct Plan {
     pub stats: Stats,
     #[serde(default)]
     pub timing: Option<Timing>,
+    /// The independent evaluation `p_succ` comes from, when the planner made one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub evaluation: Option<PlanEvaluation>,
+}
+
+/// A plan's P_succ measured on fresh particles replayed open loop (`planner::evaluate`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanEvaluation {
+    /// Fresh particles replayed.
+    pub particles: usize,
+    /// Of them, those that ended inside the goal without failing.
+    pub successes: usize,
+    /// The tree's own estimate, which the evaluation replaced.
+    pub tree_p_succ: f64,
+}
+
+impl PlanEvaluation {
+    pub fn p_succ(&self) -> f64 {
+        self.successes as f64 / self.particles.max(1) as f64
+    }
 }
 
 impl Plan {
@@ -129,6 +150,15 @@ impl Plan {
     /// unbounded run reaching the plant.
     pub fn check(&self, c: &mut Checker) {
         c.in_range("p_succ", self.p_succ, 0.0, 1.0);
+        if let Some(e) = &self.evaluation {
+            if e.particles == 0 || e.successes > e.particles {
+                c.error(
+                    "evaluation.successes",
+                    format!("expected 0..={} successes of {} particles (and at least one particle), got {}", e.particles, e.particles, e.successes),
+                );
+            }
+            c.in_range("evaluation.tree_p_succ", e.tree_p_succ, 0.0, 1.0);
+        }
         c.non_negative("path_length", self.path_length);
         c.in_range("step_seconds", self.step_seconds, 1e-6, 1.0);
         if self.step_seconds.is_nan() || self.step_seconds <= 0.0 {

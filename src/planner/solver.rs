@@ -54,6 +54,8 @@ pub struct Planner {
     schedule: Schedule,
     origin: Origin,
     build_seconds: f64,
+    /// The chosen plan's evaluation on the propagator the planner was built with.
+    evaluate: fn(&mut World, &mut Plan),
 }
 
 impl Planner {
@@ -177,6 +179,7 @@ impl Planner {
             schedule: iteration_schedule::<P>(),
             origin,
             build_seconds: started.elapsed().as_secs_f64(),
+            evaluate: super::evaluate::apply::<P>,
         }
     }
 
@@ -222,16 +225,21 @@ impl Planner {
             }
             self.schedule.run(&mut self.world);
         };
-        self.build_seconds += started.elapsed().as_secs_f64();
+        let best = self.world.resource::<Best>().0;
         let stats = self.world.resource::<Stats>().clone();
+        let plan = best.map(|s| {
+            let mut plan = self.extract(s, &stats, stop);
+            (self.evaluate)(&mut self.world, &mut plan);
+            plan
+        });
+        // The evaluation is part of the plan's cost.
+        self.build_seconds += started.elapsed().as_secs_f64();
         let stages = self.world.resource::<StageClock>().times(self.build_seconds);
         let timing = Timing {
             build_seconds: self.build_seconds,
             stages: stages.named(),
             stage_stride: stages.stride,
         };
-        let best = self.world.resource::<Best>().0;
-        let plan = best.map(|s| self.extract(s, &stats, stop));
         Outcome {
             plan,
             stop,
@@ -283,6 +291,7 @@ impl Planner {
             mean_path,
             stats: stats.clone(),
             timing: None,
+            evaluation: None,
         }
     }
 }

@@ -27,6 +27,8 @@ pub(crate) mod stream {
     pub const SELECT: u64 = 3;
     pub const STEER: u64 = 4;
     pub const PROPAGATE: u64 = 5;
+    /// The chosen plan's evaluation (`super::evaluate`), after the search.
+    pub const EVALUATE: u64 = 6;
 }
 
 /// The stream of `stage` in iteration `iteration` of the planner seeded `seed`.

@@ -191,6 +191,10 @@ pub struct PlannerConfig {
     /// targets carry a heading only when the goal has one.
     #[serde(default)]
     pub sample_heading: bool,
+    /// Re-estimate the chosen plan's P_succ on this many fresh particles replayed open loop
+    /// (docs/PLANNER.md, "Evaluation"); `None` keeps the tree's own estimate.
+    #[serde(default)]
+    pub evaluate: Option<usize>,
 }
 
 impl Default for PlannerConfig {

@@ -302,6 +302,14 @@ fn validate_planner(sc: &Scenario, c: &mut Checker) {
             format!("expected 1..=1000000 particles, got {}", p.particles),
         );
     }
+    if let Some(n) = p.evaluate
+        && (n == 0 || n > crate::budget::MAX_PARTICLES)
+    {
+        c.error(
+            "planner.evaluate",
+            format!("expected 1..=1000000 evaluation particles, got {n}"),
+        );
+    }
     c.in_range("planner.goal_bias", p.goal_bias, 0.0, 1.0);
     c.non_negative("planner.w_yaw", p.w_yaw);
     // Slower than 1 cm/s, one extension is millions of simulator steps; faster than 100 m/s
