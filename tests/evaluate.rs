@@ -68,7 +68,10 @@ fn the_evaluation_leaves_the_search_alone_and_is_deterministic() {
     let l = load("scenarios/atrv_test3.ron");
     let bare = planned(&l, None, 1);
     assert!(bare.evaluation.is_none());
-    assert!(!bare.to_ron().contains("evaluation"), "no field in plans that did not ask");
+    assert!(
+        !bare.to_ron().contains("evaluation"),
+        "no field in plans that did not ask"
+    );
     let one = planned(&l, Some(200), 1);
     let two = planned(&l, Some(200), 2);
     assert_eq!(one.to_ron(), two.to_ron(), "the same bytes on one and two threads");

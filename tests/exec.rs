@@ -76,6 +76,7 @@ fn path_plan(path: Vec<(f64, f64, f64)>) -> Plan {
         mean_path: path,
         stats: Stats::default(),
         timing: None,
+        evaluation: None,
     }
 }
 

@@ -100,6 +100,38 @@ fn fit_recovers_the_response_a_vehicle_was_driven_with() {
 }
 
 #[test]
+fn fit_recovers_the_lateral_hold_from_side_slope_logs() {
+    // Only a side slope shows the hold: across `side_slope.ron` the ideal slip law creeps
+    // downhill about 0.14 m/s, a hold of 0.6 less than half of that.
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("scenarios/vehicles/4wb.ron").unwrap();
+    let truth = tmp.path().join("truth.ron");
+    let body = text.trim_end().strip_suffix(')').unwrap();
+    std::fs::write(&truth, format!("{body}\n    response: (lateral_hold: 0.6),\n)\n")).unwrap();
+    let dir = logs(
+        tmp.path(),
+        "tests/data/side_slope.ron",
+        6,
+        &["--vehicle", &s(&truth)],
+        "logs",
+    );
+    let fitted = tmp.path().join("fitted.ron");
+    let (code, report, err) = prrt(&[
+        "fit",
+        &s(&dir),
+        "--params",
+        "lateral-hold",
+        "--evals",
+        "40",
+        "--out",
+        &s(&fitted),
+    ]);
+    assert_eq!(code, 0, "{report}{err}");
+    let hold = field(&std::fs::read_to_string(&fitted).unwrap(), "lateral_hold");
+    assert!((hold - 0.6).abs() < 0.05, "lateral_hold {hold}\n{report}");
+}
+
+#[test]
 fn fit_lowers_the_held_out_error_of_physics_plant_logs() {
     let tmp = tempfile::tempdir().unwrap();
     let train = logs(

@@ -20,7 +20,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The default parameter set: the paper's list and every response term.
-pub const DEFAULT_PARAMS: [Param; 10] = Param::ALL;
+pub const DEFAULT_PARAMS: [Param; 11] = Param::ALL;
 
 /// Why a fit could not run: the optimiser refused its setup or failed.
 #[derive(Debug, thiserror::Error)]

@@ -29,6 +29,8 @@ pub enum Param {
     SpeedGain,
     /// Curvature steered per commanded curvature (`response.curvature_gain`).
     CurvatureGain,
+    /// Share of a side slope's pull the tyres hold without creeping (`response.lateral_hold`).
+    LateralHold,
 }
 
 /// How a unit coordinate becomes a value.
@@ -42,7 +44,7 @@ enum Scale {
 
 impl Param {
     /// Every parameter, in the order a fit reports them.
-    pub const ALL: [Param; 10] = [
+    pub const ALL: [Param; 11] = [
         Param::BodyMass,
         Param::WheelMass,
         Param::Stiffness,
@@ -53,6 +55,7 @@ impl Param {
         Param::RollingResistance,
         Param::SpeedGain,
         Param::CurvatureGain,
+        Param::LateralHold,
     ];
 
     /// The vehicle-file field it sets.
@@ -68,6 +71,7 @@ impl Param {
             Param::RollingResistance => "response.rolling_resistance",
             Param::SpeedGain => "response.speed_gain",
             Param::CurvatureGain => "response.curvature_gain",
+            Param::LateralHold => "response.lateral_hold",
         }
     }
 
@@ -79,6 +83,7 @@ impl Param {
             Param::RollingResistance => Some(Term::RollingResistance),
             Param::SpeedGain => Some(Term::SpeedGain),
             Param::CurvatureGain => Some(Term::CurvatureGain),
+            Param::LateralHold => Some(Term::LateralHold),
             _ => None,
         }
     }
@@ -124,6 +129,7 @@ impl Param {
             Param::RollingResistance => (0.0, 0.3, Scale::Linear),
             Param::SpeedGain => (0.5, 1.5, Scale::Linear),
             Param::CurvatureGain => (0.5, 1.5, Scale::Linear),
+            Param::LateralHold => (0.0, 1.0, Scale::Linear),
         }
     }
 

@@ -154,7 +154,10 @@ impl Plan {
             if e.particles == 0 || e.successes > e.particles {
                 c.error(
                     "evaluation.successes",
-                    format!("expected 0..={} successes of {} particles (and at least one particle), got {}", e.particles, e.particles, e.successes),
+                    format!(
+                        "expected 0..={} successes of {} particles (and at least one particle), got {}",
+                        e.particles, e.particles, e.successes
+                    ),
                 );
             }
             c.in_range("evaluation.tree_p_succ", e.tree_p_succ, 0.0, 1.0);

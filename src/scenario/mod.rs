@@ -142,6 +142,7 @@ pub enum Term {
     RollingResistance,
     SpeedGain,
     CurvatureGain,
+    LateralHold,
 }
 
 impl Term {
@@ -163,6 +164,7 @@ impl Term {
             Term::RollingResistance => &mut response.rolling_resistance,
             Term::SpeedGain => &mut response.speed_gain,
             Term::CurvatureGain => &mut response.curvature_gain,
+            Term::LateralHold => &mut response.lateral_hold,
         };
         *slot = x;
     }

@@ -301,6 +301,8 @@ pub struct BodyTerms {
     pub mu: Vec<f64>,
     /// The response's slip stiffness and rolling resistance, as columns for the tyre stage.
     pub slip: Vec<f64>,
+    /// The response's lateral hold (0: the ideal slip law).
+    pub hold: Vec<f64>,
     pub rolling: Vec<f64>,
     pub response: Vec<Response>,
     pub command: Vec<DriveCommand>,
@@ -312,6 +314,7 @@ impl BodyTerms {
     pub fn resize(&mut self, n: usize) {
         self.mu.resize(n, 1.0);
         self.slip.resize(n, Response::NEUTRAL.slip_stiffness);
+        self.hold.resize(n, 0.0);
         self.rolling.resize(n, 0.0);
         self.response.resize(n, Response::NEUTRAL);
         self.command.resize(n, DriveCommand { v: 0.0, curvature: 0.0 });

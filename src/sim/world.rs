@@ -225,6 +225,7 @@ impl SimWorld {
             let response = responses.get(i).copied().unwrap_or(v.response);
             terms.mu[i] = mu * response.friction_scale;
             terms.slip[i] = response.slip_stiffness;
+            terms.hold[i] = response.lateral_hold;
             terms.rolling[i] = response.rolling_resistance;
             terms.response[i] = response;
             terms.command[i] = cmd;

@@ -248,6 +248,13 @@ pub struct Response {
     pub speed_gain: f64,
     /// Path curvature steered per commanded curvature (steering compliance, scrub).
     pub curvature_gain: f64,
+    /// Share (0 to 1) of the slope's sideways pull on each wheel that its tyre holds
+    /// statically. A slip law makes a force from a slip velocity, so on a side slope the ideal
+    /// model creeps downhill at the speed whose slip force carries the pull (the step's
+    /// implicit stiffness caps how small that speed gets: about 0.14 m/s on 12 degrees for
+    /// the 4WB); a Coulomb contact (the physics plant's, a real tyre's) holds until the
+    /// friction cap and creeps a few cm in 6 m. A hold of 1 cancels the pull before the cap.
+    pub lateral_hold: f64,
 }
 
 impl Response {
@@ -258,6 +265,7 @@ impl Response {
         rolling_resistance: 0.0,
         speed_gain: 1.0,
         curvature_gain: 1.0,
+        lateral_hold: 0.0,
     };
 }
 

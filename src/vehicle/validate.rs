@@ -8,12 +8,13 @@ use crate::diag::Checker;
 /// (field, how to read it, lowest, highest).
 pub type ResponseRange = (&'static str, fn(&super::Response) -> f64, f64, f64);
 
-pub const RESPONSE_RANGES: [ResponseRange; 5] = [
+pub const RESPONSE_RANGES: [ResponseRange; 6] = [
     ("response.friction_scale", |r| r.friction_scale, 0.05, 10.0),
     ("response.slip_stiffness", |r| r.slip_stiffness, 0.1, 100.0),
     ("response.rolling_resistance", |r| r.rolling_resistance, 0.0, 1.0),
     ("response.speed_gain", |r| r.speed_gain, 0.2, 2.0),
     ("response.curvature_gain", |r| r.curvature_gain, 0.2, 2.0),
+    ("response.lateral_hold", |r| r.lateral_hold, 0.0, 1.0),
 ];
 
 fn n_wheels(spec: &VehicleSpec) -> f64 {

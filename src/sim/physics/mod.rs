@@ -94,16 +94,17 @@ pub struct Traction {
 /// the contact point along/across the wheel, `load` the normal force, `mu` the friction
 /// coefficient, `max_force` the motor torque cap divided by the wheel radius.
 /// `stiffness` gives the slip stiffness (N per m/s) along and across the wheel, usually
-/// [`slip_stiffness`].
+/// [`slip_stiffness`]; `hold` is a lateral force the tyre carries without slipping (the
+/// response's lateral hold of a side slope's pull), inside the same friction circle.
 #[inline]
 pub fn traction(
     rim_cmd: f64,
-    v_long: f64,
-    v_lat: f64,
+    (v_long, v_lat): (f64, f64),
     load: f64,
     mu: f64,
     max_force: f64,
     stiffness: (f64, f64),
+    hold: f64,
 ) -> Traction {
     if load <= 0.0 {
         return Traction {
@@ -122,6 +123,9 @@ pub fn traction(
         rim = v_long + fx / cx;
     }
     let mut fy = -cy * v_lat;
+    if hold != 0.0 {
+        fy += hold;
+    }
     let cap = mu.max(0.0) * load;
     let mag = (fx * fx + fy * fy).sqrt();
     let slipping = mag > cap;
@@ -367,18 +371,18 @@ mod tests {
     #[test]
     fn traction_is_friction_limited() {
         // Rolling without slip: no force.
-        let t = traction(1.0, 1.0, 0.0, 100.0, 0.5, 1e6, (500.0, 500.0));
+        let t = traction(1.0, (1.0, 0.0), 100.0, 0.5, 1e6, (500.0, 500.0), 0.0);
         assert_eq!((t.longitudinal, t.lateral, t.slipping), (0.0, 0.0, false));
         // Small slip: linear, 5 * N * slip.
-        let t = traction(1.0, 0.95, 0.0, 100.0, 0.5, 1e6, (500.0, 500.0));
+        let t = traction(1.0, (0.95, 0.0), 100.0, 0.5, 1e6, (500.0, 500.0), 0.0);
         assert!((t.longitudinal - 25.0).abs() < 1e-9 && !t.slipping);
         // Large slip saturates at mu N, direction kept.
-        let t = traction(1.0, 0.0, 1.0, 100.0, 0.5, 1e6, (500.0, 500.0));
+        let t = traction(1.0, (0.0, 1.0), 100.0, 0.5, 1e6, (500.0, 500.0), 0.0);
         assert!(t.slipping);
         assert!(((t.longitudinal.powi(2) + t.lateral.powi(2)).sqrt() - 50.0).abs() < 1e-9);
         assert!(t.longitudinal > 0.0 && t.lateral < 0.0);
         // Torque cap: the wheel cannot hold its commanded speed.
-        let t = traction(1.0, 0.0, 0.0, 100.0, 10.0, 200.0, (500.0, 500.0));
+        let t = traction(1.0, (0.0, 0.0), 100.0, 10.0, 200.0, (500.0, 500.0), 0.0);
         assert_eq!(t.longitudinal, 200.0);
         assert!((t.rim_speed - 0.4).abs() < 1e-12);
         let (a, b) = implicit_stiffness_pair(100.0, (0.001, 0.01));
@@ -389,7 +393,10 @@ mod tests {
         assert!((slip_stiffness(100.0, 1e12, 4.0, 0.005) - 500.0).abs() < 1e-6);
         assert!(slip_stiffness(100.0, 1.0, 4.0, 0.005) < 500.0 / 10.0);
         // No load, no force.
-        assert_eq!(traction(1.0, 0.0, 0.0, 0.0, 1.0, 1e6, (0.0, 0.0)).longitudinal, 0.0);
+        assert_eq!(
+            traction(1.0, (0.0, 0.0), 0.0, 1.0, 1e6, (0.0, 0.0), 0.0).longitudinal,
+            0.0
+        );
     }
 
     #[test]

@@ -215,6 +215,7 @@ pub fn traction(m: &SimModel, c: &ChassisLanes, terms: &BodyTerms, w: &mut Wheel
     let input = tyres::Inputs {
         frame: c.frame(),
         slip: &terms.slip[..n],
+        hold: &terms.hold[..n],
         rolling: &terms.rolling[..n],
         rim_cmd: &rim_cmd[r.clone()],
         steer_sin: &steer_sin[r.clone()],

@@ -24,6 +24,7 @@ pub struct Constants {
 pub struct Inputs<'a> {
     pub frame: FrameView<'a>,
     pub slip: &'a [f64],
+    pub hold: &'a [f64],
     pub rolling: &'a [f64],
     pub rim_cmd: &'a [f64],
     pub steer_sin: &'a [f64],
@@ -60,7 +61,7 @@ super::dispatch! {
         let (wx, wy, wz) = (&f.w.x[..n], &f.w.y[..n], &f.w.z[..n]);
         let rotation = cut3(&f.rotation, n);
         let alive = &f.alive[..n];
-        let (slip, rolling) = (&input.slip[..n], &input.rolling[..n]);
+        let (slip, hold, rolling) = (&input.slip[..n], &input.hold[..n], &input.rolling[..n]);
         for slot in 0..previous.len() / n.max(1) {
             cut!(n, slot slot; previous);
             cut!(n, slot slot; fx, fy, fz);
@@ -94,7 +95,9 @@ super::dispatch! {
                 let ground = vel + spin.cross(point - p);
                 let (v_long, v_lat) = (ground.dot(fwd), ground.dot(lat));
                 let stiffness = physics::implicit_stiffness_pair(slip[i] * load, (implicit_long[i], implicit_lat[i]));
-                let t = physics::traction(rim_cmd[i], v_long, v_lat, load, mu[i], k.max_force, stiffness);
+                // The slope's pull across the wheel on the wheel's share of the weight.
+                let pull = load * lat.z / n.z.max(0.2);
+                let t = physics::traction(rim_cmd[i], (v_long, v_lat), load, mu[i], k.max_force, stiffness, hold[i] * pull);
                 let along = if rolling[i] != 0.0 {
                     t.longitudinal + physics::rolling_drag(rolling[i], load, v_long)
                 } else {
