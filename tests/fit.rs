@@ -53,40 +53,51 @@ fn held_out(report: &str) -> (f64, f64, f64, f64) {
     (nums[1], nums[2], nums[3], nums[4])
 }
 
-#[test]
-fn fit_recovers_the_response_a_vehicle_was_driven_with() {
-    let tmp = tempfile::tempdir().unwrap();
-    // The truth: the ATRV-Jr with a slow drive and strong steering.
-    let text = std::fs::read_to_string("scenarios/vehicles/atrv_jr.ron").unwrap();
-    let truth = tmp.path().join("truth.ron");
+/// A fit to logs of a known truth: `vehicle` with `response` driven `runs` times on the plan
+/// of `scenario`, fitted on `params` with `evals` evaluations. Returns the truth's file, the
+/// fitted file, its text and the report.
+fn fit_truth(
+    tmp: &Path,
+    (vehicle, response): (&str, &str),
+    (scenario, runs): (&str, usize),
+    (params, evals): (&str, &str),
+) -> (PathBuf, PathBuf, String, String) {
+    let text = std::fs::read_to_string(vehicle).unwrap();
+    let truth = tmp.join("truth.ron");
     let body = text.trim_end().strip_suffix(')').unwrap();
-    std::fs::write(
-        &truth,
-        format!("{body}\n    response: (speed_gain: 0.8, curvature_gain: 1.25),\n)\n"),
-    )
-    .unwrap();
-    let (code, out, err) = prrt(&["check", &s(&truth)]);
-    assert_eq!(code, 0, "{out}{err}");
-    let dir = logs(
-        tmp.path(),
-        "scenarios/atrv_test1.ron",
-        10,
-        &["--vehicle", &s(&truth)],
-        "logs",
-    );
-    let fitted = tmp.path().join("fitted.ron");
+    std::fs::write(&truth, format!("{body}\n    response: {response},\n)\n")).unwrap();
+    let dir = logs(tmp, scenario, runs, &["--vehicle", &s(&truth)], "logs");
+    let fitted = tmp.join("fitted.ron");
     let (code, report, err) = prrt(&[
         "fit",
         &s(&dir),
         "--params",
-        "speed-gain,curvature-gain",
+        params,
         "--evals",
-        "80",
+        evals,
         "--out",
         &s(&fitted),
     ]);
     assert_eq!(code, 0, "{report}{err}");
     let got = std::fs::read_to_string(&fitted).unwrap();
+    (truth, fitted, got, report)
+}
+
+#[test]
+fn fit_recovers_the_response_a_vehicle_was_driven_with() {
+    let tmp = tempfile::tempdir().unwrap();
+    // The truth: the ATRV-Jr with a slow drive and strong steering.
+    let (truth, fitted, got, report) = fit_truth(
+        tmp.path(),
+        (
+            "scenarios/vehicles/atrv_jr.ron",
+            "(speed_gain: 0.8, curvature_gain: 1.25)",
+        ),
+        ("scenarios/atrv_test1.ron", 10),
+        ("speed-gain,curvature-gain", "80"),
+    );
+    let (code, out, err) = prrt(&["check", &s(&truth)]);
+    assert_eq!(code, 0, "{out}{err}");
     let (speed, steer) = (field(&got, "speed_gain"), field(&got, "curvature_gain"));
     assert!((speed - 0.8).abs() < 0.03, "speed_gain {speed}\n{report}");
     assert!((steer - 1.25).abs() < 0.06, "curvature_gain {steer}\n{report}");
@@ -104,30 +115,13 @@ fn fit_recovers_the_lateral_hold_from_side_slope_logs() {
     // Only a side slope shows the hold: across `side_slope.ron` the ideal slip law creeps
     // downhill about 0.14 m/s, a hold of 0.6 less than half of that.
     let tmp = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string("scenarios/vehicles/4wb.ron").unwrap();
-    let truth = tmp.path().join("truth.ron");
-    let body = text.trim_end().strip_suffix(')').unwrap();
-    std::fs::write(&truth, format!("{body}\n    response: (lateral_hold: 0.6),\n)\n")).unwrap();
-    let dir = logs(
+    let (_, _, got, report) = fit_truth(
         tmp.path(),
-        "tests/data/side_slope.ron",
-        6,
-        &["--vehicle", &s(&truth)],
-        "logs",
+        ("scenarios/vehicles/4wb.ron", "(lateral_hold: 0.6)"),
+        ("tests/data/side_slope.ron", 6),
+        ("lateral-hold", "40"),
     );
-    let fitted = tmp.path().join("fitted.ron");
-    let (code, report, err) = prrt(&[
-        "fit",
-        &s(&dir),
-        "--params",
-        "lateral-hold",
-        "--evals",
-        "40",
-        "--out",
-        &s(&fitted),
-    ]);
-    assert_eq!(code, 0, "{report}{err}");
-    let hold = field(&std::fs::read_to_string(&fitted).unwrap(), "lateral_hold");
+    let hold = field(&got, "lateral_hold");
     assert!((hold - 0.6).abs() < 0.05, "lateral_hold {hold}\n{report}");
 }
 

@@ -134,9 +134,7 @@ impl Experiment for Calibration {
             planning.vehicle = crate::scenario::load_vehicle(path)?;
         }
         planning.scenario.uncertainty.extend(cfg.uncertainty.iter().cloned());
-        if cfg.evaluate.is_some() {
-            planning.scenario.planner.evaluate = cfg.evaluate;
-        }
+        planning.scenario.planner.evaluate = cfg.evaluate.or(planning.scenario.planner.evaluate);
         Ok(Calibration {
             cfg,
             l,
