@@ -31,14 +31,24 @@ pub struct TreeNode {
 }
 
 /// The node's parent.
+///
+/// The tree's links are plain components written by the insert stage, not bevy
+/// relationships: the tree only grows (no node or particle is ever re-parented or despawned
+/// alone), so the relationship hooks, which queue a command per link to keep both ends in
+/// step, bought nothing and cost about 2 k instructions per new node, a tenth of a kinematic
+/// iteration (docs/BENCHMARKS.md). The insert stage writes both ends in the same step.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
-#[relationship(relationship_target = NodeChildren)]
 pub struct NodeParent(pub Entity);
 
-/// The node's children (cluster splits of one extension are siblings).
+/// The node's children (cluster splits of one extension are siblings), in insertion order.
 #[derive(Component, Debug, Default, PartialEq, Eq)]
-#[relationship_target(relationship = NodeParent)]
-pub struct NodeChildren(Vec<Entity>);
+pub struct NodeChildren(pub Vec<Entity>);
+
+impl NodeChildren {
+    pub fn iter(&self) -> impl ExactSizeIterator<Item = Entity> + '_ {
+        self.0.iter().copied()
+    }
+}
 
 /// Mean path from the parent to this node, for pure pursuit.
 #[derive(Component, Clone, Debug, Default, PartialEq)]
@@ -60,15 +70,19 @@ pub struct Particle {
 #[derive(Component, Clone, Copy, Debug, PartialEq)]
 pub struct ParticleState<S: Send + Sync + 'static>(pub S);
 
-/// The particle's node.
+/// The particle's node (a plain link, as [`NodeParent`]).
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
-#[relationship(relationship_target = NodeParticles)]
 pub struct ParticleOf(pub Entity);
 
-/// A node's particles.
+/// A node's particles, in the order they were simulated.
 #[derive(Component, Debug, Default, PartialEq, Eq)]
-#[relationship_target(relationship = ParticleOf, linked_spawn)]
-pub struct NodeParticles(Vec<Entity>);
+pub struct NodeParticles(pub Vec<Entity>);
+
+impl NodeParticles {
+    pub fn iter(&self) -> impl ExactSizeIterator<Item = Entity> + '_ {
+        self.0.iter().copied()
+    }
+}
 
 /// The propagator, as a resource.
 #[derive(Resource)]

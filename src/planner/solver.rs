@@ -123,12 +123,15 @@ impl Planner {
                     action: None,
                     goal_fraction,
                 },
+                NodeChildren::default(),
                 Segment(vec![root_pose]),
             ))
             .id();
-        for p in particles {
-            world.spawn((p, ParticleOf(root)));
-        }
+        let list = particles
+            .into_iter()
+            .map(|p| world.spawn((p, ParticleOf(root))).id())
+            .collect();
+        world.entity_mut(root).insert(NodeParticles(list));
         let mut index = super::index::NodeIndex::new(params.w_yaw);
         index.add(root_pose);
         world.insert_resource(Tree {

@@ -12,9 +12,8 @@ use super::steer::{accept, cost, quality};
 use crate::geom::Pose2;
 use crate::rng;
 use crate::scenario::Selection;
+use bevy_ecs::entity::EntityAllocator;
 use bevy_ecs::prelude::*;
-use bevy_ecs::relationship::RelationshipTarget;
-use bevy_ecs::spawn::{SpawnIter, SpawnRelated};
 use rand::RngExt;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -55,15 +54,12 @@ pub fn sample(params: Res<Params>, stats: Res<Stats>, mut out: ResMut<Sampled>, 
 /// Nodes tried, nearest first, when the selected node's action would repeat.
 const FALLBACKS: usize = 4;
 
-/// Whether node `id` passes the probability bias.
-fn passes(bias: Bias, tree: &Tree, id: u32, rng: &mut Xoshiro256PlusPlus) -> bool {
+/// Whether node `id` passes the probability bias; `draw` gives the uniform draw, called only
+/// when the bias needs one.
+fn passes(bias: Bias, tree: &Tree, id: u32, draw: &mut impl FnMut() -> f64) -> bool {
     match bias {
         Bias::None => true,
-        Bias::Quality { q_floor, .. } => accept(
-            quality(tree.costs[id as usize], tree.c_max),
-            q_floor,
-            rng.random::<f64>(),
-        ),
+        Bias::Quality { q_floor, .. } => accept(quality(tree.costs[id as usize], tree.c_max), q_floor, draw()),
     }
 }
 
@@ -82,7 +78,13 @@ pub fn select(
     out.node = None;
     out.rejected.clear();
     let Some(target) = sampled.0 else { return };
-    let mut rng = stage_stream(params.seed, stream::SELECT, stats.iterations);
+    // The stream is seeded on its first draw: without a bias (RRT) the stage draws nothing.
+    let mut rng = None;
+    let iteration = stats.iterations;
+    let mut draw = || {
+        rng.get_or_insert_with(|| stage_stream(params.seed, stream::SELECT, iteration))
+            .random::<f64>()
+    };
     // The nearest alone needs no vector (the planner's usual case).
     let nearest;
     let mut k_nearest;
@@ -102,7 +104,7 @@ pub fn select(
         }
     };
     for &(id, _) in cands {
-        if passes(params.bias, &tree, id, &mut rng) {
+        if passes(params.bias, &tree, id, &mut draw) {
             out.node = Some(id);
             break;
         }
@@ -147,7 +149,10 @@ pub fn steer<P: Propagator>(
     };
     if !try_node(first, &mut rng, &mut tree, &mut out) {
         for (id, _) in tree.index.k_nearest(&target, 1 + FALLBACKS) {
-            if id != first && passes(params.bias, &tree, id, &mut rng) && try_node(id, &mut rng, &mut tree, &mut out) {
+            if id != first
+                && passes(params.bias, &tree, id, &mut || rng.random::<f64>())
+                && try_node(id, &mut rng, &mut tree, &mut out)
+            {
                 break;
             }
         }
@@ -299,11 +304,12 @@ pub struct Scratch {
 #[allow(clippy::too_many_arguments)]
 pub fn insert<P: Propagator>(
     mut commands: Commands,
+    entities: &EntityAllocator,
     params: Res<Params>,
     batch: Res<Batch<P::State>>,
     clusters: Res<Clusters>,
     mut tree: ResMut<Tree>,
-    nodes: Query<&TreeNode>,
+    mut nodes: Query<(&TreeNode, &mut NodeChildren)>,
     mut stats: ResMut<Stats>,
     mut out: ResMut<NewNodes>,
     mut scratch: Local<Scratch>,
@@ -315,7 +321,9 @@ pub fn insert<P: Propagator>(
         return;
     };
     let parent_entity = tree.entities[id as usize];
-    let Ok(parent) = nodes.get(parent_entity) else { return };
+    let Ok((parent, mut siblings)) = nodes.get_mut(parent_entity) else {
+        return;
+    };
     let n = res.ends.len() as f64;
     if clusters.members.is_empty() {
         stats.dead_extensions += 1;
@@ -361,7 +369,11 @@ pub fn insert<P: Propagator>(
             path_length: node.path_length,
             mean,
         });
-        let particles: Vec<(Particle, ParticleState<P::State>)> = members
+        // The node's entity is taken first so that its particles can name it, and the node is
+        // spawned with its particles' list and its (empty) list of children in one bundle: it
+        // never changes archetype.
+        let entity = entities.alloc();
+        let particles = members
             .iter()
             .map(|&i| {
                 let p = Particle {
@@ -370,20 +382,18 @@ pub fn insert<P: Propagator>(
                     response: batch.responses[i],
                     weight: 1.0,
                 };
-                (p, ParticleState(res.ends[i]))
+                commands.spawn((p, ParticleState(res.ends[i]), ParticleOf(entity))).id()
             })
             .collect();
-        // The node is spawned with its particles in one bundle, and with its (empty) list of
-        // children, so it never changes archetype when particles or children are linked to it.
-        let entity = commands
-            .spawn((
-                node,
-                NodeParent(parent_entity),
-                NodeChildren::default(),
-                Segment(segment),
-                NodeParticles::spawn(SpawnIter(particles.into_iter())),
-            ))
-            .id();
+        let bundle = (
+            node,
+            NodeParent(parent_entity),
+            NodeChildren::default(),
+            Segment(segment),
+            NodeParticles(particles),
+        );
+        commands.queue(move |world: &mut World| world.spawn_at(entity, bundle).map(|_| ()));
+        siblings.0.push(entity);
         tree.index.add(mean);
         tree.entities.push(entity);
         tree.costs.push(c);

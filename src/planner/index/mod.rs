@@ -64,6 +64,18 @@ fn heading_gap(a: f64, b: f64) -> f64 {
     }
 }
 
+/// Move the entries that satisfy `keep` to the front (in no particular order); returns how many.
+fn partition(entries: &mut [Entry], keep: impl Fn(&Entry) -> bool) -> usize {
+    let mut k = 0;
+    for i in 0..entries.len() {
+        if keep(&entries[i]) {
+            entries.swap(k, i);
+            k += 1;
+        }
+    }
+    k
+}
+
 /// A node in a leaf: its mean as given (the exact distance uses it as the linear scan does,
 /// so both give the same bits) and its id.
 #[derive(Clone, Copy, Debug)]
@@ -73,12 +85,16 @@ struct Entry {
 }
 
 impl Entry {
-    /// (x, y, wrapped yaw): the coordinates the boxes and splits use.
+    /// (x, y, wrapped yaw): the coordinates the boxes and splits use. A heading already in
+    /// [-pi, pi) is taken as it is (the wrap's remainder would move it by an ulp at most, which
+    /// the search's bound already allows for, and it costs a division).
     #[inline]
     fn coord(&self, dim: usize) -> f64 {
+        let pi = std::f64::consts::PI;
         match dim {
             0 => self.mean.x,
             1 => self.mean.y,
+            _ if (-pi..pi).contains(&self.mean.yaw) => self.mean.yaw,
             _ => wrap_angle(self.mean.yaw),
         }
     }
@@ -268,13 +284,37 @@ impl NodeIndex {
         (s > 0.0).then_some(dim)
     }
 
-    /// Sort `entries` on `dim` and find a split index near the middle with every entry before it
-    /// strictly below the entry at it (so "below the value: left" holds both ways).
+    /// Reorder `entries` about a split index near the middle on `dim`, with every entry before
+    /// it strictly below the entry at it and none after it below (so "below the value: left"
+    /// holds both ways); none when all share one value. A selection, not a sort: O(n) per
+    /// split, which keeps the subtree rebuilds at O(n log n).
     fn split_point(entries: &mut [Entry], dim: usize) -> Option<usize> {
-        entries.sort_by(|a, b| a.coord(dim).total_cmp(&b.coord(dim)).then(a.id.cmp(&b.id)));
         let n = entries.len();
-        let distinct = |i: usize| entries[i - 1].coord(dim) < entries[i].coord(dim);
-        (n / 2..n).chain((1..n / 2).rev()).find(|&i| i > 0 && distinct(i))
+        if n < 2 {
+            return None;
+        }
+        let mid = n / 2;
+        entries.select_nth_unstable_by(mid, |a, b| a.coord(dim).total_cmp(&b.coord(dim)));
+        let v = entries[mid].coord(dim);
+        // Left of `mid` all are at most `v`, right of it at least `v`: gather the ties next to
+        // `mid` on both sides and cut at whichever end of the run of ties is nearer the middle.
+        let below = partition(&mut entries[..mid], |e| e.coord(dim) < v);
+        let ties_right = partition(&mut entries[mid + 1..], |e| e.coord(dim) == v);
+        let above = mid + 1 + ties_right;
+        let cut = match (below > 0, above < n) {
+            (true, true) if mid - below <= above - mid => below,
+            (true, false) => below,
+            (_, true) => above,
+            (false, false) => return None,
+        };
+        if cut == above {
+            // The entry at the cut gives the split value: the least of those above the ties.
+            let least = (above..n)
+                .min_by(|&a, &b| entries[a].coord(dim).total_cmp(&entries[b].coord(dim)))
+                .unwrap_or(above);
+            entries.swap(above, least);
+        }
+        Some(cut)
     }
 
     /// Split leaf cell `c` in two at the median of its widest axis (a leaf of identical points

@@ -222,3 +222,53 @@ fn equal_distances_go_to_the_lower_id() {
     assert_eq!(idx.nearest(&t).unwrap().0, 0);
     assert_matches_linear(&idx, &t, 3, "ties");
 }
+
+#[test]
+fn split_points_cut_between_distinct_values() {
+    // Coordinates from a few values, so that most cuts land inside a run of ties.
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(13);
+    for n in 2..80 {
+        for levels in [1, 2, 3, 7] {
+            let mut entries: Vec<Entry> = (0..n)
+                .map(|id| Entry {
+                    mean: Pose2::new(rng.random_range(0..levels) as f64, 0.0, 0.0),
+                    id,
+                })
+                .collect();
+            let mut sorted: Vec<f64> = entries.iter().map(|e| e.coord(0)).collect();
+            sorted.sort_by(f64::total_cmp);
+            match NodeIndex::split_point(&mut entries, 0) {
+                None => assert_eq!(sorted[0], sorted[n as usize - 1], "n {n}: a split exists"),
+                Some(i) => {
+                    let v = entries[i].coord(0);
+                    assert!(i > 0, "n {n}: an empty left side");
+                    assert!(entries[..i].iter().all(|e| e.coord(0) < v), "n {n}: left not below");
+                    assert!(entries[i..].iter().all(|e| e.coord(0) >= v), "n {n}: right below");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_coarse_grid_of_repeated_nodes_matches_a_linear_scan() {
+    // Nodes on a 6 x 6 grid with 8 headings, each added several times: the splits fall in runs
+    // of equal coordinates on every axis.
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(12);
+    let mut idx = NodeIndex::new(0.7);
+    for _ in 0..3000 {
+        let x = rng.random_range(0..6) as f64;
+        let y = rng.random_range(0..6) as f64;
+        let yaw = -std::f64::consts::PI + rng.random_range(0..8) as f64 * std::f64::consts::FRAC_PI_4;
+        idx.add(Pose2::new(x, y, yaw));
+    }
+    for q in 0..400 {
+        let t = Target {
+            x: rng.random_range(-1.0..7.0),
+            y: rng.random_range(-1.0..7.0),
+            yaw: (q % 2 == 0).then(|| rng.random_range(-4.0..4.0)),
+        };
+        assert_matches_linear(&idx, &t, 1, "grid");
+        assert_matches_linear(&idx, &t, 5, "grid");
+    }
+}
