@@ -35,7 +35,7 @@ pub struct TreeNode {
 /// The tree's links are plain components written by the insert stage, not bevy
 /// relationships: the tree only grows (no node or particle is ever re-parented or despawned
 /// alone), so the relationship hooks, which queue a command per link to keep both ends in
-/// step, bought nothing and cost about 2 k instructions per new node, a tenth of a kinematic
+/// step, bought nothing and cost about 1.7 k instructions per new node, 7 % of a kinematic
 /// iteration (docs/BENCHMARKS.md). The insert stage writes both ends in the same step.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct NodeParent(pub Entity);
@@ -43,12 +43,6 @@ pub struct NodeParent(pub Entity);
 /// The node's children (cluster splits of one extension are siblings), in insertion order.
 #[derive(Component, Debug, Default, PartialEq, Eq)]
 pub struct NodeChildren(pub Vec<Entity>);
-
-impl NodeChildren {
-    pub fn iter(&self) -> impl ExactSizeIterator<Item = Entity> + '_ {
-        self.0.iter().copied()
-    }
-}
 
 /// Mean path from the parent to this node, for pure pursuit.
 #[derive(Component, Clone, Debug, Default, PartialEq)]
