@@ -150,6 +150,14 @@ fn calibration_campaign_runs_end_to_end() {
     }
     let bins = std::fs::read_to_string(out.join("reliability.csv")).unwrap();
     assert!(bins.lines().last().unwrap().starts_with("all,,4,24,"), "{bins}");
+    assert!(bins.lines().last().unwrap().contains(",plan_sd="), "{bins}");
+    // Each bin's interval with the plan spread holds its Wilson interval.
+    for line in bins.lines().skip(1).filter(|l| !l.starts_with("all")) {
+        let f: Vec<f64> = line.split(',').filter_map(|x| x.parse().ok()).collect();
+        let (wilson, spread) = ((f[7], f[8]), (f[9], f[10]));
+        assert!(spread.0 <= wilson.0 && wilson.1 <= spread.1, "{line}");
+    }
+    assert!(stdout.contains("with the plan spread"), "{stdout}");
     assert!(
         std::fs::read_to_string(out.join("calibration.svg"))
             .unwrap()

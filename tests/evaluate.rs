@@ -15,18 +15,34 @@ fn load(rel: &str) -> Loaded {
 }
 
 fn planned(l: &Loaded, evaluate: Option<usize>, threads: usize) -> Plan {
+    chosen(l, evaluate, None, threads)
+}
+
+fn chosen(l: &Loaded, evaluate: Option<usize>, candidates: Option<usize>, threads: usize) -> Plan {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
         plan(
             l,
             &Overrides {
                 evaluate,
+                candidates,
                 ..Default::default()
             },
         )
     })
     .plan
     .expect("solved")
+}
+
+/// The rate at which `p` reaches the goal when the executor drives it open loop on the
+/// internal plant, over `n` frictions of a stream the planner never used.
+fn executed(l: &Loaded, p: &Plan, n: usize) -> f64 {
+    let model = Arc::new(SimModel::from_loaded(l));
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(99);
+    let ok = (0..n)
+        .filter(|_| open_loop(&model, p, l.scenario.friction.prior.sample(&mut rng)).success)
+        .count();
+    ok as f64 / n as f64
 }
 
 /// The binomial standard error of the difference of two rates, each over `n`.
@@ -45,12 +61,7 @@ fn the_evaluation_predicts_what_the_executor_sees_on_the_internal_plant() {
     let e = p.evaluation.expect("evaluated");
     assert_eq!((e.particles, p.p_succ), (n, e.p_succ()));
     // The executor's runs on the internal plant, on frictions of another stream.
-    let model = Arc::new(SimModel::from_loaded(&l));
-    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(99);
-    let ok = (0..n)
-        .filter(|_| open_loop(&model, &p, l.scenario.friction.prior.sample(&mut rng)).success)
-        .count();
-    let seen = ok as f64 / n as f64;
+    let seen = executed(&l, &p, n);
     eprintln!(
         "evaluated {:.3}, executed {seen:.3} of {n}, the tree said {:.3}",
         p.p_succ, e.tree_p_succ
@@ -94,4 +105,48 @@ fn an_evaluated_plan_reads_back_and_a_broken_one_is_refused() {
     std::fs::write(&file, broken).unwrap();
     let err = Plan::load(&file).unwrap_err().to_string();
     assert!(err.contains("evaluation.successes"), "{err}");
+}
+
+#[test]
+fn a_plan_chosen_among_candidates_reports_odds_the_executor_sees() {
+    // The held-out slope at seed 7 ends its search with six goal nodes, and the evaluations
+    // rank them differently from the tree.
+    let mut l = load("scenarios/fig2_slope_heldout.ron");
+    l.scenario.seed = 7;
+    let n = 300;
+    let best = planned(&l, Some(n), 2);
+    let p = chosen(&l, Some(n), Some(8), 2);
+    let e = p.evaluation.expect("evaluated");
+    assert!(e.candidates > 1, "a choice to make ({} candidates)", e.candidates);
+    assert!(
+        (2..=e.candidates).contains(&e.tree_rank),
+        "not the tree's best ({})",
+        e.tree_rank
+    );
+    assert_eq!(
+        chosen(&l, Some(n), Some(8), 1).to_ron(),
+        p.to_ron(),
+        "one thread or two"
+    );
+    // The odds reported are the winner's on particles that did not choose it: the executor,
+    // on frictions of its own, sees them.
+    let seen = executed(&l, &p, n);
+    eprintln!(
+        "chose number {} of {}: evaluated {:.3}, executed {seen:.3}; the tree's best executed {:.3}",
+        e.tree_rank,
+        e.candidates,
+        p.p_succ,
+        executed(&l, &best, n)
+    );
+    assert!(
+        (p.p_succ - seen).abs() < 4.0 * se(seen, n),
+        "evaluated {} against {seen}",
+        p.p_succ
+    );
+    // One candidate is the tree's best, as before the choice existed, to the byte.
+    assert_eq!(chosen(&l, Some(n), Some(1), 2).to_ron(), best.to_ron());
+    assert!(
+        !best.to_ron().contains("candidates"),
+        "no new field where nothing was chosen"
+    );
 }

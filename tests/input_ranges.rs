@@ -252,6 +252,8 @@ fn every_numeric_flag_has_a_range_checked_before_work() {
     let cases: Vec<(Vec<&str>, &str, &[&str])> = vec![
         (vec!["plan"], "--particles", &["0", "10000000", "-1", "NaN"]),
         (vec!["plan"], "--evaluate", &["0", "10000000", "-1", "NaN"]),
+        // 3 is in range but compares evaluations the default scenario does not ask for.
+        (vec!["plan"], "--candidates", &["0", "65", "-1", "NaN", "3"]),
         (vec!["plan"], "--threads", &["0", "100000", "NaN"]),
         (vec!["plan"], "--seconds", &float),
         (vec!["plan"], "--seed", &["-1", "1e300", "NaN"]),

@@ -40,6 +40,10 @@ pub struct Args {
     /// scenario's `planner.evaluate`; docs/PLANNER.md).
     #[arg(long, value_name = "N")]
     pub evaluate: Option<usize>,
+    /// Choose the plan among the K most probable goal nodes by their evaluation (the scenario's
+    /// `planner.candidates`; needs an evaluation; docs/PLANNER.md).
+    #[arg(long, value_name = "K")]
+    pub candidates: Option<usize>,
     #[command(flatten)]
     pub record: crate::record::RecordArgs,
 }
@@ -78,6 +82,21 @@ pub fn run(a: Args) -> super::CliResult {
             format!("expected 1..=1000000 evaluation particles (as the scenario field), got {n}"),
         ));
     }
+    if let Some(k) = a.candidates {
+        let max = crate::scenario::MAX_CANDIDATES;
+        if !(1..=max).contains(&k) {
+            return Err(bad(
+                "--candidates",
+                format!("expected 1..={max} candidate plans (as the scenario field), got {k}"),
+            ));
+        }
+        if k > 1 && a.evaluate.or(loaded.scenario.planner.evaluate).is_none() {
+            return Err(bad(
+                "--candidates",
+                format!("choosing among {k} candidate plans compares their evaluations: add --evaluate N"),
+            ));
+        }
+    }
     if let Some(s) = a.seconds {
         super::flag_in(
             "--seconds",
@@ -94,6 +113,7 @@ pub fn run(a: Args) -> super::CliResult {
         particles: a.particles,
         budget_seconds: a.seconds,
         evaluate: a.evaluate,
+        candidates: a.candidates,
         ..Default::default()
     };
     let rec = super::open_recording(&a.record, &loaded.scenario.name, &loaded.terrain)?;
@@ -189,6 +209,13 @@ fn summary(path: &Path, out: &planner::Outcome) -> String {
                     "  P_succ evaluated open loop on {} fresh particles: {} reached the goal, 95 % interval [{lo:.4}, {hi:.4}]; the tree's estimate was {:.4}",
                     v.particles, v.successes, v.tree_p_succ
                 );
+                if v.candidates > 1 {
+                    let _ = writeln!(
+                        s,
+                        "  chosen by evaluation among the tree's {} most probable goal nodes: its number {} in the tree's order",
+                        v.candidates, v.tree_rank
+                    );
+                }
             }
             let e = p.end();
             let _ = writeln!(

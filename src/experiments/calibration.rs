@@ -47,6 +47,10 @@ pub struct CalibrationConfig {
     /// `planner.evaluate`; docs/PLANNER.md): the P_succ that is binned is then the evaluation's.
     #[serde(default)]
     pub evaluate: Option<usize>,
+    /// Choose each plan among this many of the tree's most probable goal nodes by their
+    /// evaluation (the scenario's `planner.candidates`; needs `evaluate` here).
+    #[serde(default)]
+    pub candidates: Option<usize>,
 }
 
 /// results.csv: what a trial writes (trial, p_succ, executions, successes, the mean endpoint
@@ -122,6 +126,15 @@ impl Experiment for Calibration {
         if let Some(n) = cfg.evaluate {
             count(c, "evaluate", n, crate::budget::MAX_PARTICLES);
         }
+        if let Some(k) = cfg.candidates {
+            count(c, "candidates", k, crate::scenario::MAX_CANDIDATES);
+            if k > 1 && cfg.evaluate.is_none() {
+                c.error(
+                    "candidates",
+                    format!("choosing among {k} candidate plans compares their evaluations: set `evaluate` too"),
+                );
+            }
+        }
         crate::scenario::validate_uncertainty(&cfg.uncertainty, c);
     }
 
@@ -134,7 +147,9 @@ impl Experiment for Calibration {
             planning.vehicle = crate::scenario::load_vehicle(path)?;
         }
         planning.scenario.uncertainty.extend(cfg.uncertainty.iter().cloned());
-        planning.scenario.planner.evaluate = cfg.evaluate.or(planning.scenario.planner.evaluate);
+        let planner = &mut planning.scenario.planner;
+        planner.evaluate = cfg.evaluate.or(planner.evaluate);
+        planner.candidates = cfg.candidates.unwrap_or(planner.candidates);
         Ok(Calibration {
             cfg,
             l,
@@ -235,12 +250,13 @@ pub fn finish(dir: &Path, trials: usize, bins: usize, setup: &str) -> std::io::R
         let _ = writeln!(csv, "{line},{brier}");
     }
     write_atomic(&dir.join("results.csv"), csv.as_bytes())?;
-    let mut bins_csv =
-        String::from("bin_lo,bin_hi,plans,executions,successes,predicted,observed,ci_lo,ci_hi,consistent\n");
+    let mut bins_csv = String::from(
+        "bin_lo,bin_hi,plans,executions,successes,predicted,observed,ci_lo,ci_hi,consistent,spread_lo,spread_hi,consistent_with_spread\n",
+    );
     for b in &table {
         let _ = writeln!(
             bins_csv,
-            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{}",
+            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{},{:.6},{:.6},{}",
             b.lo,
             b.hi,
             b.plans,
@@ -250,12 +266,15 @@ pub fn finish(dir: &Path, trials: usize, bins: usize, setup: &str) -> std::io::R
             b.observed,
             b.interval.0,
             b.interval.1,
-            b.consistent()
+            b.consistent(),
+            b.plan_interval.0,
+            b.plan_interval.1,
+            b.consistent_with_spread()
         );
     }
     let _ = writeln!(
         bins_csv,
-        "all,,{},{},,{:.6},{:.6},ece={:.6},brier={:.6},brier_constant={:.6},error={:.6}",
+        "all,,{},{},,{:.6},{:.6},ece={:.6},brier={:.6},brier_constant={:.6},error={:.6},plan_sd={:.6},all_inside_chance={:.4}",
         outcomes.len(),
         s.executions,
         s.predicted,
@@ -263,7 +282,9 @@ pub fn finish(dir: &Path, trials: usize, bins: usize, setup: &str) -> std::io::R
         s.ece,
         s.brier,
         s.brier_constant,
-        mean_error
+        mean_error,
+        s.plan_sd,
+        s.all_inside_chance
     );
     write_atomic(&dir.join("reliability.csv"), bins_csv.as_bytes())?;
     let mut md = String::from(
@@ -271,12 +292,13 @@ pub fn finish(dir: &Path, trials: usize, bins: usize, setup: &str) -> std::io::R
     );
     md.push_str(setup);
     md.push_str(
-        "| predicted bin | plans | mean predicted | observed | 95 % interval (Wilson) | inside | executions |\n|---|---|---|---|---|---|---|\n",
+        "| predicted bin | plans | mean predicted | observed | 95 % interval (Wilson) | inside | with the plan spread | inside | executions |\n|---|---|---|---|---|---|---|---|---|\n",
     );
+    let yes = |b: bool| if b { "yes" } else { "no" };
     for b in &table {
         let _ = writeln!(
             md,
-            "| [{:.1}, {:.1}) | {} | {:.3} | {:.3} | [{:.3}, {:.3}] | {} | {} |",
+            "| [{:.1}, {:.1}) | {} | {:.3} | {:.3} | [{:.3}, {:.3}] | {} | [{:.3}, {:.3}] | {} | {} |",
             b.lo,
             b.hi,
             b.plans,
@@ -284,7 +306,10 @@ pub fn finish(dir: &Path, trials: usize, bins: usize, setup: &str) -> std::io::R
             b.observed,
             b.interval.0,
             b.interval.1,
-            if b.consistent() { "yes" } else { "no" },
+            yes(b.consistent()),
+            b.plan_interval.0,
+            b.plan_interval.1,
+            yes(b.consistent_with_spread()),
             b.executions
         );
     }
@@ -309,6 +334,18 @@ pub fn finish(dir: &Path, trials: usize, bins: usize, setup: &str) -> std::io::R
         table.iter().filter(|b| b.consistent()).count(),
         table.len(),
         mean_error
+    );
+    let _ = writeln!(
+        md,
+        "\nThe plans' true success rates spread about their predictions with sd {:.3} beyond \
+         their executions' binomial noise; with that spread, {} of {} bins hold their prediction. \
+         A forecaster calibrated on average, with these plans and that spread, keeps every bin \
+         inside its Wilson interval in {:.0} % of campaigns (docs/REPRODUCING.md, \"Reading the \
+         bins\").",
+        s.plan_sd,
+        table.iter().filter(|b| b.consistent_with_spread()).count(),
+        table.len(),
+        100.0 * s.all_inside_chance
     );
     write_atomic(&dir.join("summary.md"), md.as_bytes())?;
     let series = [

@@ -265,9 +265,50 @@ impl Solution {
     }
 }
 
-/// GoalCheck's output: the best solution so far.
-#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
-pub struct Best(pub Option<Solution>);
+/// GoalCheck's output: the best solutions so far, best first. It keeps one unless the plan is
+/// chosen by evaluation among several (`planner.candidates`, docs/PLANNER.md): then the runners-up
+/// are kept too, since the tree's P_succ ranks them only roughly.
+#[derive(Resource, Clone, Debug, PartialEq)]
+pub struct Best {
+    top: Vec<Solution>,
+    keep: usize,
+}
+
+impl Default for Best {
+    fn default() -> Best {
+        Best::new(1)
+    }
+}
+
+impl Best {
+    /// Keep the `keep` best (at least one); the room is reserved here, not during the search.
+    pub fn new(keep: usize) -> Best {
+        let keep = keep.max(1);
+        Best {
+            top: Vec::with_capacity(keep + 1),
+            keep,
+        }
+    }
+
+    /// The best solution so far.
+    pub fn best(&self) -> Option<&Solution> {
+        self.top.first()
+    }
+
+    /// The kept solutions, best first.
+    pub fn candidates(&self) -> &[Solution] {
+        &self.top
+    }
+
+    /// Keep `s` if it beats one of the kept (`Solution::beats`; a tie keeps the older).
+    pub fn offer(&mut self, s: Solution) {
+        let at = self.top.iter().position(|o| s.beats(Some(o))).unwrap_or(self.top.len());
+        if at < self.keep {
+            self.top.insert(at, s);
+            self.top.truncate(self.keep);
+        }
+    }
+}
 
 #[cfg(test)]
 mod tests {
@@ -285,5 +326,25 @@ mod tests {
         assert!(!s(0.5, 9.0).beats(Some(&s(0.6, 1.0))));
         assert!(s(0.5, 2.0).beats(Some(&s(0.5, 3.0))));
         assert!(!s(0.5, 3.0).beats(Some(&s(0.5, 3.0))), "a tie keeps the older node");
+    }
+
+    #[test]
+    fn best_keeps_the_top_solutions_in_order() {
+        let s = |node, p_succ| Solution {
+            node,
+            p_succ,
+            path_length: 1.0,
+        };
+        let mut one = Best::new(1);
+        let mut three = Best::new(3);
+        for x in [s(1, 0.2), s(2, 0.5), s(3, 0.5), s(4, 0.1), s(5, 0.7), s(6, 0.3)] {
+            one.offer(x);
+            three.offer(x);
+        }
+        assert_eq!(one.candidates(), &[s(5, 0.7)]);
+        let nodes: Vec<u32> = three.candidates().iter().map(|c| c.node).collect();
+        assert_eq!(nodes, [5, 2, 3], "best first, a tie after the older");
+        assert_eq!(three.best(), Some(&s(5, 0.7)));
+        assert_eq!(Best::new(0).best(), None);
     }
 }

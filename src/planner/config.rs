@@ -24,6 +24,8 @@ pub struct Overrides {
     pub budget_seconds: Option<f64>,
     /// Evaluate the chosen plan on this many fresh particles (the scenario's `evaluate`).
     pub evaluate: Option<usize>,
+    /// Choose among this many candidate plans by evaluation (the scenario's `candidates`).
+    pub candidates: Option<usize>,
 }
 
 /// Where each particle's response terms come from: the vehicle's, with the scenario's
@@ -185,6 +187,9 @@ pub struct Params {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Evaluation {
     pub particles: usize,
+    /// The plan is chosen among this many of the tree's best goal nodes by evaluation (1: the
+    /// tree's best is the plan).
+    pub candidates: usize,
     pub friction: FrictionSource,
     pub response: ResponseSource,
 }
@@ -221,6 +226,7 @@ impl Params {
         };
         let evaluation = o.evaluate.or(p.evaluate).map(|particles| Evaluation {
             particles,
+            candidates: o.candidates.unwrap_or(p.candidates),
             friction: drawn,
             response: drawn_response,
         });

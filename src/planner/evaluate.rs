@@ -19,17 +19,17 @@ use crate::geom::Pose2;
 use bevy_ecs::prelude::*;
 
 /// Replay `actions` from rest at `start` on `how.particles` fresh particles (frictions and
-/// response terms drawn as pRRT draws them, from `seed`'s evaluation stream); returns how many
+/// response terms drawn as pRRT draws them, from `seed`'s stream `lane`); returns how many
 /// ended strictly inside `goal` without failing on the way.
 pub fn replay<P: Propagator>(
     prop: &mut P,
     how: &Evaluation,
-    seed: u64,
+    (seed, lane): (u64, u64),
     start: Pose2,
     actions: &[Action],
     goal: &GoalRegion,
 ) -> usize {
-    let mut rng = stage_stream(seed, stream::EVALUATE, 0);
+    let mut rng = stage_stream(seed, lane, 0);
     let root = prop.root(start);
     let mut states = vec![root; how.particles];
     let (mut frictions, mut responses): (Vec<f64>, Vec<_>) = (0..how.particles)
@@ -60,21 +60,41 @@ pub fn replay<P: Propagator>(
     states.iter().filter(|s| goal.contains(prop.pose(s))).count()
 }
 
-/// Evaluate `plan` in the planner's world when its parameters ask for it: its `p_succ` becomes
-/// the evaluation's, and the tree's estimate is kept beside it.
-pub(crate) fn apply<P: Propagator>(world: &mut World, plan: &mut Plan) {
+/// Of `plans` (the tree's best first), the one to keep, and its evaluation when the planner's
+/// parameters ask for one: `p_succ` becomes the evaluation's, and the tree's estimate is kept
+/// beside it. With several candidates, each is replayed on the same particles of the `CHOOSE`
+/// stream (common random numbers, so the comparison is not noise against noise) and the one
+/// reaching the goal most often wins, the tree's order breaking ties; the winner is then
+/// evaluated on the `EVALUATE` stream, since its score on the particles that chose it reads
+/// high for the same reason the tree's does.
+pub(crate) fn apply<P: Propagator>(world: &mut World, mut plans: Vec<Plan>) -> Plan {
     let params = world.resource::<Params>();
     let Some(how) = params.evaluation.clone() else {
-        return;
+        return plans.swap_remove(0);
     };
     let (seed, goal) = (params.seed, params.goal);
     let mut prop = world.resource_mut::<Prop<P>>();
-    let successes = replay(&mut prop.0, &how, seed, plan.start, &plan.actions, &goal);
+    let mut score = |p: &Plan, lane| replay(&mut prop.0, &how, (seed, lane), p.start, &p.actions, &goal);
+    let mut rank = 0;
+    if plans.len() > 1 {
+        let mut top = None;
+        for (i, p) in plans.iter().enumerate() {
+            let s = score(p, stream::CHOOSE);
+            if top.is_none_or(|t| s > t) {
+                (rank, top) = (i, Some(s));
+            }
+        }
+    }
+    let candidates = plans.len();
+    let mut plan = plans.swap_remove(rank);
     let e = PlanEvaluation {
         particles: how.particles,
-        successes,
+        successes: score(&plan, stream::EVALUATE),
         tree_p_succ: plan.p_succ,
+        candidates,
+        tree_rank: rank + 1,
     };
     plan.p_succ = e.p_succ();
     plan.evaluation = Some(e);
+    plan
 }

@@ -124,6 +124,21 @@ pub struct PlanEvaluation {
     pub successes: usize,
     /// The tree's own estimate, which the evaluation replaced.
     pub tree_p_succ: f64,
+    /// How many of the tree's best goal nodes were compared by evaluation to choose the plan
+    /// (`planner.candidates`); 1 when the tree's best was taken as it is.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub candidates: usize,
+    /// The chosen plan's place in the tree's order (1 = the tree's best).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub tree_rank: usize,
+}
+
+fn one() -> usize {
+    1
+}
+
+fn is_one(n: &usize) -> bool {
+    *n == 1
 }
 
 impl PlanEvaluation {

@@ -54,8 +54,9 @@ pub struct Planner {
     schedule: Schedule,
     origin: Origin,
     build_seconds: f64,
-    /// The chosen plan's evaluation on the propagator the planner was built with.
-    evaluate: fn(&mut World, &mut Plan),
+    /// The choice among the kept plans and its evaluation, on the propagator the planner was
+    /// built with.
+    evaluate: fn(&mut World, Vec<Plan>) -> Plan,
 }
 
 impl Planner {
@@ -150,11 +151,15 @@ impl Planner {
         });
         // A plan that starts inside the goal needs no iteration.
         let at_goal = goal_fraction >= params.goal_fraction && !params.goal_disabled;
-        world.insert_resource(Best(at_goal.then_some(Solution {
-            node: 0,
-            p_succ: 1.0,
-            path_length: 0.0,
-        })));
+        let mut best = Best::new(params.evaluation.as_ref().map_or(1, |e| e.candidates));
+        if at_goal {
+            best.offer(Solution {
+                node: 0,
+                p_succ: 1.0,
+                path_length: 0.0,
+            });
+        }
+        world.insert_resource(best);
         world.init_resource::<Sampled>();
         world.init_resource::<Selected>();
         world.init_resource::<Extension>();
@@ -220,7 +225,7 @@ impl Planner {
             let progress = Progress {
                 iterations: self.world.resource::<Stats>().iterations,
                 nodes: self.world.resource::<Tree>().index.len() as u64,
-                solved: self.world.resource::<Best>().0.is_some(),
+                solved: self.world.resource::<Best>().best().is_some(),
                 elapsed: if clocked { started.elapsed().as_secs_f64() } else { 0.0 },
             };
             if let Some(stop) = until.check(&progress) {
@@ -228,12 +233,11 @@ impl Planner {
             }
             self.schedule.run(&mut self.world);
         };
-        let best = self.world.resource::<Best>().0;
+        let best = self.world.resource::<Best>().candidates().to_vec();
         let stats = self.world.resource::<Stats>().clone();
-        let plan = best.map(|s| {
-            let mut plan = self.extract(s, &stats, stop);
-            (self.evaluate)(&mut self.world, &mut plan);
-            plan
+        let plan = (!best.is_empty()).then(|| {
+            let plans = best.iter().map(|s| self.extract(*s, &stats, stop)).collect();
+            (self.evaluate)(&mut self.world, plans)
         });
         // The evaluation is part of the plan's cost.
         self.build_seconds += started.elapsed().as_secs_f64();

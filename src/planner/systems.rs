@@ -28,6 +28,9 @@ pub(crate) mod stream {
     pub const PROPAGATE: u64 = 5;
     /// The chosen plan's evaluation (`super::evaluate`), after the search.
     pub const EVALUATE: u64 = 6;
+    /// The comparison of candidate plans by evaluation (`super::evaluate::choose`): a stream
+    /// apart from `EVALUATE`, so the chosen plan's odds come from particles that did not choose it.
+    pub const CHOOSE: u64 = 7;
 }
 
 /// The stream of `stage` in iteration `iteration` of the planner seeded `seed`.
@@ -426,9 +429,7 @@ pub fn goal_check(
             p_succ: node.ln_p.exp() * node.goal_fraction,
             path_length: node.path_length,
         };
-        if s.beats(best.0.as_ref()) {
-            best.0 = Some(s);
-        }
+        best.offer(s);
     }
     stats.iterations += 1;
 }

@@ -145,7 +145,7 @@ fn record_iteration(
         );
     }
     let _ = rec.log("stats/nodes", &rerun::Scalars::single(stats.nodes as f64));
-    let best = best.0.map_or(0.0, |b| b.p_succ);
+    let best = best.best().map_or(0.0, |b| b.p_succ);
     let _ = rec.log("stats/best_p_succ", &rerun::Scalars::single(best));
     let s = out.started.elapsed().as_secs_f64();
     if s > 0.0 {

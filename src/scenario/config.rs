@@ -138,6 +138,9 @@ fn d_goal_sampling() -> GoalSampling {
 fn d_propagator() -> PropagatorKind {
     PropagatorKind::Simulator
 }
+fn d_candidates() -> usize {
+    1
+}
 
 /// The `planner` section (ALGORITHM.md §2-4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -195,6 +198,10 @@ pub struct PlannerConfig {
     /// (docs/PLANNER.md, "Evaluation"); `None` keeps the tree's own estimate.
     #[serde(default)]
     pub evaluate: Option<usize>,
+    /// With `evaluate`, choose the plan among this many of the most probable goal nodes by
+    /// their evaluation (docs/PLANNER.md, "Evaluation"); 1 takes the tree's best.
+    #[serde(default = "d_candidates")]
+    pub candidates: usize,
 }
 
 impl Default for PlannerConfig {

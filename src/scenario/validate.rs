@@ -294,6 +294,10 @@ pub fn validate_uncertainty(list: &[Uncertain], c: &mut Checker) {
     }
 }
 
+/// Each candidate is one more evaluation of `evaluate` particles; past a few dozen, the tree's
+/// order carries no information the evaluations would not repeat.
+pub const MAX_CANDIDATES: usize = 64;
+
 fn validate_planner(sc: &Scenario, c: &mut Checker) {
     let p = &sc.planner;
     if p.particles == 0 || p.particles > crate::budget::MAX_PARTICLES {
@@ -308,6 +312,20 @@ fn validate_planner(sc: &Scenario, c: &mut Checker) {
         c.error(
             "planner.evaluate",
             format!("expected 1..=1000000 evaluation particles, got {n}"),
+        );
+    }
+    if p.candidates == 0 || p.candidates > MAX_CANDIDATES {
+        c.error(
+            "planner.candidates",
+            format!("expected 1..={MAX_CANDIDATES} candidate plans, got {}", p.candidates),
+        );
+    } else if p.candidates > 1 && p.evaluate.is_none() {
+        c.error(
+            "planner.candidates",
+            format!(
+                "choosing among {} candidate plans compares their evaluations: set `evaluate` too",
+                p.candidates
+            ),
         );
     }
     c.in_range("planner.goal_bias", p.goal_bias, 0.0, 1.0);
