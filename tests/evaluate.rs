@@ -3,7 +3,8 @@
 //! for leaving the search alone.
 
 use prrt::exec::open_loop;
-use prrt::planner::{Overrides, Plan, plan};
+use prrt::planner::components::{NodeParent, Tree, TreeNode};
+use prrt::planner::{Overrides, Plan, Planner, plan};
 use prrt::scenario::{Loaded, load_scenario};
 use prrt::sim::SimModel;
 use rand::SeedableRng;
@@ -148,5 +149,51 @@ fn a_plan_chosen_among_candidates_reports_odds_the_executor_sees() {
     assert!(
         !best.to_ron().contains("candidates"),
         "no new field where nothing was chosen"
+    );
+}
+
+#[test]
+fn the_candidates_are_different_routes() {
+    let mut l = load("scenarios/fig2_slope_heldout.ron");
+    l.scenario.seed = 7;
+    let o = Overrides {
+        evaluate: Some(100),
+        candidates: Some(8),
+        ..Default::default()
+    };
+    let mut planner = Planner::new(&l, &o);
+    let until = planner.default_termination();
+    planner.solve(&until);
+    let routes = planner.routes();
+    assert!(routes.len() > 2, "{} routes", routes.len());
+    let w = planner.world();
+    let up = |node: u32| {
+        let mut ids = Vec::new();
+        let mut e = Some(w.resource::<Tree>().entities[node as usize]);
+        while let Some(entity) = e {
+            ids.push(w.get::<TreeNode>(entity).unwrap().id);
+            e = w.get::<NodeParent>(entity).map(|p| p.0);
+        }
+        ids
+    };
+    for (i, a) in routes.iter().enumerate() {
+        assert_eq!(*up(a.node).last().unwrap(), 0, "a route starts at the root");
+        for b in &routes[i + 1..] {
+            assert!(a.p_succ >= b.p_succ, "best first");
+            assert!(
+                !up(a.node).contains(&b.node) && !up(b.node).contains(&a.node),
+                "{} and {} share a route",
+                a.node,
+                b.node
+            );
+        }
+    }
+    // The raw list the search kept holds goal nodes on one route too: the filter has work.
+    let kept = w.resource::<prrt::planner::Best>().candidates().to_vec();
+    assert!(
+        kept.len() > routes.len(),
+        "{} kept, {} routes",
+        kept.len(),
+        routes.len()
     );
 }

@@ -40,7 +40,7 @@ pub struct Args {
     /// scenario's `planner.evaluate`; docs/PLANNER.md).
     #[arg(long, value_name = "N")]
     pub evaluate: Option<usize>,
-    /// Choose the plan among the K most probable goal nodes by their evaluation (the scenario's
+    /// Choose the plan among the K most probable routes to the goal by their evaluation (the scenario's
     /// `planner.candidates`; needs an evaluation; docs/PLANNER.md).
     #[arg(long, value_name = "K")]
     pub candidates: Option<usize>,
@@ -212,7 +212,7 @@ fn summary(path: &Path, out: &planner::Outcome) -> String {
                 if v.candidates > 1 {
                     let _ = writeln!(
                         s,
-                        "  chosen by evaluation among the tree's {} most probable goal nodes: its number {} in the tree's order",
+                        "  chosen by evaluation among the tree's {} most probable routes to the goal: its number {} in the tree's order",
                         v.candidates, v.tree_rank
                     );
                 }

@@ -47,7 +47,7 @@ pub struct CalibrationConfig {
     /// `planner.evaluate`; docs/PLANNER.md): the P_succ that is binned is then the evaluation's.
     #[serde(default)]
     pub evaluate: Option<usize>,
-    /// Choose each plan among this many of the tree's most probable goal nodes by their
+    /// Choose each plan among this many of the tree's most probable routes by their
     /// evaluation (the scenario's `planner.candidates`; needs `evaluate` here).
     #[serde(default)]
     pub candidates: Option<usize>,

@@ -72,7 +72,7 @@ pub fn plan_choice(l: &Loaded) -> String {
     };
     match p.mode {
         crate::scenario::Mode::Anytime if p.candidates > 1 && p.evaluate.is_some() => format!(
-            "Plan choice ({}): anytime, of the {} most probable plans found within {budget}, the one that reaches the goal most often on fresh particles.",
+            "Plan choice ({}): anytime, of the {} most probable routes found within {budget}, the one that reaches the goal most often on fresh particles.",
             l.scenario.name, p.candidates
         ),
         crate::scenario::Mode::Anytime => {

@@ -347,4 +347,30 @@ mod tests {
         assert_eq!(three.best(), Some(&s(5, 0.7)));
         assert_eq!(Best::new(0).best(), None);
     }
+
+    proptest::proptest! {
+        /// Against a stable sort of everything offered (better first, the older first at a
+        /// tie): the kept list is its first `keep`, whatever the order of arrival.
+        #[test]
+        fn best_keeps_what_a_stable_sort_puts_first(
+            keep in 1usize..6,
+            offers in proptest::collection::vec((0u8..5, 0u8..4), 0..40),
+        ) {
+            let all: Vec<Solution> = offers
+                .iter()
+                .enumerate()
+                .map(|(i, &(p, l))| Solution { node: i as u32, p_succ: p as f64 / 4.0, path_length: l as f64 })
+                .collect();
+            let mut best = Best::new(keep);
+            for s in &all {
+                best.offer(*s);
+            }
+            let mut sorted = all.clone();
+            sorted.sort_by(|a, b| {
+                b.p_succ.total_cmp(&a.p_succ).then(a.path_length.total_cmp(&b.path_length))
+            });
+            sorted.truncate(keep);
+            proptest::prop_assert_eq!(best.candidates(), &sorted[..]);
+        }
+    }
 }

@@ -187,7 +187,7 @@ pub struct Params {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Evaluation {
     pub particles: usize,
-    /// The plan is chosen among this many of the tree's best goal nodes by evaluation (1: the
+    /// The plan is chosen among this many of the tree's best routes by evaluation (1: the
     /// tree's best is the plan).
     pub candidates: usize,
     pub friction: FrictionSource,

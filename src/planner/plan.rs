@@ -124,8 +124,9 @@ pub struct PlanEvaluation {
     pub successes: usize,
     /// The tree's own estimate, which the evaluation replaced.
     pub tree_p_succ: f64,
-    /// How many of the tree's best goal nodes were compared by evaluation to choose the plan
-    /// (`planner.candidates`); 1 when the tree's best was taken as it is.
+    /// How many of the tree's most probable routes to the goal were compared by evaluation to
+    /// choose the plan (`planner.candidates`, `Planner::routes`); 1 when the tree's best was
+    /// taken as it is.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub candidates: usize,
     /// The chosen plan's place in the tree's order (1 = the tree's best).

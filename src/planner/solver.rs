@@ -151,7 +151,10 @@ impl Planner {
         });
         // A plan that starts inside the goal needs no iteration.
         let at_goal = goal_fraction >= params.goal_fraction && !params.goal_disabled;
-        let mut best = Best::new(params.evaluation.as_ref().map_or(1, |e| e.candidates));
+        // Room for the routes a choice among K compares: more goal nodes than K are kept,
+        // since many of them lie on one route (a goal node's child that also arrives).
+        let keep = params.evaluation.as_ref().map_or(1, |e| e.candidates);
+        let mut best = Best::new(if keep > 1 { ROUTE_ROOM * keep } else { 1 });
         if at_goal {
             best.offer(Solution {
                 node: 0,
@@ -233,7 +236,7 @@ impl Planner {
             }
             self.schedule.run(&mut self.world);
         };
-        let best = self.world.resource::<Best>().candidates().to_vec();
+        let best = self.routes();
         let stats = self.world.resource::<Stats>().clone();
         let plan = (!best.is_empty()).then(|| {
             let plans = best.iter().map(|s| self.extract(*s, &stats, stop)).collect();
@@ -254,6 +257,40 @@ impl Planner {
             stats,
             timing,
         }
+    }
+
+    /// The goal nodes a choice by evaluation compares, best first: at most `candidates` of
+    /// them, none on the route of a better one (an ancestor or a descendant of it: the same
+    /// route stopped sooner or driven on), so the choice is among different routes. Without a
+    /// choice, the best solution alone.
+    pub fn routes(&self) -> Vec<Solution> {
+        let kept = self.world.resource::<Best>().candidates();
+        let want = self.params().evaluation.as_ref().map_or(1, |e| e.candidates);
+        if want <= 1 {
+            return kept.iter().take(1).copied().collect();
+        }
+        let tree = self.world.resource::<Tree>();
+        let route = |node: u32| {
+            let mut ids = Vec::new();
+            let mut e = Some(tree.entities[node as usize]);
+            while let Some(entity) = e {
+                ids.extend(self.world.get::<TreeNode>(entity).map(|n| n.id));
+                e = self.world.get::<NodeParent>(entity).map(|p| p.0);
+            }
+            ids
+        };
+        let mut chosen: Vec<(Solution, Vec<u32>)> = Vec::new();
+        for s in kept {
+            let r = route(s.node);
+            let shared = chosen.iter().any(|(c, cr)| cr.contains(&s.node) || r.contains(&c.node));
+            if !shared {
+                chosen.push((*s, r));
+            }
+            if chosen.len() == want {
+                break;
+            }
+        }
+        chosen.into_iter().map(|(s, _)| s).collect()
     }
 
     /// The plan along the tree from the root to the solution's node.
@@ -302,6 +339,9 @@ impl Planner {
         }
     }
 }
+
+/// Goal nodes kept per candidate route a choice by evaluation asks for.
+const ROUTE_ROOM: usize = 4;
 
 /// One iteration: the stage systems in their chained sets.
 fn iteration_schedule<P: Propagator>() -> Schedule {

@@ -198,8 +198,8 @@ pub struct PlannerConfig {
     /// (docs/PLANNER.md, "Evaluation"); `None` keeps the tree's own estimate.
     #[serde(default)]
     pub evaluate: Option<usize>,
-    /// With `evaluate`, choose the plan among this many of the most probable goal nodes by
-    /// their evaluation (docs/PLANNER.md, "Evaluation"); 1 takes the tree's best.
+    /// With `evaluate`, choose the plan among this many of the most probable routes to the goal
+    /// by their evaluation (docs/PLANNER.md, "Evaluation"); 1 takes the tree's best.
     #[serde(default = "d_candidates")]
     pub candidates: usize,
 }
