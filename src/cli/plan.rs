@@ -83,18 +83,9 @@ pub fn run(a: Args) -> super::CliResult {
         ));
     }
     if let Some(k) = a.candidates {
-        let max = crate::scenario::MAX_CANDIDATES;
-        if !(1..=max).contains(&k) {
-            return Err(bad(
-                "--candidates",
-                format!("expected 1..={max} candidate plans (as the scenario field), got {k}"),
-            ));
-        }
-        if k > 1 && a.evaluate.or(loaded.scenario.planner.evaluate).is_none() {
-            return Err(bad(
-                "--candidates",
-                format!("choosing among {k} candidate plans compares their evaluations: add --evaluate N"),
-            ));
+        let evaluated = a.evaluate.or(loaded.scenario.planner.evaluate).is_some();
+        if let Some(problem) = crate::scenario::candidates_problem(k, evaluated, "add --evaluate N") {
+            return Err(bad("--candidates", problem));
         }
     }
     if let Some(s) = a.seconds {

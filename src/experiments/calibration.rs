@@ -126,14 +126,11 @@ impl Experiment for Calibration {
         if let Some(n) = cfg.evaluate {
             count(c, "evaluate", n, crate::budget::MAX_PARTICLES);
         }
-        if let Some(k) = cfg.candidates {
-            count(c, "candidates", k, crate::scenario::MAX_CANDIDATES);
-            if k > 1 && cfg.evaluate.is_none() {
-                c.error(
-                    "candidates",
-                    format!("choosing among {k} candidate plans compares their evaluations: set `evaluate` too"),
-                );
-            }
+        if let Some(problem) = cfg
+            .candidates
+            .and_then(|k| crate::scenario::candidates_problem(k, cfg.evaluate.is_some(), "set `evaluate` too"))
+        {
+            c.error("candidates", problem);
         }
         crate::scenario::validate_uncertainty(&cfg.uncertainty, c);
     }

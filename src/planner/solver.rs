@@ -269,20 +269,13 @@ impl Planner {
         if want <= 1 {
             return kept.iter().take(1).copied().collect();
         }
-        let tree = self.world.resource::<Tree>();
-        let route = |node: u32| {
-            let mut ids = Vec::new();
-            let mut e = Some(tree.entities[node as usize]);
-            while let Some(entity) = e {
-                ids.extend(self.world.get::<TreeNode>(entity).map(|n| n.id));
-                e = self.world.get::<NodeParent>(entity).map(|p| p.0);
-            }
-            ids
-        };
-        let mut chosen: Vec<(Solution, Vec<u32>)> = Vec::new();
+        let entity = |node: u32| self.world.resource::<Tree>().entities[node as usize];
+        let mut chosen: Vec<(Solution, Vec<Entity>)> = Vec::new();
         for s in kept {
-            let r = route(s.node);
-            let shared = chosen.iter().any(|(c, cr)| cr.contains(&s.node) || r.contains(&c.node));
+            let r = self.route(s.node);
+            let shared = chosen
+                .iter()
+                .any(|(c, cr)| cr.contains(&entity(s.node)) || r.contains(&entity(c.node)));
             if !shared {
                 chosen.push((*s, r));
             }
@@ -293,14 +286,20 @@ impl Planner {
         chosen.into_iter().map(|(s, _)| s).collect()
     }
 
-    /// The plan along the tree from the root to the solution's node.
-    fn extract(&mut self, s: Solution, stats: &Stats, stop: Stop) -> Plan {
+    /// The entities from tree node `node` up to the root, `node` first.
+    fn route(&self, node: u32) -> Vec<Entity> {
         let mut chain = Vec::new();
-        let mut e = Some(self.world.resource::<Tree>().entities[s.node as usize]);
+        let mut e = Some(self.world.resource::<Tree>().entities[node as usize]);
         while let Some(entity) = e {
             chain.push(entity);
             e = self.world.get::<NodeParent>(entity).map(|p| p.0);
         }
+        chain
+    }
+
+    /// The plan along the tree from the root to the solution's node.
+    fn extract(&mut self, s: Solution, stats: &Stats, stop: Stop) -> Plan {
+        let mut chain = self.route(s.node);
         chain.reverse();
         let (mut actions, mut nodes, mut mean_path) = (Vec::new(), Vec::new(), Vec::new());
         for entity in chain {

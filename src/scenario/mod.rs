@@ -8,8 +8,8 @@ mod validate;
 pub use config::*;
 pub use load::{Loaded, digest, load_scenario, load_vehicle, parse_ron, ron_options};
 pub use validate::{
-    MAX_CANDIDATES, MAX_FRICTION, check_placement, validate_generated as validate_generated_terrain, validate_scenario,
-    validate_uncertainty,
+    MAX_CANDIDATES, MAX_FRICTION, candidates_problem, check_placement,
+    validate_generated as validate_generated_terrain, validate_scenario, validate_uncertainty,
 };
 
 use crate::geom::Shape;

@@ -298,6 +298,20 @@ pub fn validate_uncertainty(list: &[Uncertain], c: &mut Checker) {
 /// order carries no information the evaluations would not repeat.
 pub const MAX_CANDIDATES: usize = 64;
 
+/// What is wrong with choosing among `k` candidate plans, if anything: `k` out of range, or a
+/// choice with no evaluation to compare the candidates by (`remedy` says how to ask for one).
+pub fn candidates_problem(k: usize, evaluated: bool, remedy: &str) -> Option<String> {
+    if !(1..=MAX_CANDIDATES).contains(&k) {
+        Some(format!("expected 1..={MAX_CANDIDATES} candidate plans, got {k}"))
+    } else if k > 1 && !evaluated {
+        Some(format!(
+            "choosing among {k} candidate plans compares their evaluations: {remedy}"
+        ))
+    } else {
+        None
+    }
+}
+
 fn validate_planner(sc: &Scenario, c: &mut Checker) {
     let p = &sc.planner;
     if p.particles == 0 || p.particles > crate::budget::MAX_PARTICLES {
@@ -314,19 +328,8 @@ fn validate_planner(sc: &Scenario, c: &mut Checker) {
             format!("expected 1..=1000000 evaluation particles, got {n}"),
         );
     }
-    if p.candidates == 0 || p.candidates > MAX_CANDIDATES {
-        c.error(
-            "planner.candidates",
-            format!("expected 1..={MAX_CANDIDATES} candidate plans, got {}", p.candidates),
-        );
-    } else if p.candidates > 1 && p.evaluate.is_none() {
-        c.error(
-            "planner.candidates",
-            format!(
-                "choosing among {} candidate plans compares their evaluations: set `evaluate` too",
-                p.candidates
-            ),
-        );
+    if let Some(problem) = candidates_problem(p.candidates, p.evaluate.is_some(), "set `evaluate` too") {
+        c.error("planner.candidates", problem);
     }
     c.in_range("planner.goal_bias", p.goal_bias, 0.0, 1.0);
     c.non_negative("planner.w_yaw", p.w_yaw);
