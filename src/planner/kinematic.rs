@@ -30,9 +30,15 @@ pub fn step((x, y, yaw): CarState, v: f64, k: f64, dt: f64) -> CarState {
     (nx, ny, wrap_so2(yaw + dth))
 }
 
-/// `remainder(a, 2 pi)` mapped into [-pi, pi), as OMPL's SO(2) space does.
+/// `remainder(a, 2 pi)` mapped into [-pi, pi), as OMPL's SO(2) space does. An angle already in
+/// [-pi, pi) is its own remainder (the quotient rounds to 0, ties to even at -pi), so it is
+/// returned as it is: the usual case of a step's turn, and libm's `remainder` costs about 45
+/// instructions.
 pub fn wrap_so2(a: f64) -> f64 {
     let pi = std::f64::consts::PI;
+    if (-pi..pi).contains(&a) {
+        return a;
+    }
     let mut v = libm::remainder(a, 2.0 * pi);
     if v < -pi {
         v += 2.0 * pi;
@@ -146,6 +152,28 @@ mod tests {
         assert_eq!(wrap_so2(pi), -pi);
         assert_eq!(wrap_so2(0.5), 0.5);
         assert!((wrap_so2(3.0 * pi + 0.1) - (-pi + 0.1)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_in_range_shortcut_gives_libm_bits() {
+        // Angles in [-pi, pi), the ends, the zeros and their neighbours: the shortcut must give
+        // the bits `remainder` gives, which the OMPL comparison's bit-exact test relies on.
+        let pi = std::f64::consts::PI;
+        let mut angles = vec![-pi, pi.next_down(), (-pi).next_up(), 0.0, -0.0, 1e-300, -1e-300];
+        let mut a = -pi;
+        while a < pi {
+            angles.push(a);
+            a += 0.000_731;
+        }
+        for a in angles {
+            let mut v = libm::remainder(a, 2.0 * pi);
+            if v < -pi {
+                v += 2.0 * pi;
+            } else if v >= pi {
+                v -= 2.0 * pi;
+            }
+            assert_eq!(wrap_so2(a).to_bits(), v.to_bits(), "{a}");
+        }
     }
 
     #[test]

@@ -1,8 +1,59 @@
-//! The search's two pieces: a target prepared for the branch and bound (its lower bound over a
-//! cell's box, its exact distance to an entry), and the k best candidates found so far.
+//! The branch and bound, and its two pieces: a target prepared for it (its lower bound over a
+//! box, its exact distance to an entry), and the k best candidates found so far.
 
-use super::{Cell, Entry, Target, distance, heading_gap};
+use super::{Cell, Entry, NodeIndex, STACK, Target, distance};
 use crate::geom::wrap_angle;
+
+impl NodeIndex {
+    /// Branch and bound from cell `from`: nearer child first, a cell skipped when its bound is
+    /// beyond the k-th best so far (equal bounds are searched: a tie may have a lower id). The
+    /// stack is fixed; a subtree deeper than it (between rebuilds) is searched by a nested call.
+    pub(super) fn search(&self, from: u32, q: &Query, best: &mut Best) {
+        let mut stack = [(from, 0.0f64); STACK];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let (c, bound) = stack[top];
+            if bound > best.worst() {
+                continue;
+            }
+            let cell = &self.cells[c as usize];
+            if cell.is_leaf() {
+                let start = cell.start as usize;
+                for e in &self.arena[start..start + cell.count as usize] {
+                    // Either coordinate gap alone beyond the k-th best rules a node out (the
+                    // distance is at least each); that skips most square roots.
+                    let worst = best.worst();
+                    if (e.mean.x - q.t.x).abs() > worst || (e.mean.y - q.t.y).abs() > worst {
+                        continue;
+                    }
+                    best.offer(e.id, q.exact(e));
+                }
+                continue;
+            }
+            let [l, r] = cell.child;
+            let [bl, br] = q.bounds(cell);
+            // The farther child goes on the stack first, so the nearer is searched first.
+            let (near, far) = if bl <= br {
+                ((l, bl), (r, br))
+            } else {
+                ((r, br), (l, bl))
+            };
+            let worst = best.worst();
+            for child in [far, near] {
+                if child.1 > worst {
+                    continue;
+                }
+                if top < STACK {
+                    stack[top] = child;
+                    top += 1;
+                } else {
+                    self.search(child.0, q, best);
+                }
+            }
+        }
+    }
+}
 
 /// A target prepared for the search: its heading wrapped, or none when the heading term is
 /// off (no heading, or `w_yaw` 0).
@@ -18,20 +69,39 @@ impl<'a> Query<'a> {
         Query { t, yaw, w_yaw }
     }
 
-    /// A lower bound of the distance from the target to any point in the cell's box, shaded
-    /// down by a relative 1e-12 so that rounding never prunes a point the exact distance keeps.
-    #[inline]
-    pub(super) fn bound(&self, c: &Cell) -> f64 {
-        let dx = (c.lo[0] - self.t.x).max(self.t.x - c.hi[0]).max(0.0);
-        let dy = (c.lo[1] - self.t.y).max(self.t.y - c.hi[1]).max(0.0);
-        let mut b = (dx * dx + dy * dy).sqrt();
-        if let Some(yaw) = self.yaw
-            && (yaw < c.lo[2] || yaw > c.hi[2])
-        {
-            // Outside the box's heading interval: the nearest heading in it is an end.
-            b += self.w_yaw * heading_gap(yaw, c.lo[2]).min(heading_gap(yaw, c.hi[2]));
+    /// Lower bounds of the distance from the target to any point in each of a split cell's two
+    /// boxes, shaded down by a relative 1e-12 so that rounding never prunes a point the exact
+    /// distance keeps. Written lane by lane without branches, so both children are bounded in
+    /// the same vector instructions.
+    #[inline(always)]
+    pub(super) fn bounds(&self, c: &Cell) -> [f64; 2] {
+        let pi = std::f64::consts::PI;
+        let max = |a: f64, b: f64| if a > b { a } else { b };
+        let min = |a: f64, b: f64| if a < b { a } else { b };
+        let mut d = [0.0; 2];
+        for (k, d) in d.iter_mut().enumerate() {
+            let gap = |axis: usize, t: f64| {
+                let (lo, hi) = (f64::from(c.lo[axis][k]), f64::from(c.hi[axis][k]));
+                max(max(lo - t, t - hi), 0.0)
+            };
+            let (dx, dy) = (gap(0, self.t.x), gap(1, self.t.y));
+            *d = (dx * dx + dy * dy).sqrt();
         }
-        b * (1.0 - 1e-12) - 1e-12
+        if let Some(yaw) = self.yaw {
+            for (k, d) in d.iter_mut().enumerate() {
+                // The box's heading interval, widened outward by `f32` rounding, clipped back
+                // to the circle's [-pi, pi] so that it never wraps past itself. Outside it, the
+                // nearest heading in it is an end, the short way round: both angles lie in
+                // [-pi, pi], so their gap g is at most 2 pi and the short way is min(g, 2 pi - g).
+                let lo = max(f64::from(c.lo[2][k]), -pi);
+                let hi = min(f64::from(c.hi[2][k]), pi);
+                let short = |g: f64| min(g, 2.0 * pi - g);
+                let end = min(short((yaw - lo).abs()), short((yaw - hi).abs()));
+                let outside = yaw < lo || yaw > hi;
+                *d += if outside { self.w_yaw * end } else { 0.0 };
+            }
+        }
+        d.map(|b| b * (1.0 - 1e-12) - 1e-12)
     }
 
     #[inline]
@@ -43,9 +113,13 @@ impl<'a> Query<'a> {
 /// The `k` best (id, distance) offered so far, sorted: smaller distance, then lower id.
 pub(super) struct Best {
     k: usize,
-    pub(super) items: Vec<(u32, f64)>,
-    /// The one-best case without a vector (the planner's hot path).
-    pub(super) one: Option<(u32, f64)>,
+    items: Vec<(u32, f64)>,
+    /// The one-best case without a vector (the planner's hot path); id `u32::MAX` until the
+    /// first offer.
+    one: (u32, f64),
+    /// The k-th best distance, infinite until there are k: kept as a field, since the search
+    /// reads it before every cell and every entry.
+    worst: f64,
 }
 
 impl Best {
@@ -53,28 +127,24 @@ impl Best {
         Best {
             k,
             items: Vec::with_capacity(if k > 1 { k + 1 } else { 0 }),
-            one: None,
+            one: (u32::MAX, f64::INFINITY),
+            worst: f64::INFINITY,
         }
     }
 
     /// The distance a cell must not exceed to hold a better candidate.
-    #[inline]
+    #[inline(always)]
     pub(super) fn worst(&self) -> f64 {
-        if self.k == 1 {
-            self.one.map_or(f64::INFINITY, |b| b.1)
-        } else if self.items.len() < self.k {
-            f64::INFINITY
-        } else {
-            self.items[self.k - 1].1
-        }
+        self.worst
     }
 
     #[inline]
     pub(super) fn offer(&mut self, id: u32, d: f64) {
         let better = |a: (u32, f64), b: (u32, f64)| a.1 < b.1 || (a.1 == b.1 && a.0 < b.0);
         if self.k == 1 {
-            if self.one.is_none_or(|b| better((id, d), b)) {
-                self.one = Some((id, d));
+            if better((id, d), self.one) {
+                self.one = (id, d);
+                self.worst = d;
             }
             return;
         }
@@ -84,5 +154,22 @@ impl Best {
         let at = self.items.partition_point(|&b| better(b, (id, d)));
         self.items.insert(at, (id, d));
         self.items.truncate(self.k);
+        if self.items.len() == self.k {
+            self.worst = self.items[self.k - 1].1;
+        }
+    }
+
+    /// The best, nearest first.
+    pub(super) fn into_items(self) -> Vec<(u32, f64)> {
+        if self.k == 1 {
+            self.one().into_iter().collect()
+        } else {
+            self.items
+        }
+    }
+
+    /// The best one, if any was offered.
+    pub(super) fn one(&self) -> Option<(u32, f64)> {
+        (self.one.0 != u32::MAX).then_some(self.one)
     }
 }

@@ -138,7 +138,7 @@ fn depth(idx: &NodeIndex) -> usize {
         if cell.is_leaf() {
             0
         } else {
-            1 + walk(idx, cell.left).max(walk(idx, cell.right))
+            1 + walk(idx, cell.child[0]).max(walk(idx, cell.child[1]))
         }
     }
     walk(idx, 0)
@@ -270,5 +270,50 @@ fn a_coarse_grid_of_repeated_nodes_matches_a_linear_scan() {
         };
         assert_matches_linear(&idx, &t, 1, "grid");
         assert_matches_linear(&idx, &t, 5, "grid");
+    }
+}
+
+#[test]
+fn f32_boxes_hold_their_points() {
+    // Each bound is rounded outward: the box holds the exact coordinates, whatever the value's
+    // magnitude or sign, and a value f32 holds exactly stays as it is.
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(21);
+    for _ in 0..20_000 {
+        let scale = 10f64.powi(rng.random_range(-3..8));
+        let p = [
+            rng.random_range(-1.0..1.0) * scale,
+            rng.random_range(-1.0..1.0) * scale,
+            rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+        ];
+        let b = Aabb::outward(p, p);
+        for d in 0..3 {
+            assert!(f64::from(b.lo[d]) <= p[d] && p[d] <= f64::from(b.hi[d]), "{p:?} {b:?}");
+            assert!(b.hi[d] <= b.lo[d].next_up(), "wider than one ulp: {p:?} {b:?}");
+        }
+    }
+    let exact = Aabb::outward([0.5, -2.0, 0.0], [0.5, -2.0, 0.0]);
+    assert_eq!((exact.lo, exact.hi), ([0.5, -2.0, 0.0], [0.5, -2.0, 0.0]));
+}
+
+#[test]
+fn nodes_far_from_the_origin_match_a_linear_scan() {
+    // At 1e6 m an f32 step is 6 cm, so a cell's f32 box is much looser than its points: the
+    // search prunes less but must still answer exactly.
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(17);
+    let mut idx = NodeIndex::new(0.5);
+    for _ in 0..5000 {
+        idx.add(Pose2::new(
+            1e6 + rng.random_range(0.0..5.0),
+            -3e6 + rng.random_range(0.0..5.0),
+            rng.random_range(-3.2..3.2),
+        ));
+    }
+    for q in 0..400 {
+        let t = Target {
+            x: 1e6 + rng.random_range(-1.0..6.0),
+            y: -3e6 + rng.random_range(-1.0..6.0),
+            yaw: (q % 2 == 0).then(|| rng.random_range(-3.2..3.2)),
+        };
+        assert_matches_linear(&idx, &t, 1 + q % 4, "far from the origin");
     }
 }
