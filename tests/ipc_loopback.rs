@@ -115,18 +115,30 @@ fn plan(scenario: &str, out: &std::path::Path) {
 }
 
 /// Wait until the robot publishes odometry (it is connected and defined its messages).
+/// A client subscribed to the robot's odometry, returned once the first odometry message has
+/// arrived. The robot defines its messages before it subscribes to drive commands, so the
+/// odometry message being defined does not mean a command would reach it; the first odometry
+/// comes from its loop, after it has subscribed (a command published earlier was lost on a
+/// loaded machine, and the robot "never moved").
 fn watcher(addr: &str, name: &str) -> Client {
     let deadline = Instant::now() + Duration::from_secs(20);
-    loop {
+    let mut c = loop {
         if let Ok(mut c) = Client::connect(addr, name, Duration::from_secs(2)) {
             if c.lookup("carmen_base_odometry").ok().flatten().is_some() {
                 c.subscribe("carmen_base_odometry").unwrap();
-                return c;
+                break c;
             }
             let _ = c.close();
         }
         assert!(Instant::now() < deadline, "the robot never came up");
         std::thread::sleep(Duration::from_millis(100));
+    };
+    loop {
+        let event = c.next_event(Duration::from_millis(200)).unwrap();
+        if matches!(&event, Some(Event::Message { name, .. }) if name == "carmen_base_odometry") {
+            return c;
+        }
+        assert!(Instant::now() < deadline, "the robot never published odometry");
     }
 }
 

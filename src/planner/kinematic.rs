@@ -39,6 +39,12 @@ pub fn wrap_so2(a: f64) -> f64 {
     if (-pi..pi).contains(&a) {
         return a;
     }
+    wrap_by_remainder(a)
+}
+
+/// OMPL's SO(2) wrap as written: libm's `remainder`, then the [-pi, pi) convention.
+fn wrap_by_remainder(a: f64) -> f64 {
+    let pi = std::f64::consts::PI;
     let mut v = libm::remainder(a, 2.0 * pi);
     if v < -pi {
         v += 2.0 * pi;
@@ -166,13 +172,7 @@ mod tests {
             a += 0.000_731;
         }
         for a in angles {
-            let mut v = libm::remainder(a, 2.0 * pi);
-            if v < -pi {
-                v += 2.0 * pi;
-            } else if v >= pi {
-                v -= 2.0 * pi;
-            }
-            assert_eq!(wrap_so2(a).to_bits(), v.to_bits(), "{a}");
+            assert_eq!(wrap_so2(a).to_bits(), wrap_by_remainder(a).to_bits(), "{a}");
         }
     }
 
