@@ -114,7 +114,6 @@ fn plan(scenario: &str, out: &std::path::Path) {
     assert!(s.status.success(), "{}", String::from_utf8_lossy(&s.stderr));
 }
 
-/// Wait until the robot publishes odometry (it is connected and defined its messages).
 /// A client subscribed to the robot's odometry, returned once the first odometry message has
 /// arrived. The robot defines its messages before it subscribes to drive commands, so the
 /// odometry message being defined does not mean a command would reach it; the first odometry

@@ -61,8 +61,13 @@ impl NodeIndex {
     fn leaf_cell(&mut self, start: usize, len: usize) -> u32 {
         let room = (len as u32 + 1).max(ROOM);
         self.arena.resize(start + room as usize, Entry::VACANT);
-        self.cells.push(Cell::leaf(start as u32, len as u32));
-        self.meta.push(Meta::leaf(room));
+        self.push_cell(Cell::leaf(start as u32, len as u32), Meta::leaf(room))
+    }
+
+    /// Append a cell with its insertion record; returns its index.
+    fn push_cell(&mut self, cell: Cell, meta: Meta) -> u32 {
+        self.cells.push(cell);
+        self.meta.push(meta);
         (self.cells.len() - 1) as u32
     }
 
@@ -98,15 +103,14 @@ impl NodeIndex {
                 stack.extend(cell.child);
             }
         }
+        let ext = extent(&entries);
         if at == 0 {
             self.cells.clear();
             self.meta.clear();
             self.arena.clear();
             self.garbage = 0;
-            let ext = extent(&entries);
             self.build(&mut entries, ext);
         } else {
-            let ext = extent(&entries);
             let root = self.build(&mut entries, ext) as usize;
             self.cells[at as usize] = self.cells[root];
             self.meta[at as usize] = self.meta[root];
@@ -165,10 +169,7 @@ impl NodeIndex {
             let (lo, hi) = extent(half);
             Aabb::outward(lo, hi)
         });
-        let room = self.meta[c].room;
-        self.cells.push(Cell::leaf(start as u32, i as u32));
-        self.meta.push(Meta::leaf(room));
-        let left = (self.cells.len() - 1) as u32;
+        let left = self.push_cell(Cell::leaf(start as u32, i as u32), Meta::leaf(self.meta[c].room));
         let moved = self.arena.len();
         self.arena.extend_from_within(start + i..start + len);
         let right = self.leaf_cell(moved, len - i);
@@ -198,9 +199,7 @@ impl NodeIndex {
         let Some((dim, i)) = split else {
             return self.new_leaf(entries);
         };
-        let at = self.cells.len();
-        self.cells.push(Cell::leaf(0, entries.len() as u32));
-        self.meta.push(Meta::leaf(0));
+        let at = self.push_cell(Cell::leaf(0, entries.len() as u32), Meta::leaf(0)) as usize;
         let value = entries[i].coord(dim);
         let (l, r) = entries.split_at_mut(i);
         let (el, er) = (extent(l), extent(r));

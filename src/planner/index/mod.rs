@@ -3,9 +3,9 @@
 //!
 //! One exact branch-and-bound pass under that metric, in a bucketed k-d tree over (x, y, yaw)
 //! with the heading wrapped into [-pi, pi). Each split keeps the bounding boxes of its two
-//! children's points, and the search prunes a child when the metric's own lower bound over the box (the planar distance
-//! to the box plus `w_yaw` times the heading gap to the box's heading interval, measured the
-//! short way round the circle) exceeds the best distance found. Targets far from every node
+//! children's points, and the search prunes a child when the metric's own lower bound over its
+//! box (the planar distance to the box plus `w_yaw` times the heading gap to the box's heading
+//! interval, measured the short way round the circle) exceeds the best distance found. Targets far from every node
 //! (inside an obstacle, say) cost about as much as near ones: the bound prunes every cell the
 //! best candidate's ball misses. k-d tree crates (kiddo among them) prune with a per-axis sum,
 //! which this metric (planar Euclidean plus an angle on a circle) is not; the earlier
@@ -34,7 +34,9 @@ mod build;
 mod search;
 
 /// Points per leaf: 16 ran the fewest instructions on six_discs seed 1 (callgrind, inside
-/// `Planner::solve`: 8, 16, 24 and 32 gave 219.0, 216.5, 226.4 and 222.9 M).
+/// `Planner::solve`: 8, 16, 24 and 32 gave 219.0, 216.5, 226.4 and 222.9 M). Re-checked with
+/// the one-line cells (2026-12-20): 16 against 12 on seeds 2, 5 and 9 and a growth run of
+/// seed 7, 16 ran fewer on each (a single growth run swings with the tree's shape).
 const BUCKET: usize = 16;
 /// A leaf's room in the arena: a leaf splits when it holds more than `BUCKET`.
 const ROOM: u32 = BUCKET as u32 + 1;
