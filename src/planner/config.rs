@@ -182,6 +182,27 @@ pub struct Params {
     pub evaluation: Option<Evaluation>,
 }
 
+/// A stage's copy of its planner's [`Params`], for `Local`. The configuration is fixed once the
+/// planner is built, so each stage takes its copy on its first run, as the stages' clock handle
+/// does, instead of fetching the resource on every iteration: in bevy_ecs 0.20 a resource
+/// parameter is a world lookup per system per run, about 80 instructions, and all seven stages
+/// read the configuration. The resource stays the configuration observers and tools read.
+pub struct Config(Params);
+
+impl FromWorld for Config {
+    fn from_world(world: &mut World) -> Self {
+        Config(world.resource::<Params>().clone())
+    }
+}
+
+impl std::ops::Deref for Config {
+    type Target = Params;
+
+    fn deref(&self) -> &Params {
+        &self.0
+    }
+}
+
 /// How the chosen plan is evaluated (`super::evaluate`): on this many fresh particles, drawn
 /// from the scenario's priors as pRRT's are.
 #[derive(Clone, Debug, PartialEq)]

@@ -225,9 +225,11 @@ impl Planner {
         let started = Instant::now();
         let clocked = until.timed();
         let stop = loop {
+            // Two resource lookups per iteration, not three: the node count is in the stats.
+            let stats = self.world.resource::<Stats>();
             let progress = Progress {
-                iterations: self.world.resource::<Stats>().iterations,
-                nodes: self.world.resource::<Tree>().index.len() as u64,
+                iterations: stats.iterations,
+                nodes: stats.nodes,
                 solved: self.world.resource::<Best>().best().is_some(),
                 elapsed: if clocked { started.elapsed().as_secs_f64() } else { 0.0 },
             };

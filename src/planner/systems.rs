@@ -5,7 +5,7 @@
 
 use super::cluster::{covariance, mean_pose, single_linkage};
 use super::components::*;
-use super::config::{Bias, Clustering, Params};
+use super::config::{Bias, Clustering, Config};
 use super::propagate::{Propagation, Propagator};
 use super::stages::{mean_segment, sample_target, segment_length, systematic_resample};
 use super::steer::{accept, cost, quality};
@@ -39,7 +39,7 @@ pub fn stage_stream(seed: u64, stage: u64, iteration: u64) -> Xoshiro256PlusPlus
 }
 
 /// Sample a target: the goal with probability `goal_bias`, else uniform over the bounds.
-pub fn sample(params: Res<Params>, stats: Res<Stats>, mut out: ResMut<Sampled>, clock: Local<ClockHandle>) {
+pub fn sample(params: Local<Config>, stats: Res<Stats>, mut out: ResMut<Sampled>, clock: Local<ClockHandle>) {
     clock.0.begin(stats.iterations);
     let _lap = Lap::new(&clock.0, PlanSet::Sample);
     let mut rng = stage_stream(params.seed, stream::SAMPLE, stats.iterations);
@@ -70,7 +70,7 @@ fn passes(bias: Bias, tree: &Tree, id: u32, draw: &mut impl FnMut() -> f64) -> b
 /// tests the nearest node only; KNearest tests the k nearest best quality first, each with its
 /// own draw.
 pub fn select(
-    params: Res<Params>,
+    params: Local<Config>,
     tree: Res<Tree>,
     sampled: Res<Sampled>,
     mut stats: ResMut<Stats>,
@@ -123,7 +123,7 @@ pub fn select(
 /// nearest nodes that pass the bias are tried instead.
 #[allow(clippy::too_many_arguments)]
 pub fn steer<P: Propagator>(
-    params: Res<Params>,
+    params: Local<Config>,
     prop: Res<Prop<P>>,
     sampled: Res<Sampled>,
     selected: Res<Selected>,
@@ -163,12 +163,20 @@ pub fn steer<P: Propagator>(
 }
 
 /// What propagation keeps between iterations so that it allocates nothing in the usual case:
-/// the node's particles and weights, the start states, and the vectors of the last batch.
+/// the node's particles (each looked up once: in a large tree every lookup is a few cache
+/// misses) and their weights, the start states, and the vectors of the last batch.
 pub struct PropagateScratch<S> {
-    pool: Vec<Entity>,
+    pool: Vec<Pooled<S>>,
     weights: Vec<f64>,
     starts: Vec<S>,
     spare: Propagation<S>,
+}
+
+/// A pooled particle: what a child drawn from it inherits.
+struct Pooled<S> {
+    state: S,
+    friction: f64,
+    response: crate::vehicle::Response,
 }
 
 impl<S> Default for PropagateScratch<S> {
@@ -186,7 +194,7 @@ impl<S> Default for PropagateScratch<S> {
 /// particles, each with its friction from the friction source.
 #[allow(clippy::too_many_arguments)]
 pub fn propagate<P: Propagator>(
-    params: Res<Params>,
+    params: Local<Config>,
     mut prop: ResMut<Prop<P>>,
     tree: Res<Tree>,
     ext: Res<Extension>,
@@ -221,8 +229,12 @@ pub fn propagate<P: Propagator>(
     pool.clear();
     weights.clear();
     for e in list.iter() {
-        if let Ok((p, _)) = particles.get(e) {
-            pool.push(e);
+        if let Ok((p, s)) = particles.get(e) {
+            pool.push(Pooled {
+                state: s.0,
+                friction: p.friction,
+                response: p.response,
+            });
             weights.push(p.weight);
         }
     }
@@ -234,8 +246,8 @@ pub fn propagate<P: Propagator>(
     let u0 = rng.random::<f64>() / n as f64;
     starts.clear();
     for j in systematic_resample(weights, n, u0) {
-        let (p, s) = particles.get(pool[j]).expect("pooled particles exist");
-        starts.push(s.0);
+        let p = &pool[j];
+        starts.push(p.state);
         let mu = params.friction.for_child(p.friction, &mut rng);
         out.frictions.push(mu);
         let r = params.response.for_child(p.response, &mut rng);
@@ -256,7 +268,7 @@ pub fn propagate<P: Propagator>(
 
 /// Cluster the surviving end states (without clustering: all survivors in one).
 pub fn cluster<P: Propagator>(
-    params: Res<Params>,
+    params: Local<Config>,
     prop: Res<Prop<P>>,
     batch: Res<Batch<P::State>>,
     mut out: ResMut<Clusters>,
@@ -308,7 +320,7 @@ pub struct Scratch {
 pub fn insert<P: Propagator>(
     mut commands: Commands,
     entities: &EntityAllocator,
-    params: Res<Params>,
+    params: Local<Config>,
     batch: Res<Batch<P::State>>,
     clusters: Res<Clusters>,
     mut tree: ResMut<Tree>,
@@ -407,7 +419,7 @@ pub fn insert<P: Propagator>(
 
 /// Goal test of the new nodes and the best solution so far; counts the iteration.
 pub fn goal_check(
-    params: Res<Params>,
+    params: Local<Config>,
     new: Res<NewNodes>,
     mut stats: ResMut<Stats>,
     mut best: ResMut<Best>,

@@ -20,35 +20,33 @@ impl NodeIndex {
             let cell = &self.cells[c as usize];
             if cell.is_leaf() {
                 let start = cell.start as usize;
-                for e in &self.arena[start..start + cell.count as usize] {
-                    // Either coordinate gap alone beyond the k-th best rules a node out (the
-                    // distance is at least each); that skips most square roots.
-                    let worst = best.worst();
-                    if (e.mean.x - q.t.x).abs() > worst || (e.mean.y - q.t.y).abs() > worst {
-                        continue;
-                    }
-                    best.offer(e.id, q.exact(e));
+                let entries = &self.arena[start..start + cell.count as usize];
+                if best.k == 1 {
+                    best.scan_one(entries, q);
+                } else {
+                    best.scan(entries, q);
                 }
                 continue;
             }
-            let [l, r] = cell.child;
             let [bl, br] = q.bounds(cell);
-            // The farther child goes on the stack first, so the nearer is searched first.
-            let (near, far) = if bl <= br {
-                ((l, bl), (r, br))
-            } else {
-                ((r, br), (l, bl))
-            };
+            // The farther child goes on the stack first, so the nearer is searched first. The
+            // choice and the pushes are selects, not branches: which child is nearer, and
+            // whether it is in reach, are coin flips to the branch predictor.
+            let swap = usize::from(bl > br);
+            let (near, far) = (swap, 1 - swap);
+            let children = [(cell.child[0], bl), (cell.child[1], br)];
             let worst = best.worst();
-            for child in [far, near] {
-                if child.1 > worst {
-                    continue;
-                }
-                if top < STACK {
+            if top + 2 <= STACK {
+                for child in [children[far], children[near]] {
                     stack[top] = child;
-                    top += 1;
-                } else {
-                    self.search(child.0, q, best);
+                    top += usize::from(child.1 <= worst);
+                }
+            } else {
+                // No room left (a subtree deeper than the stack): nested searches, nearer first.
+                for child in [children[near], children[far]] {
+                    if child.1 <= best.worst() {
+                        self.search(child.0, q, best);
+                    }
                 }
             }
         }
@@ -108,6 +106,23 @@ impl<'a> Query<'a> {
     pub(super) fn exact(&self, e: &Entry) -> f64 {
         distance(e.mean, self.t, self.w_yaw)
     }
+
+    /// [`distance`] without branches, and whether it applies: the heading gap |a - b| of two
+    /// headings less than three half-turns apart is d or |d - 2 pi| (a select here, a branch
+    /// there, the same bits); further apart, `false` (the general wrap is needed).
+    #[inline(always)]
+    fn exact_in_turn(&self, e: &Entry) -> (f64, bool) {
+        let dxy = e.mean.distance_to(self.t.x, self.t.y);
+        match self.t.yaw {
+            Some(yaw) if self.w_yaw > 0.0 => {
+                let pi = std::f64::consts::PI;
+                let d = (e.mean.yaw - yaw).abs();
+                let gap = if d <= pi { d } else { (d - 2.0 * pi).abs() };
+                (dxy + self.w_yaw * gap, d <= 3.0 * pi)
+            }
+            _ => (dxy, true),
+        }
+    }
 }
 
 /// The `k` best (id, distance) offered so far, sorted: smaller distance, then lower id.
@@ -156,6 +171,43 @@ impl Best {
         self.items.truncate(self.k);
         if self.items.len() == self.k {
             self.worst = self.items[self.k - 1].1;
+        }
+    }
+
+    /// Offer a leaf's entries one by one. Either coordinate gap alone beyond the k-th best rules
+    /// a node out (the distance is at least each); that skips most square roots.
+    fn scan(&mut self, entries: &[Entry], q: &Query) {
+        for e in entries {
+            let worst = self.worst;
+            if (e.mean.x - q.t.x).abs() > worst || (e.mean.y - q.t.y).abs() > worst {
+                continue;
+            }
+            self.offer(e.id, q.exact(e));
+        }
+    }
+
+    /// The one-best scan of a leaf without data-dependent branches: every entry's exact
+    /// distance, the best kept by selects. Whether an entry is in reach is a coin flip to the
+    /// branch predictor, and a mispredicted branch costs more than the square roots the
+    /// gap test above saves. The same answer as offering each entry: the least distance, ties
+    /// to the lower id. A heading more than a full turn from the target's (unwrapped means)
+    /// sends the leaf to [`Best::scan`], whose distance takes the general wrap.
+    fn scan_one(&mut self, entries: &[Entry], q: &Query) {
+        let (mut id, mut d) = self.one;
+        let mut general = false;
+        for e in entries {
+            let (de, wrapped) = q.exact_in_turn(e);
+            general |= !wrapped;
+            let better = de < d || (de == d && e.id < id);
+            let keep = u64::from(better).wrapping_neg();
+            d = f64::from_bits((de.to_bits() & keep) | (d.to_bits() & !keep));
+            id = (e.id & keep as u32) | (id & !(keep as u32));
+        }
+        if general {
+            self.scan(entries, q);
+        } else {
+            self.one = (id, d);
+            self.worst = d;
         }
     }
 

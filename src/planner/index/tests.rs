@@ -82,7 +82,9 @@ fn seam_and_far_targets_match_a_linear_scan() {
             for (a, b) in fast.iter().zip(&slow) {
                 assert!((a.1 - b.1).abs() < 1e-12, "query {q}: {fast:?} vs {slow:?}");
             }
-            assert_eq!(index.nearest(&t).map(|r| r.0), slow.first().map(|r| r.0), "query {q}");
+            // The one-nearest scan (branch-free, with its fallback for headings more than a
+            // turn apart) gives the linear scan's bits.
+            assert_eq!(index.nearest(&t), slow.first().copied(), "query {q}");
         }
     }
 }
