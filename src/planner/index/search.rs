@@ -3,17 +3,22 @@
 
 use super::{Cell, Entry, NodeIndex, STACK, Target, distance};
 use crate::geom::wrap_angle;
+use std::mem::MaybeUninit;
 
 impl NodeIndex {
     /// Branch and bound from cell `from`: nearer child first, a cell skipped when its bound is
     /// beyond the k-th best so far (equal bounds are searched: a tie may have a lower id). The
     /// stack is fixed; a subtree deeper than it (between rebuilds) is searched by a nested call.
     pub(super) fn search(&self, from: u32, q: &Query, best: &mut Best) {
-        let mut stack = [(from, 0.0f64); STACK];
+        // Left uninitialised: zeroing 1.5 kB on every query was a twentieth of the search.
+        let mut stack = [MaybeUninit::<(u32, f64)>::uninit(); STACK];
+        stack[0].write((from, 0.0));
         let mut top = 1;
         while top > 0 {
             top -= 1;
-            let (c, bound) = stack[top];
+            // SAFETY: every slot below `top` has been written: the first above, each later one
+            // by the push that raised `top` over it.
+            let (c, bound) = unsafe { stack[top].assume_init() };
             if bound > best.worst() {
                 continue;
             }
@@ -38,7 +43,7 @@ impl NodeIndex {
             let worst = best.worst();
             if top + 2 <= STACK {
                 for child in [children[far], children[near]] {
-                    stack[top] = child;
+                    stack[top].write(child);
                     top += usize::from(child.1 <= worst);
                 }
             } else {
@@ -190,8 +195,8 @@ impl Best {
     /// distance, the best kept by selects. Whether an entry is in reach is a coin flip to the
     /// branch predictor, and a mispredicted branch costs more than the square roots the
     /// gap test above saves. The same answer as offering each entry: the least distance, ties
-    /// to the lower id. A heading more than a full turn from the target's (unwrapped means)
-    /// sends the leaf to [`Best::scan`], whose distance takes the general wrap.
+    /// to the lower id. A heading more than three half-turns from the target's (a mean given
+    /// unwrapped) sends the leaf to [`Best::scan`], whose distance takes the general wrap.
     fn scan_one(&mut self, entries: &[Entry], q: &Query) {
         let (mut id, mut d) = self.one;
         let mut general = false;
