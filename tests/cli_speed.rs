@@ -91,3 +91,33 @@ fn bench_writes_every_run_and_takes_the_paper_setting() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--runs-csv"), "{err}");
 }
+
+#[test]
+fn six_discs_growth_is_also_given_at_equal_work() {
+    let tmp = tempfile::tempdir().unwrap();
+    let csv = tmp.path().join("runs.csv");
+    let (code, out, err) = prrt(&[
+        "bench",
+        "--only",
+        "six-discs",
+        "--seeds",
+        "1",
+        "--runs-csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("the same to 50000 iterations (equal work across builds), CPU ms: median"),
+        "{out}"
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let figures: Vec<&str> = rows.iter().map(|r| r[0]).collect();
+    assert_eq!(figures, ["first", "growth", "growth_fixed"], "{text}");
+    // The equal-work run stops on its iteration count, unsolved (the goal test is off), with at
+    // most one node per iteration besides the root.
+    let fixed = &rows[2];
+    assert_eq!((fixed[7], fixed[8]), ("50000", "0"), "{text}");
+    let nodes: u64 = fixed[6].parse().unwrap();
+    assert!(nodes > 10_000 && nodes <= 50_001, "{text}");
+}

@@ -2,7 +2,7 @@
 //! scenarios, tree growth and first solution on `six_discs`, nearest-node lookups).
 
 use crate::planner::index::NodeIndex;
-use crate::planner::{Overrides, plan};
+use crate::planner::{Outcome, Overrides, Planner, Termination, plan};
 use crate::scenario::{Algorithm, Loaded, load_scenario};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -239,10 +239,20 @@ impl RunRow {
 /// Plan `l` once, timing wall and process CPU (the idle workers of other pools sleep, so
 /// process CPU is the planner's).
 fn timed_run(pool: &rayon::ThreadPool, l: &Loaded, o: &Overrides) -> (crate::planner::Outcome, f64) {
+    timed(pool, || plan(l, o))
+}
+
+/// A planning run in `pool` with the CPU seconds it took.
+fn timed(pool: &rayon::ThreadPool, run: impl FnOnce() -> Outcome + Send) -> (Outcome, f64) {
     let c0 = cpu_seconds();
-    let r = pool.install(|| plan(l, o));
+    let r = pool.install(run);
     (r, cpu_seconds() - c0)
 }
+
+/// Iterations of the equal-work growth figure: about the tree the build before issue #17 grew
+/// in the 1 s budget. In a fixed time a faster build grows a larger tree, whose every query
+/// costs more, so the states-per-second figure alone understates a speed-up between builds.
+const GROWTH_ITERATIONS: u64 = 50_000;
 
 /// The paper's three §V tests, pRRT at N = 32 and RRT, at the scenarios' own setting or at
 /// the paper setting (docs/BENCHMARKS.md).
@@ -292,14 +302,15 @@ fn atrv(a: &Args, root: &Path, pool: &rayon::ThreadPool, out: &mut String, runs:
 }
 
 /// six_discs (kinematic car, one thread): time to first solution with the tree size then, and
-/// growth with the goal disabled at a 1 s budget.
+/// growth with the goal disabled at a 1 s budget and to a fixed number of iterations.
 fn six_discs(a: &Args, root: &Path, out: &mut String, runs: &mut Vec<RunRow>) -> super::CliResult {
     let single = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
         .expect("one-thread pool");
     let l = load(root, "scenarios/bench/six_discs.ron")?;
-    let (mut first, mut first_cpu, mut states, mut growth) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut first, mut first_cpu, mut states) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut growth, mut fixed) = (Vec::new(), Vec::new());
     for seed in a.first_seed..=a.last_seed() {
         let o = Overrides {
             seed: Some(seed),
@@ -319,6 +330,15 @@ fn six_discs(a: &Args, root: &Path, out: &mut String, runs: &mut Vec<RunRow>) ->
         let (r, cpu) = timed_run(&single, &l, &o);
         growth.push(r.stats.nodes as f64 / cpu);
         runs.push(RunRow::of("growth", "six_discs", "RRT", seed, &r, cpu));
+        let o = Overrides {
+            seed: Some(seed),
+            disable_goal: true,
+            ..Default::default()
+        };
+        let until = Termination::Iterations(GROWTH_ITERATIONS);
+        let (r, cpu) = timed(&single, || Planner::new(&l, &o).solve(&until));
+        fixed.push(cpu);
+        runs.push(RunRow::of("growth_fixed", "six_discs", "RRT", seed, &r, cpu));
     }
     let _ = writeln!(
         out,
@@ -339,6 +359,11 @@ fn six_discs(a: &Args, root: &Path, out: &mut String, runs: &mut Vec<RunRow>) ->
         out,
         "six_discs    RRT    tree growth, goal disabled, 1 s budget, states per CPU-second: {}",
         spread(&growth, 1.0, 0)
+    );
+    let _ = writeln!(
+        out,
+        "six_discs    RRT    the same to {GROWTH_ITERATIONS} iterations (equal work across builds), CPU ms: {}",
+        spread(&fixed, 1e3, 1)
     );
     Ok(())
 }
