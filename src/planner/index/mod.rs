@@ -5,9 +5,9 @@
 //! with the heading wrapped into [-pi, pi). Each split keeps the bounding boxes of its two
 //! children's points, and the search prunes a child when the metric's own lower bound over its
 //! box (the planar distance to the box plus `w_yaw` times the heading gap to the box's heading
-//! interval, measured the short way round the circle) exceeds the best distance found. Targets far from every node
-//! (inside an obstacle, say) cost about as much as near ones: the bound prunes every cell the
-//! best candidate's ball misses. k-d tree crates (kiddo among them) prune with a per-axis sum,
+//! interval, measured the short way round the circle) exceeds the best distance found. Targets
+//! far from every node (inside an obstacle, say) cost about as much as near ones: the bound
+//! prunes every cell the best candidate's ball misses. k-d tree crates (kiddo among them) prune with a per-axis sum,
 //! which this metric (planar Euclidean plus an angle on a circle) is not; the earlier
 //! kiddo-based index needed a nearest query in an embedding followed by radius queries about
 //! the target and its image across the seam, 54-80 us per query for targets inside obstacles
@@ -63,19 +63,25 @@ pub fn distance(mean: Pose2, t: &Target, w_yaw: f64) -> f64 {
     }
 }
 
-/// |wrap(a - b)|: branches for the usual case of two angles within [-pi, pi] (the lookup's
-/// hot path), the general wrap otherwise.
+/// |wrap(a - b)|: the usual case of two headings less than three half-turns apart without the
+/// wrap ([`heading_gap_near`]), the general wrap otherwise.
 #[inline]
 fn heading_gap(a: f64, b: f64) -> f64 {
+    match heading_gap_near(a, b) {
+        (gap, true) => gap,
+        _ => wrap_angle(a - b).abs(),
+    }
+}
+
+/// |wrap(a - b)| for two headings less than three half-turns apart (any two in [-pi, pi]):
+/// d = |a - b| or |d - 2 pi|, a select rather than a branch (the search's leaf scan relies on
+/// that); `false` further apart, where the general wrap is needed.
+#[inline(always)]
+fn heading_gap_near(a: f64, b: f64) -> (f64, bool) {
     let pi = std::f64::consts::PI;
     let d = (a - b).abs();
-    if d <= pi {
-        d
-    } else if d <= 3.0 * pi {
-        (d - 2.0 * pi).abs()
-    } else {
-        wrap_angle(a - b).abs()
-    }
+    let gap = if d <= pi { d } else { (d - 2.0 * pi).abs() };
+    (gap, d <= 3.0 * pi)
 }
 
 /// A node in a leaf: its mean as given (the exact distance uses it as the linear scan does,

@@ -1,7 +1,7 @@
 //! The branch and bound, and its two pieces: a target prepared for it (its lower bound over a
 //! box, its exact distance to an entry), and the k best candidates found so far.
 
-use super::{Cell, Entry, NodeIndex, STACK, Target, distance};
+use super::{Cell, Entry, NodeIndex, STACK, Target, distance, heading_gap_near};
 use crate::geom::wrap_angle;
 use std::mem::MaybeUninit;
 
@@ -112,18 +112,15 @@ impl<'a> Query<'a> {
         distance(e.mean, self.t, self.w_yaw)
     }
 
-    /// [`distance`] without branches, and whether it applies: the heading gap |a - b| of two
-    /// headings less than three half-turns apart is d or |d - 2 pi| (a select here, a branch
-    /// there, the same bits); further apart, `false` (the general wrap is needed).
+    /// [`distance`] without branches, and whether it applies: `false` for headings more than
+    /// three half-turns apart ([`heading_gap_near`]), where the general wrap is needed.
     #[inline(always)]
     fn exact_in_turn(&self, e: &Entry) -> (f64, bool) {
         let dxy = e.mean.distance_to(self.t.x, self.t.y);
         match self.t.yaw {
             Some(yaw) if self.w_yaw > 0.0 => {
-                let pi = std::f64::consts::PI;
-                let d = (e.mean.yaw - yaw).abs();
-                let gap = if d <= pi { d } else { (d - 2.0 * pi).abs() };
-                (dxy + self.w_yaw * gap, d <= 3.0 * pi)
+                let (gap, near) = heading_gap_near(e.mean.yaw, yaw);
+                (dxy + self.w_yaw * gap, near)
             }
             _ => (dxy, true),
         }
