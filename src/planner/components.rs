@@ -9,6 +9,7 @@ use super::steer::Action;
 use crate::geom::Pose2;
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
+use smallvec::SmallVec;
 
 /// A node of the tree: an empirical distribution of rover states (its particles).
 #[derive(Component, Clone, Debug, PartialEq)]
@@ -41,12 +42,19 @@ pub struct TreeNode {
 pub struct NodeParent(pub Entity);
 
 /// The node's children (cluster splits of one extension are siblings), in insertion order.
+/// Inline up to two: most nodes have none or one or two, and a heap block per node was a
+/// `malloc` when the node was made and a cache-missing `free` when the tree was dropped.
 #[derive(Component, Debug, Default, PartialEq, Eq)]
-pub struct NodeChildren(pub Vec<Entity>);
+pub struct NodeChildren(pub SmallVec<[Entity; 2]>);
 
-/// Mean path from the parent to this node, for pure pursuit.
-#[derive(Component, Clone, Debug, Default, PartialEq)]
-pub struct Segment(pub Vec<Pose2>);
+/// Where the mean path from the parent to this node (for pure pursuit) sits in
+/// [`Tree::paths`]: every node's path in one vector, not a vector per node, for the reason
+/// [`NodeChildren`] gives. Read it with [`Tree::segment`].
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Segment {
+    pub start: u32,
+    pub len: u32,
+}
 
 /// One simulated rover outcome of a node: where it is, the friction that produced it, its
 /// weight. Kept apart from the propagator's full state ([`ParticleState`]) so that observers
@@ -68,9 +76,9 @@ pub struct ParticleState<S: Send + Sync + 'static>(pub S);
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ParticleOf(pub Entity);
 
-/// A node's particles, in the order they were simulated.
+/// A node's particles, in the order they were simulated (inline when one, as in RRT).
 #[derive(Component, Debug, Default, PartialEq, Eq)]
-pub struct NodeParticles(pub Vec<Entity>);
+pub struct NodeParticles(pub SmallVec<[Entity; 1]>);
 
 impl NodeParticles {
     pub fn iter(&self) -> impl ExactSizeIterator<Item = Entity> + '_ {
@@ -93,6 +101,25 @@ pub struct Tree {
     /// would only add a copy of an existing node.
     /// FxHash: one insert per iteration, and nothing here needs a DoS-resistant hash.
     pub tried: rustc_hash::FxHashSet<(u32, [u64; 3])>,
+    /// Every node's mean path from its parent, one after another ([`Segment`]).
+    pub paths: Vec<Pose2>,
+}
+
+impl Tree {
+    /// A node's mean path from its parent.
+    pub fn segment(&self, s: Segment) -> &[Pose2] {
+        &self.paths[s.start as usize..(s.start + s.len) as usize]
+    }
+
+    /// Append a mean path; returns where it sits.
+    pub fn push_segment(&mut self, path: impl IntoIterator<Item = Pose2>) -> Segment {
+        let start = self.paths.len();
+        self.paths.extend(path);
+        Segment {
+            start: start as u32,
+            len: (self.paths.len() - start) as u32,
+        }
+    }
 }
 
 /// Why planning stopped.

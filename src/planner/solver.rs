@@ -125,7 +125,7 @@ impl Planner {
                     goal_fraction,
                 },
                 NodeChildren::default(),
-                Segment(vec![root_pose]),
+                Segment { start: 0, len: 1 },
             ))
             .id();
         let list = particles
@@ -141,6 +141,7 @@ impl Planner {
             costs: vec![0.0],
             c_max: 0.0,
             tried: Default::default(),
+            paths: vec![root_pose],
         });
         world.init_resource::<FailureKinds>();
         world.insert_resource(Stats {
@@ -312,8 +313,8 @@ impl Planner {
                 p_reach: node.ln_p.exp(),
                 goal_fraction: node.goal_fraction,
             });
-            if let Some(seg) = self.world.get::<Segment>(entity) {
-                mean_path.extend_from_slice(&seg.0);
+            if let Some(&seg) = self.world.get::<Segment>(entity) {
+                mean_path.extend_from_slice(self.world.resource::<Tree>().segment(seg));
             }
         }
         let p = self.params();

@@ -83,21 +83,23 @@ pub fn segment_length(from: Pose2, segment: &[Pose2]) -> f64 {
 
 /// Point-wise mean of the tracks `paths[i]` of the `members` (circular mean of the heading), as
 /// long as the shortest.
-pub fn mean_segment(paths: &[Vec<Pose2>], members: &[usize]) -> Vec<Pose2> {
+pub fn mean_segment<'a>(paths: &'a [Vec<Pose2>], members: &'a [usize]) -> impl Iterator<Item = Pose2> + 'a {
     use super::cluster::mean_pose;
-    if let [one] = members {
-        return paths[*one].iter().map(|&p| mean_pose(&[p], &[1.0])).collect();
-    }
     let len = members.iter().map(|&i| paths[i].len()).min().unwrap_or(0);
-    let weights = vec![1.0; members.len()];
-    let mut pts = Vec::with_capacity(members.len());
-    (0..len)
-        .map(|k| {
-            pts.clear();
-            pts.extend(members.iter().map(|&i| paths[i][k]));
-            mean_pose(&pts, &weights)
-        })
-        .collect()
+    let one = members.len() == 1;
+    let (weights, mut pts) = if one {
+        (Vec::new(), Vec::new())
+    } else {
+        (vec![1.0; members.len()], Vec::with_capacity(members.len()))
+    };
+    (0..len).map(move |k| {
+        if one {
+            return mean_pose(&[paths[members[0]][k]], &[1.0]);
+        }
+        pts.clear();
+        pts.extend(members.iter().map(|&i| paths[i][k]));
+        mean_pose(&pts, &weights)
+    })
 }
 
 #[cfg(test)]
@@ -215,11 +217,11 @@ mod tests {
         ];
         let b = [Pose2::new(0.0, 2.0, -3.0), Pose2::new(1.0, 2.0, 0.0)];
         let tracks = [a.to_vec(), b.to_vec()];
-        let m = mean_segment(&tracks, &[0, 1]);
+        let m: Vec<Pose2> = mean_segment(&tracks, &[0, 1]).collect();
         assert_eq!(m.len(), 2);
         assert_eq!((m[1].x, m[1].y), (1.0, 1.0));
         // Headings 3 and -3 average across the seam, to pi, not to 0.
         assert!((m[0].yaw.abs() - std::f64::consts::PI).abs() < 1e-12, "{:?}", m[0]);
-        assert_eq!(mean_segment(&tracks, &[0]), a.to_vec());
+        assert_eq!(mean_segment(&tracks, &[0]).collect::<Vec<_>>(), a.to_vec());
     }
 }

@@ -363,8 +363,8 @@ pub fn insert<P: Propagator>(
         poses.extend(members.iter().map(|&i| clusters.poses[i]));
         let mean = mean_pose(poses, weights);
         let cov = covariance(poses, weights, mean);
-        let segment = mean_segment(&res.paths, members);
-        let length = segment_length(parent.mean, &segment);
+        let segment = tree.push_segment(mean_segment(&res.paths, members));
+        let length = segment_length(parent.mean, tree.segment(segment));
         let inside = poses.iter().filter(|p| params.goal.contains(**p)).count();
         let node = TreeNode {
             id: tree.index.len() as u32,
@@ -404,7 +404,7 @@ pub fn insert<P: Propagator>(
             node,
             NodeParent(parent_entity),
             NodeChildren::default(),
-            Segment(segment),
+            segment,
             NodeParticles(particles),
         );
         commands.queue(move |world: &mut World| world.spawn_at(entity, bundle).map(|_| ()));

@@ -72,10 +72,10 @@ fn record_iteration(
                 .with_labels([format!("node {id}: P_reach {p_reach:.3}, depth {}", node.depth)])
                 .with_show_labels(false),
         );
-        if let Some(seg) = segment
-            && seg.0.len() > 1
+        if let Some(&seg) = segment
+            && seg.len > 1
         {
-            let line: Vec<[f32; 3]> = seg.0.iter().map(|p| on_ground(t, p.x, p.y, LIFT)).collect();
+            let line: Vec<[f32; 3]> = tree.segment(seg).iter().map(|p| on_ground(t, p.x, p.y, LIFT)).collect();
             let _ = rec.log(
                 format!("tree/edges/{id}"),
                 &rerun::LineStrips3D::new([line])

@@ -33,6 +33,10 @@ impl NodeIndex {
                 }
                 continue;
             }
+            // Both children's lines are asked for before the bounds are worked out: the next
+            // cell's load otherwise waits on them (the pop depends on the pushes' selects).
+            prefetch(&self.cells, cell.child[0]);
+            prefetch(&self.cells, cell.child[1]);
             let [bl, br] = q.bounds(cell);
             // The farther child goes on the stack first, so the nearer is searched first. The
             // choice and the pushes are selects, not branches: which child is nearer, and
@@ -55,6 +59,17 @@ impl NodeIndex {
                 }
             }
         }
+    }
+}
+
+/// Ask for cell `c`'s line without waiting for it (a hint: no fault, no effect on results).
+#[inline(always)]
+fn prefetch(cells: &[Cell], c: u32) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(cell) = cells.get(c as usize) {
+        // SAFETY: a prefetch reads nothing into the program and cannot fault; `cell` is a valid
+        // reference besides.
+        unsafe { std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>((cell as *const Cell).cast()) };
     }
 }
 
@@ -188,22 +203,23 @@ impl Best {
         }
     }
 
-    /// The one-best scan of a leaf without data-dependent branches: every entry's exact
-    /// distance, the best kept by selects. Whether an entry is in reach is a coin flip to the
-    /// branch predictor, and a mispredicted branch costs more than the square roots the
-    /// gap test above saves. The same answer as offering each entry: the least distance, ties
-    /// to the lower id. A heading more than three half-turns from the target's (a mean given
-    /// unwrapped) sends the leaf to [`Best::scan`], whose distance takes the general wrap.
+    /// The one-best scan of a leaf: every entry's exact distance, with no test of whether it is
+    /// in reach first. That test is a coin flip to the branch predictor, and a mispredicted
+    /// branch costs more than the square roots it saves. Keeping the best is a branch too, but
+    /// a predictable one: past the first leaves an entry rarely improves on the best. (Selects
+    /// on the bits with `cmov` instead ran 6 % more instructions in the search, and no faster.)
+    /// The same answer as offering each entry: the least distance, ties to the lower id. A
+    /// heading more than three half-turns from the target's (a mean given unwrapped) sends the
+    /// leaf to [`Best::scan`], whose distance takes the general wrap.
     fn scan_one(&mut self, entries: &[Entry], q: &Query) {
         let (mut id, mut d) = self.one;
         let mut general = false;
         for e in entries {
             let (de, wrapped) = q.exact_in_turn(e);
             general |= !wrapped;
-            let better = de < d || (de == d && e.id < id);
-            let keep = u64::from(better).wrapping_neg();
-            d = f64::from_bits((de.to_bits() & keep) | (d.to_bits() & !keep));
-            id = (e.id & keep as u32) | (id & !(keep as u32));
+            if de < d || (de == d && e.id < id) {
+                (id, d) = (e.id, de);
+            }
         }
         if general {
             self.scan(entries, q);
