@@ -289,3 +289,41 @@ const GOLDEN_DEFAULT_RRT: &str = "iterations 161 nodes 83 p_succ 1.000000 length
 const GOLDEN_SIX_DISCS_CENTRE: &str = "iterations 9166 nodes 7860 p_succ 1.000000 length 29.637636";
 /// Pinned on 2026-12-17 when six_discs began sampling random states in the goal region (#17).
 const GOLDEN_SIX_DISCS: &str = "iterations 2626 nodes 1891 p_succ 1.000000 length 43.292112";
+
+#[test]
+fn repeated_actions_are_skipped_where_the_steer_can_repeat_them() {
+    use prrt::planner::components::{NodeParent, Tree, TreeNode};
+    // The rover's arc steer towards the goal (goal bias 0.7) gives a node the same action again;
+    // the set of tried pairs turns those away. RRT's one particle makes no cluster splits, so
+    // every node is an extension of its own: no (parent, action) pair twice.
+    let mut l = load("scenarios/atrv_test1.ron");
+    l.scenario.planner.mode = prrt::scenario::Mode::Anytime;
+    let o = Overrides {
+        algorithm: Some(Algorithm::Rrt),
+        ..Default::default()
+    };
+    let mut planner = Planner::new(&l, &o);
+    let out = planner.solve(&Termination::Iterations(200));
+    assert!(out.stats.repeated_actions > 0, "{:?}", out.stats);
+    let world = planner.world_mut();
+    assert!(!world.resource::<Tree>().tried.is_empty());
+    let mut nodes = world.query::<(&TreeNode, &NodeParent)>();
+    let mut pairs: Vec<_> = nodes
+        .iter(world)
+        .map(|(n, p)| {
+            let a = n.action.expect("a child node has its action");
+            (p.0, a.v.to_bits(), a.curvature.to_bits(), a.steps)
+        })
+        .collect();
+    let children = pairs.len();
+    assert!(children > 10, "{children} nodes");
+    pairs.sort();
+    pairs.dedup();
+    assert_eq!(pairs.len(), children, "a (parent, action) pair twice");
+    // The kinematic car draws its controls at random: no repeats, and no set kept.
+    let l = load("scenarios/bench/six_discs.ron");
+    let mut planner = Planner::new(&l, &Overrides::default());
+    let out = planner.solve(&Termination::Iterations(2_000));
+    assert_eq!(out.stats.repeated_actions, 0);
+    assert!(planner.world().resource::<Tree>().tried.is_empty());
+}

@@ -99,6 +99,7 @@ pub struct Tree {
     pub c_max: f64,
     /// (node, action) pairs already extended: simulation is deterministic, so repeating one
     /// would only add a copy of an existing node.
+    /// Empty for a propagator whose actions never repeat (`Propagator::repeats_actions`).
     /// FxHash: one insert per iteration, and nothing here needs a DoS-resistant hash.
     pub tried: rustc_hash::FxHashSet<(u32, [u64; 3])>,
     /// Every node's mean path from its parent, one after another ([`Segment`]).

@@ -95,6 +95,13 @@ impl Propagator for Kinematic {
         Some(Action { v, curvature: k, steps })
     }
 
+    /// Its controls are drawn uniformly in continuous ranges: two draws alike are as unlikely as
+    /// two equal random `f64`s (and would cost one duplicate node). OMPL's control RRT keeps no
+    /// such set either.
+    fn repeats_actions(&self) -> bool {
+        false
+    }
+
     /// Integrate step by step, cutting the edge at the first invalid state; an edge with no
     /// valid step fails.
     fn propagate(

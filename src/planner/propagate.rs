@@ -67,6 +67,15 @@ pub trait Propagator: Send + Sync + 'static {
     );
     /// Seconds per action step.
     fn step_seconds(&self) -> f64;
+    /// Whether [`choose`](Self::choose) can give a node an action it gave it before (a steer
+    /// towards a target, which the goal bias repeats): the planner then keeps every (node,
+    /// action) pair it tried and skips a repeat, since the simulation would only copy an
+    /// existing child. A propagator whose controls are drawn at random never repeats one in
+    /// practice, and spares the planner that set (a lookup per iteration, and a cache miss
+    /// once the tree is large).
+    fn repeats_actions(&self) -> bool {
+        true
+    }
     /// Time the planner's stages on one iteration in this many: 1 (every iteration) unless an
     /// iteration is so cheap that reading the clock shows in it.
     fn timing_stride(&self) -> u64 {

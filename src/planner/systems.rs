@@ -142,7 +142,7 @@ pub fn steer<P: Propagator>(
         let Some(a) = prop.0.choose(tree.index.mean(id), &target, rng) else {
             return false;
         };
-        if tree.tried.insert((id, [a.v.to_bits(), a.curvature.to_bits(), a.steps])) {
+        if !prop.0.repeats_actions() || tree.tried.insert((id, [a.v.to_bits(), a.curvature.to_bits(), a.steps])) {
             out.node = Some(id);
             out.action = Some(a);
             return true;
