@@ -272,7 +272,7 @@ pub fn cluster<P: Propagator>(
     prop: Res<Prop<P>>,
     batch: Res<Batch<P::State>>,
     mut out: ResMut<Clusters>,
-    mut alive: Local<Vec<usize>>,
+    (mut alive, mut spare): (Local<Vec<usize>>, Local<Vec<usize>>),
     clock: Local<ClockHandle>,
 ) {
     let _lap = Lap::new(&clock.0, PlanSet::Cluster);
@@ -288,12 +288,16 @@ pub fn cluster<P: Propagator>(
     alive.extend((0..res.ends.len()).filter(|&i| !res.failed[i]));
     out.members = match params.clustering {
         Clustering::None => {
-            // One cluster of every survivor (none without one), in the last iteration's vector.
+            // One cluster of every survivor (none without one), in the last iteration's vector;
+            // an iteration without one keeps it aside, so that the next allocates nothing.
             let mut members = std::mem::take(&mut out.members);
-            members.resize_with(usize::from(!alive.is_empty()), Vec::new);
-            if let Some(one) = members.first_mut() {
-                one.clear();
-                one.extend_from_slice(&alive);
+            if members.is_empty() {
+                members.push(std::mem::take(&mut *spare));
+            }
+            members[0].clear();
+            members[0].extend_from_slice(&alive);
+            if alive.is_empty() {
+                *spare = members.pop().unwrap_or_default();
             }
             members
         }
