@@ -112,10 +112,10 @@ impl Tree {
         &self.paths[s.start as usize..(s.start + s.len) as usize]
     }
 
-    /// Append a mean path; returns where it sits.
-    pub fn push_segment(&mut self, path: impl IntoIterator<Item = Pose2>) -> Segment {
+    /// Append a mean path (`write` appends it to the vector it is given); returns where it sits.
+    pub fn push_segment(&mut self, write: impl FnOnce(&mut Vec<Pose2>)) -> Segment {
         let start = self.paths.len();
-        self.paths.extend(path);
+        write(&mut self.paths);
         Segment {
             start: start as u32,
             len: (self.paths.len() - start) as u32,

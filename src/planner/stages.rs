@@ -81,25 +81,23 @@ pub fn segment_length(from: Pose2, segment: &[Pose2]) -> f64 {
     length
 }
 
-/// Point-wise mean of the tracks `paths[i]` of the `members` (circular mean of the heading), as
-/// long as the shortest.
-pub fn mean_segment<'a>(paths: &'a [Vec<Pose2>], members: &'a [usize]) -> impl Iterator<Item = Pose2> + 'a {
+/// Append to `out` the point-wise mean of the tracks `paths[i]` of the `members`, weighted by
+/// `weights` (one per member; circular mean of the heading), as long as the shortest track.
+/// `pts` is working room, so that a caller that keeps it allocates nothing.
+pub fn mean_segment(
+    paths: &[Vec<Pose2>],
+    members: &[usize],
+    weights: &[f64],
+    pts: &mut Vec<Pose2>,
+    out: &mut Vec<Pose2>,
+) {
     use super::cluster::mean_pose;
     let len = members.iter().map(|&i| paths[i].len()).min().unwrap_or(0);
-    let one = members.len() == 1;
-    let (weights, mut pts) = if one {
-        (Vec::new(), Vec::new())
-    } else {
-        (vec![1.0; members.len()], Vec::with_capacity(members.len()))
-    };
-    (0..len).map(move |k| {
-        if one {
-            return mean_pose(&[paths[members[0]][k]], &[1.0]);
-        }
+    out.extend((0..len).map(|k| {
         pts.clear();
         pts.extend(members.iter().map(|&i| paths[i][k]));
-        mean_pose(&pts, &weights)
-    })
+        mean_pose(pts, weights)
+    }));
 }
 
 #[cfg(test)]
@@ -217,11 +215,16 @@ mod tests {
         ];
         let b = [Pose2::new(0.0, 2.0, -3.0), Pose2::new(1.0, 2.0, 0.0)];
         let tracks = [a.to_vec(), b.to_vec()];
-        let m: Vec<Pose2> = mean_segment(&tracks, &[0, 1]).collect();
+        let mean = |members: &[usize]| {
+            let mut m = Vec::new();
+            mean_segment(&tracks, members, &vec![1.0; members.len()], &mut Vec::new(), &mut m);
+            m
+        };
+        let m = mean(&[0, 1]);
         assert_eq!(m.len(), 2);
         assert_eq!((m[1].x, m[1].y), (1.0, 1.0));
         // Headings 3 and -3 average across the seam, to pi, not to 0.
         assert!((m[0].yaw.abs() - std::f64::consts::PI).abs() < 1e-12, "{:?}", m[0]);
-        assert_eq!(mean_segment(&tracks, &[0]).collect::<Vec<_>>(), a.to_vec());
+        assert_eq!(mean(&[0]), a.to_vec());
     }
 }

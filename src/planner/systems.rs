@@ -311,11 +311,13 @@ pub fn cluster<P: Propagator>(
     };
 }
 
-/// Insertion's working vectors, kept between iterations: a cluster's weights and end poses.
+/// Insertion's working vectors, kept between iterations: a cluster's weights and end poses,
+/// and room for the mean path's points.
 #[derive(Default)]
 pub struct Scratch {
     weights: Vec<f64>,
     poses: Vec<Pose2>,
+    track: Vec<Pose2>,
 }
 
 /// Turn each cluster into a child node: P_reach in log space, pruning, mean and covariance,
@@ -354,7 +356,7 @@ pub fn insert<P: Propagator>(
         Bias::Quality { lambda, .. } => lambda,
         Bias::None => 0.0,
     };
-    let Scratch { weights, poses } = &mut *scratch;
+    let Scratch { weights, poses, track } = &mut *scratch;
     for members in &clusters.members {
         weights.clear();
         weights.resize(members.len(), 1.0);
@@ -367,7 +369,7 @@ pub fn insert<P: Propagator>(
         poses.extend(members.iter().map(|&i| clusters.poses[i]));
         let mean = mean_pose(poses, weights);
         let cov = covariance(poses, weights, mean);
-        let segment = tree.push_segment(mean_segment(&res.paths, members));
+        let segment = tree.push_segment(|out| mean_segment(&res.paths, members, weights, track, out));
         let length = segment_length(parent.mean, tree.segment(segment));
         let inside = poses.iter().filter(|p| params.goal.contains(**p)).count();
         let node = TreeNode {

@@ -7,11 +7,11 @@
 //! box (the planar distance to the box plus `w_yaw` times the heading gap to the box's heading
 //! interval, measured the short way round the circle) exceeds the best distance found. Targets
 //! far from every node (inside an obstacle, say) cost about as much as near ones: the bound
-//! prunes every cell the best candidate's ball misses. k-d tree crates (kiddo among them) prune with a per-axis sum,
-//! which this metric (planar Euclidean plus an angle on a circle) is not; the earlier
-//! kiddo-based index needed a nearest query in an embedding followed by radius queries about
-//! the target and its image across the seam, 54-80 us per query for targets inside obstacles
-//! at 300 k nodes.
+//! prunes every cell the best candidate's ball misses. k-d tree crates (kiddo among them)
+//! prune with a per-axis sum, which this metric (planar Euclidean plus an angle on a circle)
+//! is not; the earlier kiddo-based index needed a nearest query in an embedding followed by
+//! radius queries about the target and its image across the seam, 54-80 us per query for
+//! targets inside obstacles at 300 k nodes.
 //!
 //! Insertion descends to a leaf and splits it at the median of its widest axis when it
 //! overflows; when a leaf ends up deeper than twice the balanced depth plus a margin (nodes

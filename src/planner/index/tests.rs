@@ -82,7 +82,7 @@ fn seam_and_far_targets_match_a_linear_scan() {
             for (a, b) in fast.iter().zip(&slow) {
                 assert!((a.1 - b.1).abs() < 1e-12, "query {q}: {fast:?} vs {slow:?}");
             }
-            // The one-nearest scan (branch-free, with its fallback for headings more than
+            // The one-nearest scan (no reach test, with its fallback for headings more than
             // three half-turns apart) gives the linear scan's bits.
             assert_eq!(index.nearest(&t), slow.first().copied(), "query {q}");
         }
