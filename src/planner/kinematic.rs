@@ -16,16 +16,57 @@ pub type CarState = (f64, f64, f64);
 
 /// One exact unicycle step of `dt` seconds at speed `v` and curvature `k`.
 #[inline]
-pub fn step((x, y, yaw): CarState, v: f64, k: f64, dt: f64) -> CarState {
+pub fn step(s: CarState, v: f64, k: f64, dt: f64) -> CarState {
+    step_reusing(s, &mut HeadingTrig::default(), v, k, dt)
+}
+
+/// The sine and cosine of the heading they were last taken of. A turning step takes them of
+/// the turned heading, which is the next step's heading whenever the wrap left it as it was
+/// (nearly always): the next step then reads them instead of calling libm again, the same
+/// argument and so the same bits. That halves a car step's sines and cosines, which were 6 %
+/// of a kinematic-car first solution's instructions and of its time (docs/BENCHMARKS.md).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct HeadingTrig {
+    /// The heading's bits (`-0.0` is not `0.0` to the sine); none before the first.
+    of: Option<u64>,
+    sin: f64,
+    cos: f64,
+}
+
+impl HeadingTrig {
+    /// (sin, cos) of `yaw`, taken anew unless they are of this very heading.
+    #[inline]
+    fn of(&mut self, yaw: f64) -> (f64, f64) {
+        if self.of != Some(yaw.to_bits()) {
+            self.keep(yaw, yaw.sin(), yaw.cos());
+        }
+        (self.sin, self.cos)
+    }
+
+    #[inline]
+    fn keep(&mut self, yaw: f64, sin: f64, cos: f64) {
+        *self = HeadingTrig {
+            of: Some(yaw.to_bits()),
+            sin,
+            cos,
+        };
+    }
+}
+
+/// [`step`], reading the current heading's sine and cosine from `trig` when it has them and
+/// leaving there those of the turned heading.
+#[inline]
+pub fn step_reusing((x, y, yaw): CarState, trig: &mut HeadingTrig, v: f64, k: f64, dt: f64) -> CarState {
     let ds = v * dt;
     let dth = k * ds;
+    let (s0, c0) = trig.of(yaw);
     let (nx, ny) = if k.abs() > 1e-9 {
-        (
-            x + ((yaw + dth).sin() - yaw.sin()) / k,
-            y - ((yaw + dth).cos() - yaw.cos()) / k,
-        )
+        let turned = yaw + dth;
+        let (s1, c1) = (turned.sin(), turned.cos());
+        trig.keep(turned, s1, c1);
+        (x + (s1 - s0) / k, y - (c1 - c0) / k)
     } else {
-        (x + ds * yaw.cos(), y + ds * yaw.sin())
+        (x + ds * c0, y + ds * s0)
     };
     (nx, ny, wrap_so2(yaw + dth))
 }
@@ -121,8 +162,9 @@ impl Propagator for Kinematic {
             let mut cur = s;
             path.clear();
             let mut valid = 0;
+            let mut trig = HeadingTrig::default();
             for _ in 0..action.steps {
-                let next = step(cur, action.v, action.curvature, self.car.step);
+                let next = step_reusing(cur, &mut trig, action.v, action.curvature, self.car.step);
                 sim_steps += 1;
                 if !self.valid(next) {
                     break;
@@ -196,5 +238,35 @@ mod tests {
         assert!(
             (s.0 - 1.0).abs() < 1e-9 && (s.1 - 1.0).abs() < 1e-9 && (s.2 - std::f64::consts::FRAC_PI_2).abs() < 1e-9
         );
+    }
+
+    #[test]
+    fn reused_sines_give_the_bits_of_fresh_ones() {
+        // Runs that turn through the seam at pi (where the wrap moves the heading, so the kept
+        // sine is of another angle), go straight, reverse and change curvature between steps,
+        // as a tree's extensions do: every state must have the bits of the plain step's.
+        let legs = [
+            (1.0, 2.0, 400),
+            (0.7, 0.0, 30),
+            (-0.5, -3.0, 300),
+            (1.0, 1e-12, 20),
+            (0.9, -0.4, 200),
+        ];
+        let (mut plain, mut reused) = ((0.3, -0.2, 2.9), (0.3, -0.2, 2.9));
+        let mut trig = HeadingTrig::default();
+        let mut seams = 0;
+        for (v, k, steps) in legs {
+            for _ in 0..steps {
+                let next = step(plain, v, k, 0.05);
+                seams += usize::from(next.2 != plain.2 + k * v * 0.05);
+                plain = next;
+                reused = step_reusing(reused, &mut trig, v, k, 0.05);
+                assert_eq!(
+                    [reused.0, reused.1, reused.2].map(f64::to_bits),
+                    [plain.0, plain.1, plain.2].map(f64::to_bits)
+                );
+            }
+        }
+        assert!(seams >= 2, "the runs must cross the seam ({seams} times)");
     }
 }
