@@ -176,7 +176,7 @@ fn watch_targets(
     sampled: bevy_ecs::prelude::Res<prrt::planner::components::Sampled>,
     mut seen: bevy_ecs::prelude::ResMut<SeenTargets>,
 ) {
-    if let Some(t) = sampled.0 {
+    if let Some(t) = sampled.target {
         seen.0.push((stats.iterations, t.x, t.y));
     }
 }

@@ -1,7 +1,8 @@
 //! The tree world. Nodes and particles are entities. Each stage of an iteration hands its
 //! result to the next through a resource of its own (the target, the chosen node, the
-//! extension, the propagated batch, the clusters, the new nodes), so a system takes exactly
-//! what it reads and writes, and an observer reads the same resources after the iteration.
+//! extension, the propagated batch, the clusters, the new nodes), carrying on what a later
+//! stage needs of an earlier one, so a system takes exactly what it reads and writes, and an
+//! observer reads the same resources after the iteration.
 
 use super::index::{NodeIndex, Target};
 use super::propagate::Propagation;
@@ -216,31 +217,44 @@ pub struct Stats {
     pub closest_p_reach: f64,
 }
 
-/// Sample's output: where the tree grows towards this iteration.
+/// Sample's output: where the tree grows towards this iteration, and which iteration it is
+/// (the later stages' streams are named by it). Each hand-off carries on what the next stage
+/// needs of the ones before, so that a stage reads one resource less: every resource a system
+/// takes is a world lookup per iteration (docs/BENCHMARKS.md).
 #[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
-pub struct Sampled(pub Option<Target>);
+pub struct Sampled {
+    pub target: Option<Target>,
+    pub iteration: u64,
+}
 
-/// Select's output: the node that passed the probability bias, and those it turned down.
+/// Select's output: the node that passed the probability bias, and those it turned down; the
+/// target and the iteration, carried on.
 #[derive(Resource, Clone, Debug, Default, PartialEq)]
 pub struct Selected {
     pub node: Option<u32>,
     pub rejected: Vec<u32>,
+    pub target: Option<Target>,
+    pub iteration: u64,
 }
 
-/// Steer's output: the node to extend and the action (the selected node, or a near neighbour
-/// when the selected node already had that action).
+/// Steer's output: the node to extend (the selected node, or a near neighbour when the
+/// selected node already had that action) with its entity, and the action; the iteration.
 #[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
 pub struct Extension {
     pub node: Option<u32>,
+    pub entity: Option<Entity>,
     pub action: Option<Action>,
+    pub iteration: u64,
 }
 
-/// Propagate's output: every particle's outcome and the friction it drove on.
+/// Propagate's output: every particle's outcome, its end pose, and the friction and model
+/// terms it drove on. Its counts (particles, steps, failures) go into [`Stats`] at insertion.
 #[derive(Resource)]
 pub struct Batch<S: Send + Sync + 'static> {
     pub node: Option<u32>,
     pub frictions: Vec<f64>,
     pub responses: Vec<crate::vehicle::Response>,
+    pub poses: Vec<Pose2>,
     pub out: Option<Propagation<S>>,
 }
 
@@ -250,6 +264,7 @@ impl<S: Send + Sync + 'static> Default for Batch<S> {
             node: None,
             frictions: Vec::new(),
             responses: Vec::new(),
+            poses: Vec::new(),
             out: None,
         }
     }

@@ -44,14 +44,17 @@ pub fn sample(params: Local<Config>, stats: Res<Stats>, mut out: ResMut<Sampled>
     let _lap = Lap::new(&clock.0, PlanSet::Sample);
     let mut rng = stage_stream(params.seed, stream::SAMPLE, stats.iterations);
     let heading = params.goal.heading.is_some() || params.sample_heading;
-    out.0 = Some(sample_target(
-        &mut rng,
-        &params.goal,
-        params.goal_bias,
-        params.goal_sampling,
-        params.bounds,
-        heading,
-    ));
+    *out = Sampled {
+        target: Some(sample_target(
+            &mut rng,
+            &params.goal,
+            params.goal_bias,
+            params.goal_sampling,
+            params.bounds,
+            heading,
+        )),
+        iteration: stats.iterations,
+    };
 }
 
 /// Nodes tried, nearest first, when the selected node's action would repeat.
@@ -68,22 +71,23 @@ fn passes(bias: Bias, tree: &Tree, id: u32, draw: &mut impl FnMut() -> f64) -> b
 
 /// Nearest node, then the probability bias (Urmson quality with a floor): the Nearest variant
 /// tests the nearest node only; KNearest tests the k nearest best quality first, each with its
-/// own draw.
+/// own draw. A target whose every candidate is turned down is counted by the steer stage.
 pub fn select(
     params: Local<Config>,
     tree: Res<Tree>,
     sampled: Res<Sampled>,
-    mut stats: ResMut<Stats>,
     mut out: ResMut<Selected>,
     clock: Local<ClockHandle>,
 ) {
     let _lap = Lap::new(&clock.0, PlanSet::Select);
     out.node = None;
     out.rejected.clear();
-    let Some(target) = sampled.0 else { return };
+    out.target = sampled.target;
+    out.iteration = sampled.iteration;
+    let Some(target) = sampled.target else { return };
     // The stream is seeded on its first draw: without a bias (RRT) the stage draws nothing.
     let mut rng = None;
-    let iteration = stats.iterations;
+    let iteration = sampled.iteration;
     let mut draw = || {
         rng.get_or_insert_with(|| stage_stream(params.seed, stream::SELECT, iteration))
             .random::<f64>()
@@ -113,19 +117,14 @@ pub fn select(
         }
         out.rejected.push(id);
     }
-    if out.node.is_none() {
-        stats.rejected_selections += 1;
-    }
 }
 
 /// The action from the selected node towards the target. When that node already had this
 /// action (simulation is deterministic: it would only copy an existing child), the next
-/// nearest nodes that pass the bias are tried instead.
-#[allow(clippy::too_many_arguments)]
+/// nearest nodes that pass the bias are tried instead. Counts the selections turned down.
 pub fn steer<P: Propagator>(
     params: Local<Config>,
     prop: Res<Prop<P>>,
-    sampled: Res<Sampled>,
     selected: Res<Selected>,
     mut tree: ResMut<Tree>,
     mut stats: ResMut<Stats>,
@@ -133,17 +132,23 @@ pub fn steer<P: Propagator>(
     clock: Local<ClockHandle>,
 ) {
     let _lap = Lap::new(&clock.0, PlanSet::Steer);
-    *out = Extension::default();
-    let (Some(first), Some(target)) = (selected.node, sampled.0) else {
+    *out = Extension {
+        iteration: selected.iteration,
+        ..Default::default()
+    };
+    let Some(target) = selected.target else { return };
+    let Some(first) = selected.node else {
+        stats.rejected_selections += 1;
         return;
     };
-    let mut rng = stage_stream(params.seed, stream::STEER, stats.iterations);
+    let mut rng = stage_stream(params.seed, stream::STEER, selected.iteration);
     let mut try_node = |id: u32, rng: &mut Xoshiro256PlusPlus, tree: &mut Tree, out: &mut Extension| -> bool {
         let Some(a) = prop.0.choose(tree.index.mean(id), &target, rng) else {
             return false;
         };
         if !prop.0.repeats_actions() || tree.tried.insert((id, [a.v.to_bits(), a.curvature.to_bits(), a.steps])) {
             out.node = Some(id);
+            out.entity = Some(tree.entities[id as usize]);
             out.action = Some(a);
             return true;
         }
@@ -191,17 +196,14 @@ impl<S> Default for PropagateScratch<S> {
 }
 
 /// Monte Carlo propagation: N start particles by systematic resampling of the node's
-/// particles, each with its friction from the friction source.
+/// particles, each with its friction from the friction source; the end poses.
 #[allow(clippy::too_many_arguments)]
 pub fn propagate<P: Propagator>(
     params: Local<Config>,
     mut prop: ResMut<Prop<P>>,
-    tree: Res<Tree>,
     ext: Res<Extension>,
     nodes: Query<&NodeParticles>,
     particles: Query<(&Particle, &ParticleState<P::State>)>,
-    mut stats: ResMut<Stats>,
-    mut kinds: ResMut<FailureKinds>,
     mut out: ResMut<Batch<P::State>>,
     mut scratch: Local<PropagateScratch<P::State>>,
     clock: Local<ClockHandle>,
@@ -220,10 +222,11 @@ pub fn propagate<P: Propagator>(
     }
     out.frictions.clear();
     out.responses.clear();
-    let (Some(id), Some(action)) = (ext.node, ext.action) else {
+    out.poses.clear();
+    let (Some(id), Some(entity), Some(action)) = (ext.node, ext.entity, ext.action) else {
         return;
     };
-    let Ok(list) = nodes.get(tree.entities[id as usize]) else {
+    let Ok(list) = nodes.get(entity) else {
         return;
     };
     pool.clear();
@@ -242,7 +245,7 @@ pub fn propagate<P: Propagator>(
         return;
     }
     let n = params.particles;
-    let mut rng = stage_stream(params.seed, stream::PROPAGATE, stats.iterations);
+    let mut rng = stage_stream(params.seed, stream::PROPAGATE, ext.iteration);
     let u0 = rng.random::<f64>() / n as f64;
     starts.clear();
     for j in systematic_resample(weights, n, u0) {
@@ -256,12 +259,7 @@ pub fn propagate<P: Propagator>(
     let mut res = std::mem::take(spare);
     prop.0
         .propagate(starts, &out.frictions, &out.responses, &action, &mut res);
-    stats.particles_simulated += n as u64;
-    stats.simulator_steps += res.sim_steps;
-    stats.failed_particles += res.failed.iter().filter(|f| **f).count() as u64;
-    for (total, n) in kinds.0.iter_mut().zip(res.failures) {
-        *total += n;
-    }
+    out.poses.extend(res.ends.iter().map(|s| prop.0.pose(s)));
     out.node = Some(id);
     out.out = Some(res);
 }
@@ -269,7 +267,6 @@ pub fn propagate<P: Propagator>(
 /// Cluster the surviving end states (without clustering: all survivors in one).
 pub fn cluster<P: Propagator>(
     params: Local<Config>,
-    prop: Res<Prop<P>>,
     batch: Res<Batch<P::State>>,
     mut out: ResMut<Clusters>,
     (mut alive, mut spare): (Local<Vec<usize>>, Local<Vec<usize>>),
@@ -282,7 +279,7 @@ pub fn cluster<P: Propagator>(
         out.members.clear();
         return;
     };
-    out.poses.extend(res.ends.iter().map(|s| prop.0.pose(s)));
+    out.poses.extend_from_slice(&batch.poses);
     out.failed.extend_from_slice(&res.failed);
     alive.clear();
     alive.extend((0..res.ends.len()).filter(|&i| !res.failed[i]));
@@ -321,7 +318,8 @@ pub struct Scratch {
 }
 
 /// Turn each cluster into a child node: P_reach in log space, pruning, mean and covariance,
-/// the mean path, and the share of its mass inside the goal.
+/// the mean path, and the share of its mass inside the goal. Counts the batch's particles,
+/// steps and failures.
 #[allow(clippy::too_many_arguments)]
 pub fn insert<P: Propagator>(
     mut commands: Commands,
@@ -331,7 +329,7 @@ pub fn insert<P: Propagator>(
     clusters: Res<Clusters>,
     mut tree: ResMut<Tree>,
     mut nodes: Query<(&TreeNode, &mut NodeChildren)>,
-    mut stats: ResMut<Stats>,
+    (mut stats, mut kinds): (ResMut<Stats>, ResMut<FailureKinds>),
     mut out: ResMut<NewNodes>,
     mut scratch: Local<Scratch>,
     clock: Local<ClockHandle>,
@@ -341,6 +339,12 @@ pub fn insert<P: Propagator>(
     let (Some(id), Some(res)) = (batch.node, &batch.out) else {
         return;
     };
+    stats.particles_simulated += res.ends.len() as u64;
+    stats.simulator_steps += res.sim_steps;
+    stats.failed_particles += res.failed.iter().filter(|f| **f).count() as u64;
+    for (total, n) in kinds.0.iter_mut().zip(res.failures) {
+        *total += n;
+    }
     let parent_entity = tree.entities[id as usize];
     let Ok((parent, mut siblings)) = nodes.get_mut(parent_entity) else {
         return;
