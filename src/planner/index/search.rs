@@ -33,22 +33,28 @@ impl NodeIndex {
                 }
                 continue;
             }
-            // Both children's lines are asked for before the bounds are worked out: the next
-            // cell's load otherwise waits on them (the pop depends on the pushes' selects).
+            // Both children's lines are asked for before the bounds are worked out, so that
+            // neither load waits on them.
             prefetch(&self.cells, cell.child[0]);
             prefetch(&self.cells, cell.child[1]);
             let [bl, br] = q.bounds(cell);
             // The farther child goes on the stack first, so the nearer is searched first. The
-            // choice and the pushes are selects, not branches: which child is nearer, and
-            // whether it is in reach, are coin flips to the branch predictor.
-            let swap = usize::from(bl > br);
-            let (near, far) = (swap, 1 - swap);
+            // choice and the pushes are branches. As selects they made every pop wait for the
+            // bounds (a square root's latency) to know which slot to read; a branch lets the
+            // core run on with its guess, right more often than not. A first solution's tree
+            // sits in the caches, where that wait was what the search waited on: first
+            // solutions ran 1.16x faster with branches, growth 1.02x (docs/BENCHMARKS.md).
             let children = [(cell.child[0], bl), (cell.child[1], br)];
+            let (near, far) = if bl > br { (1, 0) } else { (0, 1) };
             let worst = best.worst();
             if top + 2 <= STACK {
-                for child in [children[far], children[near]] {
-                    stack[top].write(child);
-                    top += usize::from(child.1 <= worst);
+                if children[far].1 <= worst {
+                    stack[top].write(children[far]);
+                    top += 1;
+                }
+                if children[near].1 <= worst {
+                    stack[top].write(children[near]);
+                    top += 1;
                 }
             } else {
                 // No room left (a subtree deeper than the stack): nested searches, nearer first.
