@@ -43,6 +43,7 @@ const OTHER_PROGRAMS: &[(&str, Option<&str>)] = &[
         Some("the particle-count study, tens of minutes"),
     ),
     ("valgrind", Some("a profiling recipe")),
+    ("perf", Some("a profiling recipe (perf needs the kernel's permission)")),
     (
         "tools/ompl_compare.sh",
         Some("the interleaved OMPL comparison, minutes; tests/ompl_interop.rs builds and runs its harness"),
