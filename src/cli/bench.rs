@@ -44,7 +44,7 @@ pub struct Args {
 }
 
 impl Args {
-    fn last_seed(&self) -> u64 {
+    pub(super) fn last_seed(&self) -> u64 {
         self.first_seed.saturating_add(self.seeds - 1)
     }
 }
@@ -154,7 +154,7 @@ pub fn run(a: Args) -> super::CliResult {
     )?;
     let pool = super::worker_pool(Some(a.threads))?;
     if let Some(file) = &a.ompl_log {
-        return ompl_benchmark(&a, file, &pool);
+        return super::ompl_log::benchmark(&a, file, &pool);
     }
     super::writable("--runs-csv", a.runs_csv.as_deref())?;
     let root = a.root.clone().unwrap_or_else(|| PathBuf::from(crate::source::EMBEDDED));
@@ -388,107 +388,6 @@ fn nearest(out: &mut String) {
             spread(&per, 1e9, 0)
         );
     }
-}
-
-/// `--ompl-log`: pRRT and RRT on one scenario, one run per seed, as OMPL's benchmark log.
-fn ompl_benchmark(a: &Args, file: &Path, pool: &rayon::ThreadPool) -> super::CliResult {
-    use super::ompl_log::{EXACT, Experiment, Planner, Run, TIMEOUT, cpu_info, utc, write};
-    super::writable("--ompl-log", Some(file))?;
-    let (path, l) = super::load_or_report(a.scenario.clone())?;
-    let started = Instant::now();
-    let unix = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    let p = &l.scenario.planner;
-    let mut planners = Vec::new();
-    for alg in [Algorithm::Prrt, Algorithm::Rrt] {
-        let mut runs = Vec::new();
-        for seed in a.first_seed..=a.last_seed() {
-            let o = Overrides {
-                algorithm: Some(alg),
-                seed: Some(seed),
-                ..Default::default()
-            };
-            let r = pool.install(|| plan(&l, &o));
-            let goal = &l.scenario.goal;
-            let (length, difference, p_succ) = match &r.plan {
-                Some(pl) => {
-                    let e = pl.end();
-                    (
-                        pl.path_length,
-                        ((e.x - goal.x).powi(2) + (e.y - goal.y).powi(2)).sqrt(),
-                        pl.p_succ,
-                    )
-                }
-                None => (f64::NAN, r.stats.closest_distance, 0.0),
-            };
-            runs.push(Run {
-                time: r.timing.build_seconds,
-                solved: r.plan.is_some(),
-                status: if r.plan.is_some() { EXACT } else { TIMEOUT },
-                length,
-                difference,
-                states: r.stats.nodes,
-                iterations: r.stats.iterations,
-                p_succ,
-                particles_simulated: r.stats.particles_simulated,
-            });
-        }
-        let particles = if alg == Algorithm::Prrt { p.particles } else { 1 };
-        planners.push(Planner {
-            name: format!("control_{}", if alg == Algorithm::Prrt { "pRRT" } else { "RRT" }),
-            settings: vec![
-                ("goal_bias".into(), p.goal_bias.to_string()),
-                ("extend_length".into(), p.extend_length.to_string()),
-                ("particles".into(), particles.to_string()),
-                ("mode".into(), format!("{:?}", p.mode)),
-                ("budget".into(), format!("{:?}", p.budget)),
-                ("threads".into(), a.threads.to_string()),
-            ],
-            runs,
-        });
-    }
-    let longest = planners
-        .iter()
-        .flat_map(|p| p.runs.iter().map(|r| r.time))
-        .fold(0.0, f64::max);
-    let sc = &l.scenario;
-    let e = Experiment {
-        name: sc.name.clone(),
-        version: env!("CARGO_PKG_VERSION").into(),
-        host: crate::ipc::client::hostname(),
-        cpu: cpu_info(),
-        date: utc(unix),
-        setup: format!(
-            "scenario {} ({}), digest {}\nvehicle {}\nstart ({}, {}, {}), goal ({}, {}) +- {} m\nfriction prior {:?}, nominal {}\n",
-            path.display(),
-            sc.name,
-            l.digest,
-            l.vehicle.name,
-            sc.start.x,
-            sc.start.y,
-            sc.start.yaw,
-            sc.goal.x,
-            sc.goal.y,
-            sc.goal.tolerance,
-            sc.friction.prior,
-            sc.friction.nominal
-        ),
-        seed: 1,
-        // OMPL runs against a time limit; prrt's budget is the scenario's (iterations unless
-        // it sets seconds), so the limit written is its seconds or else the longest run.
-        time_limit: p.budget.seconds.unwrap_or(longest),
-        total_time: started.elapsed().as_secs_f64(),
-        planners,
-    };
-    crate::source::write_atomic(file, write(&e).as_bytes())
-        .map_err(|err| super::bad_arg("--ompl-log", format!("cannot write {}: {err}", file.display())))?;
-    println!(
-        "OMPL benchmark log of {} runs per planner written to {}",
-        a.seeds,
-        file.display()
-    );
-    Ok(())
 }
 
 #[cfg(test)]

@@ -1,9 +1,13 @@
 //! OMPL's benchmark log format (`ompl::tools::Benchmark::saveResultsToStream`), so pRRT and RRT
 //! runs load with OMPL's own `ompl_benchmark_statistics.py` into the SQLite database Planner
 //! Arena plots, beside OMPL planners' runs. The layout (line by line, as that script reads
-//! it) is in docs/BENCHMARKS.md.
+//! it) is in docs/BENCHMARKS.md. `prrt bench --ompl-log` runs the planners for it ([`benchmark`]).
 
+use crate::planner::{Overrides, plan};
+use crate::scenario::Algorithm;
 use std::fmt::Write;
+use std::path::Path;
+use std::time::Instant;
 
 /// OMPL's status enum, in its order (`ompl::base::PlannerStatus`).
 pub const STATUS: [&str; 10] = [
@@ -187,6 +191,106 @@ pub fn cpu_info() -> String {
         .unwrap_or_else(|| "unknown CPU".into());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     format!("{model}, {cores} cores available")
+}
+
+/// `--ompl-log`: pRRT and RRT on one scenario, one run per seed, as OMPL's benchmark log.
+pub fn benchmark(a: &super::bench::Args, file: &Path, pool: &rayon::ThreadPool) -> super::CliResult {
+    super::writable("--ompl-log", Some(file))?;
+    let (path, l) = super::load_or_report(a.scenario.clone())?;
+    let started = Instant::now();
+    let unix = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let p = &l.scenario.planner;
+    let mut planners = Vec::new();
+    for alg in [Algorithm::Prrt, Algorithm::Rrt] {
+        let mut runs = Vec::new();
+        for seed in a.first_seed..=a.last_seed() {
+            let o = Overrides {
+                algorithm: Some(alg),
+                seed: Some(seed),
+                ..Default::default()
+            };
+            let r = pool.install(|| plan(&l, &o));
+            let goal = &l.scenario.goal;
+            let (length, difference, p_succ) = match &r.plan {
+                Some(pl) => {
+                    let e = pl.end();
+                    (
+                        pl.path_length,
+                        ((e.x - goal.x).powi(2) + (e.y - goal.y).powi(2)).sqrt(),
+                        pl.p_succ,
+                    )
+                }
+                None => (f64::NAN, r.stats.closest_distance, 0.0),
+            };
+            runs.push(Run {
+                time: r.timing.build_seconds,
+                solved: r.plan.is_some(),
+                status: if r.plan.is_some() { EXACT } else { TIMEOUT },
+                length,
+                difference,
+                states: r.stats.nodes,
+                iterations: r.stats.iterations,
+                p_succ,
+                particles_simulated: r.stats.particles_simulated,
+            });
+        }
+        let particles = if alg == Algorithm::Prrt { p.particles } else { 1 };
+        planners.push(Planner {
+            name: format!("control_{}", if alg == Algorithm::Prrt { "pRRT" } else { "RRT" }),
+            settings: vec![
+                ("goal_bias".into(), p.goal_bias.to_string()),
+                ("extend_length".into(), p.extend_length.to_string()),
+                ("particles".into(), particles.to_string()),
+                ("mode".into(), format!("{:?}", p.mode)),
+                ("budget".into(), format!("{:?}", p.budget)),
+                ("threads".into(), a.threads.to_string()),
+            ],
+            runs,
+        });
+    }
+    let longest = planners
+        .iter()
+        .flat_map(|p| p.runs.iter().map(|r| r.time))
+        .fold(0.0, f64::max);
+    let sc = &l.scenario;
+    let e = Experiment {
+        name: sc.name.clone(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        host: crate::ipc::client::hostname(),
+        cpu: cpu_info(),
+        date: utc(unix),
+        setup: format!(
+            "scenario {} ({}), digest {}\nvehicle {}\nstart ({}, {}, {}), goal ({}, {}) +- {} m\nfriction prior {:?}, nominal {}\n",
+            path.display(),
+            sc.name,
+            l.digest,
+            l.vehicle.name,
+            sc.start.x,
+            sc.start.y,
+            sc.start.yaw,
+            sc.goal.x,
+            sc.goal.y,
+            sc.goal.tolerance,
+            sc.friction.prior,
+            sc.friction.nominal
+        ),
+        seed: 1,
+        // OMPL runs against a time limit; prrt's budget is the scenario's (iterations unless
+        // it sets seconds), so the limit written is its seconds or else the longest run.
+        time_limit: p.budget.seconds.unwrap_or(longest),
+        total_time: started.elapsed().as_secs_f64(),
+        planners,
+    };
+    crate::source::write_atomic(file, write(&e).as_bytes())
+        .map_err(|err| super::bad_arg("--ompl-log", format!("cannot write {}: {err}", file.display())))?;
+    println!(
+        "OMPL benchmark log of {} runs per planner written to {}",
+        a.seeds,
+        file.display()
+    );
+    Ok(())
 }
 
 #[cfg(test)]
