@@ -28,7 +28,7 @@ pub fn step(s: CarState, v: f64, k: f64, dt: f64) -> CarState {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct HeadingTrig {
     /// The heading's bits (`-0.0` is not `0.0` to the sine); none before the first.
-    of: Option<u64>,
+    heading: Option<u64>,
     sin: f64,
     cos: f64,
 }
@@ -37,7 +37,7 @@ impl HeadingTrig {
     /// (sin, cos) of `yaw`, taken anew unless they are of this very heading.
     #[inline]
     fn of(&mut self, yaw: f64) -> (f64, f64) {
-        if self.of != Some(yaw.to_bits()) {
+        if self.heading != Some(yaw.to_bits()) {
             self.keep(yaw, yaw.sin(), yaw.cos());
         }
         (self.sin, self.cos)
@@ -46,7 +46,7 @@ impl HeadingTrig {
     #[inline]
     fn keep(&mut self, yaw: f64, sin: f64, cos: f64) {
         *self = HeadingTrig {
-            of: Some(yaw.to_bits()),
+            heading: Some(yaw.to_bits()),
             sin,
             cos,
         };
