@@ -2,7 +2,7 @@
 //! claims pRRT rests on (probabilities that match the prior, plans that execute better).
 
 use prrt::exec::open_loop;
-use prrt::planner::kinematic::step;
+use prrt::planner::kinematic::{HeadingTrig, step, step_reusing};
 use prrt::planner::{Overrides, Plan, Planner, Progress, Stop, Termination, plan};
 use prrt::scenario::{Algorithm, Loaded, load_scenario};
 use prrt::sim::SimModel;
@@ -27,8 +27,9 @@ fn plan_with(l: &Loaded, algorithm: Option<Algorithm>, threads: usize) -> prrt::
     })
 }
 
-#[test]
-fn kinematic_car_reproduces_the_ompl_reference_path_bit_for_bit() {
+/// OMPL 1.5.2's recorded path on six_discs: per row x, y, yaw, the control (v, k) and its
+/// duration that lead to the next row.
+fn ompl_reference_rows() -> Vec<Vec<f64>> {
     let text =
         std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/six_discs_reference_path.csv"))
             .unwrap();
@@ -43,19 +44,46 @@ fn kinematic_car_reproduces_the_ompl_reference_path_bit_for_bit() {
         })
         .collect();
     assert!(rows.len() > 50);
+    rows
+}
+
+/// Each control of the reference path stepped from its row with `advance`, checked bit for bit
+/// against the next row.
+fn reproduce_reference(advance: impl Fn((f64, f64, f64), f64, f64, u64) -> (f64, f64, f64)) {
+    let rows = ompl_reference_rows();
     for w in rows.windows(2) {
         let (from, to) = (&w[0], &w[1]);
         let steps = (from[5] / 0.1).round() as u64;
-        let mut s = (from[0], from[1], from[2]);
-        for _ in 0..steps {
-            s = step(s, from[3], from[4], 0.1);
-        }
+        let s = advance((from[0], from[1], from[2]), from[3], from[4], steps);
         assert_eq!(s.0.to_bits(), to[0].to_bits(), "x after {from:?}");
         assert_eq!(s.1.to_bits(), to[1].to_bits(), "y after {from:?}");
         assert_eq!(s.2.to_bits(), to[2].to_bits(), "yaw after {from:?}");
     }
     let last = rows.last().unwrap();
     assert!(((last[0] - 18.0).powi(2) + (last[1] - 18.0).powi(2)).sqrt() < 0.5);
+}
+
+#[test]
+fn kinematic_car_reproduces_the_ompl_reference_path_bit_for_bit() {
+    reproduce_reference(|mut s, v, k, steps| {
+        for _ in 0..steps {
+            s = step(s, v, k, 0.1);
+        }
+        s
+    });
+}
+
+#[test]
+fn the_propagators_reused_sines_reproduce_the_ompl_reference_path_bit_for_bit() {
+    // As `Kinematic::propagate` steps an edge: one `HeadingTrig` for the whole control, so
+    // every step after the first reads the sine and cosine the step before took.
+    reproduce_reference(|mut s, v, k, steps| {
+        let mut trig = HeadingTrig::default();
+        for _ in 0..steps {
+            s = step_reusing(s, &mut trig, v, k, 0.1);
+        }
+        s
+    });
 }
 
 #[test]
