@@ -223,6 +223,58 @@ fn observed_targets(l: &Loaded, algorithm: Algorithm) -> Vec<(u64, f64, f64)> {
     std::mem::take(&mut planner.world_mut().resource_mut::<SeenTargets>().0)
 }
 
+/// The counters an observer sees in the stage outputs, iteration by iteration.
+#[derive(bevy_ecs::prelude::Resource, Default, Debug, PartialEq)]
+struct SeenCounts {
+    rejected: u64,
+    splits: u64,
+    dead: u64,
+    failed: u64,
+    nodes: u64,
+}
+
+fn count_outputs(
+    selected: bevy_ecs::prelude::Res<prrt::planner::components::Selected>,
+    clusters: bevy_ecs::prelude::Res<prrt::planner::components::Clusters>,
+    new: bevy_ecs::prelude::Res<prrt::planner::components::NewNodes>,
+    mut seen: bevy_ecs::prelude::ResMut<SeenCounts>,
+) {
+    seen.rejected += (selected.target.is_some() && selected.node.is_none()) as u64;
+    // A batch was simulated when the clusters hold its poses.
+    let simulated = !clusters.poses.is_empty();
+    seen.splits += (clusters.members.len() > 1) as u64;
+    seen.dead += (simulated && clusters.members.is_empty()) as u64;
+    seen.failed += clusters.failed.iter().filter(|f| **f).count() as u64;
+    seen.nodes += new.nodes.len() as u64;
+}
+
+#[test]
+fn the_counters_add_up_what_the_stages_handed_on() {
+    // Each stage counts into its hand-off and only the goal check writes the statistics; an
+    // observer that counts from the stage outputs themselves must arrive at the same figures.
+    let l = load("scenarios/default.ron");
+    let mut planner = Planner::new(&l, &Overrides::default());
+    planner.world_mut().init_resource::<SeenCounts>();
+    planner.observe(count_outputs);
+    let out = planner.solve(&Termination::Iterations(300));
+    let seen = std::mem::take(&mut *planner.world_mut().resource_mut::<SeenCounts>());
+    let s = &out.stats;
+    let from_stats = SeenCounts {
+        rejected: s.rejected_selections,
+        splits: s.cluster_splits,
+        dead: s.dead_extensions,
+        failed: s.failed_particles,
+        nodes: s.nodes - 1,
+    };
+    assert_eq!(seen, from_stats, "{s:?}");
+    assert!(
+        seen.rejected > 0 && seen.splits > 0 && seen.dead > 0 && seen.failed > 0,
+        "{seen:?}"
+    );
+    assert!(s.repeated_actions > 0, "{s:?}");
+    assert_eq!(out.failures.0.iter().sum::<u64>(), s.failed_particles);
+}
+
 #[test]
 fn an_observer_sees_every_iteration_and_the_targets_depend_on_seed_and_iteration_only() {
     // pRRT and RRT select, steer and propagate differently, drawing different numbers of

@@ -217,6 +217,40 @@ pub struct Stats {
     pub closest_p_reach: f64,
 }
 
+/// What this iteration's stages counted. Each hand-off from steer on carries it on, and the
+/// goal check, the iteration's last stage, adds it into [`Stats`] and [`FailureKinds`]: the
+/// counters have one writer, not four (stages hand off data, not a blackboard), and three
+/// stages a resource fewer to look up.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Tally {
+    pub rejected_selections: u64,
+    pub repeated_actions: u64,
+    pub particles: u64,
+    pub steps: u64,
+    pub failed_particles: u64,
+    /// Failed particles by kind, as [`FailureKinds`].
+    pub failures: [u64; 6],
+    pub dead_extensions: u64,
+    pub cluster_splits: u64,
+    pub pruned: u64,
+    pub nodes: u64,
+}
+
+impl Stats {
+    /// Add an iteration's counts.
+    pub fn add(&mut self, t: &Tally) {
+        self.rejected_selections += t.rejected_selections;
+        self.repeated_actions += t.repeated_actions;
+        self.particles_simulated += t.particles;
+        self.simulator_steps += t.steps;
+        self.failed_particles += t.failed_particles;
+        self.dead_extensions += t.dead_extensions;
+        self.cluster_splits += t.cluster_splits;
+        self.pruned += t.pruned;
+        self.nodes += t.nodes;
+    }
+}
+
 /// Sample's output: where the tree grows towards this iteration, and which iteration it is
 /// (the later stages' streams are named by it). Each hand-off carries on what the next stage
 /// needs of the ones before, so that a stage reads one resource less: every resource a system
@@ -238,17 +272,20 @@ pub struct Selected {
 }
 
 /// Steer's output: the node to extend (the selected node, or a near neighbour when the
-/// selected node already had that action) with its entity, and the action; the iteration.
+/// selected node already had that action) with its entity, and the action; the iteration
+/// and the counts so far.
 #[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
 pub struct Extension {
     pub node: Option<u32>,
     pub entity: Option<Entity>,
     pub action: Option<Action>,
     pub iteration: u64,
+    pub tally: Tally,
 }
 
 /// Propagate's output: every particle's outcome, its end pose, and the friction and model
-/// terms it drove on. Its counts (particles, steps, failures) go into [`Stats`] at insertion.
+/// terms it drove on; the counts so far, carried on (its own, of particles, steps and
+/// failures, are counted at insertion).
 #[derive(Resource)]
 pub struct Batch<S: Send + Sync + 'static> {
     pub node: Option<u32>,
@@ -256,6 +293,7 @@ pub struct Batch<S: Send + Sync + 'static> {
     pub responses: Vec<crate::vehicle::Response>,
     pub poses: Vec<Pose2>,
     pub out: Option<Propagation<S>>,
+    pub tally: Tally,
 }
 
 impl<S: Send + Sync + 'static> Default for Batch<S> {
@@ -266,17 +304,19 @@ impl<S: Send + Sync + 'static> Default for Batch<S> {
             responses: Vec::new(),
             poses: Vec::new(),
             out: None,
+            tally: Tally::default(),
         }
     }
 }
 
 /// Cluster's output: the pose of every particle of the batch, which failed, and the clusters
-/// of survivors as index lists into the batch.
+/// of survivors as index lists into the batch; the counts so far, carried on.
 #[derive(Resource, Clone, Debug, Default, PartialEq)]
 pub struct Clusters {
     pub poses: Vec<Pose2>,
     pub failed: Vec<bool>,
     pub members: Vec<Vec<usize>>,
+    pub tally: Tally,
 }
 
 /// A node created this iteration, for the goal test.
@@ -289,9 +329,12 @@ pub struct NewNode {
     pub mean: Pose2,
 }
 
-/// Insert's output: the nodes this iteration added.
+/// Insert's output: the nodes this iteration added, and the iteration's counts.
 #[derive(Resource, Clone, Debug, Default, PartialEq)]
-pub struct NewNodes(pub Vec<NewNode>);
+pub struct NewNodes {
+    pub nodes: Vec<NewNode>,
+    pub tally: Tally,
+}
 
 /// The best goal node so far.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -15,7 +15,7 @@ use crate::geom::Shape;
 use crate::scenario::{Loaded, PropagatorKind};
 use crate::sim::SimModel;
 use bevy_ecs::prelude::*;
-use bevy_ecs::schedule::{ScheduleLabel, SingleThreadedExecutor};
+use bevy_ecs::schedule::{ApplyDeferred, ScheduleBuildSettings, ScheduleLabel, SingleThreadedExecutor};
 use bevy_ecs::system::ScheduleSystem;
 use std::sync::Arc;
 use std::time::Instant;
@@ -52,6 +52,8 @@ pub struct Planner {
     world: World,
     /// One iteration.
     schedule: Schedule,
+    /// Whether an observer is attached (then the schedule has a sync point before them).
+    observed: bool,
     origin: Origin,
     build_seconds: f64,
     /// The choice among the kept plans and its evaluation, on the propagator the planner was
@@ -189,6 +191,7 @@ impl Planner {
         Planner {
             world,
             schedule: iteration_schedule::<P>(),
+            observed: false,
             origin,
             build_seconds: started.elapsed().as_secs_f64(),
             evaluate: super::evaluate::apply::<P>,
@@ -217,6 +220,14 @@ impl Planner {
     /// Add observer systems: they run after every iteration ([`PlanSet::Observe`]) and read
     /// the stage resources, never inside a stage, so the plan does not depend on them.
     pub fn observe<M>(&mut self, systems: impl IntoScheduleConfigs<ScheduleSystem, M>) {
+        if !self.observed {
+            // The observers see this iteration's new entities: the insertion's commands are
+            // applied before them. Without an observer they are applied when the iteration
+            // ends, which saves the executor a sync point per iteration.
+            self.schedule
+                .add_systems(ApplyDeferred.after(PlanSet::GoalCheck).before(PlanSet::Observe));
+            self.observed = true;
+        }
         self.schedule.add_systems(systems.in_set(PlanSet::Observe));
     }
 
@@ -349,6 +360,13 @@ const ROUTE_ROOM: usize = 4;
 fn iteration_schedule<P: Propagator>() -> Schedule {
     let mut schedule = Schedule::new(Iteration);
     schedule.set_executor(SingleThreadedExecutor::new());
+    // No stage reads the entities the insertion spawns in the same iteration (the goal check
+    // reads `NewNodes`), so its commands wait for the iteration's end (or for the observers'
+    // sync point, [`Planner::observe`]) rather than for a sync point before the goal check.
+    schedule.set_build_settings(ScheduleBuildSettings {
+        auto_insert_apply_deferred: false,
+        ..Default::default()
+    });
     // The stages in `PlanSet::STAGES` order, then the observers.
     for w in PlanSet::STAGES.windows(2) {
         schedule.configure_sets(w[1].after(w[0]));

@@ -127,7 +127,6 @@ pub fn steer<P: Propagator>(
     prop: Res<Prop<P>>,
     selected: Res<Selected>,
     mut tree: ResMut<Tree>,
-    mut stats: ResMut<Stats>,
     mut out: ResMut<Extension>,
     clock: Local<ClockHandle>,
 ) {
@@ -138,11 +137,11 @@ pub fn steer<P: Propagator>(
     };
     let Some(target) = selected.target else { return };
     let Some(first) = selected.node else {
-        stats.rejected_selections += 1;
+        out.tally.rejected_selections = 1;
         return;
     };
     let mut rng = stage_stream(params.seed, stream::STEER, selected.iteration);
-    let mut try_node = |id: u32, rng: &mut Xoshiro256PlusPlus, tree: &mut Tree, out: &mut Extension| -> bool {
+    let try_node = |id: u32, rng: &mut Xoshiro256PlusPlus, tree: &mut Tree, out: &mut Extension| -> bool {
         let Some(a) = prop.0.choose(tree.index.mean(id), &target, rng) else {
             return false;
         };
@@ -152,7 +151,7 @@ pub fn steer<P: Propagator>(
             out.action = Some(a);
             return true;
         }
-        stats.repeated_actions += 1;
+        out.tally.repeated_actions += 1;
         false
     };
     if !try_node(first, &mut rng, &mut tree, &mut out) {
@@ -216,6 +215,7 @@ pub fn propagate<P: Propagator>(
         spare,
     } = &mut *scratch;
     out.node = None;
+    out.tally = ext.tally;
     // The last batch's vectors are kept for this one (the planner's loop allocates little).
     if let Some(last) = out.out.take() {
         *spare = last;
@@ -275,6 +275,7 @@ pub fn cluster<P: Propagator>(
     let _lap = Lap::new(&clock.0, PlanSet::Cluster);
     out.poses.clear();
     out.failed.clear();
+    out.tally = batch.tally;
     let Some(res) = &batch.out else {
         out.members.clear();
         return;
@@ -319,7 +320,7 @@ pub struct Scratch {
 
 /// Turn each cluster into a child node: P_reach in log space, pruning, mean and covariance,
 /// the mean path, and the share of its mass inside the goal. Counts the batch's particles,
-/// steps and failures.
+/// steps and failures, and the nodes.
 #[allow(clippy::too_many_arguments)]
 pub fn insert<P: Propagator>(
     mut commands: Commands,
@@ -329,34 +330,28 @@ pub fn insert<P: Propagator>(
     clusters: Res<Clusters>,
     mut tree: ResMut<Tree>,
     mut nodes: Query<(&TreeNode, &mut NodeChildren)>,
-    mut stats: ResMut<Stats>,
-    mut kinds: ResMut<FailureKinds>,
     mut out: ResMut<NewNodes>,
     mut scratch: Local<Scratch>,
     clock: Local<ClockHandle>,
 ) {
     let _lap = Lap::new(&clock.0, PlanSet::Insert);
-    out.0.clear();
+    out.nodes.clear();
+    out.tally = clusters.tally;
     let (Some(id), Some(res)) = (batch.node, &batch.out) else {
         return;
     };
-    stats.particles_simulated += res.ends.len() as u64;
-    stats.simulator_steps += res.sim_steps;
-    stats.failed_particles += res.failed.iter().filter(|f| **f).count() as u64;
-    for (total, n) in kinds.0.iter_mut().zip(res.failures) {
-        *total += n;
-    }
+    let NewNodes { nodes: new, tally } = &mut *out;
+    tally.particles = res.ends.len() as u64;
+    tally.steps = res.sim_steps;
+    tally.failed_particles = res.failed.iter().filter(|f| **f).count() as u64;
+    tally.failures = res.failures;
     let parent_entity = tree.entities[id as usize];
     let Ok((parent, mut siblings)) = nodes.get_mut(parent_entity) else {
         return;
     };
     let n = res.ends.len() as f64;
-    if clusters.members.is_empty() {
-        stats.dead_extensions += 1;
-    }
-    if clusters.members.len() > 1 {
-        stats.cluster_splits += 1;
-    }
+    tally.dead_extensions = clusters.members.is_empty() as u64;
+    tally.cluster_splits = (clusters.members.len() > 1) as u64;
     let lambda = match params.bias {
         Bias::Quality { lambda, .. } => lambda,
         Bias::None => 0.0,
@@ -367,7 +362,7 @@ pub fn insert<P: Propagator>(
         weights.resize(members.len(), 1.0);
         let ln_p = parent.ln_p + (members.len() as f64 / n).ln();
         if ln_p.exp() < params.p_prune {
-            stats.pruned += 1;
+            tally.pruned += 1;
             continue;
         }
         poses.clear();
@@ -388,7 +383,7 @@ pub fn insert<P: Propagator>(
             goal_fraction: inside as f64 / members.len() as f64,
         };
         let c = cost(ln_p, &cov, lambda);
-        out.0.push(NewNode {
+        new.push(NewNode {
             id: node.id,
             ln_p,
             goal_fraction: node.goal_fraction,
@@ -424,21 +419,22 @@ pub fn insert<P: Propagator>(
         tree.entities.push(entity);
         tree.costs.push(c);
         tree.c_max = tree.c_max.max(c);
-        stats.nodes += 1;
+        tally.nodes += 1;
     }
 }
 
-/// Goal test of the new nodes and the best solution so far; counts the iteration.
+/// Goal test of the new nodes and the best solution so far; adds the iteration's counts.
 pub fn goal_check(
     params: Local<Config>,
     new: Res<NewNodes>,
     mut stats: ResMut<Stats>,
+    mut kinds: ResMut<FailureKinds>,
     mut best: ResMut<Best>,
     clock: Local<ClockHandle>,
 ) {
     let _lap = Lap::new(&clock.0, PlanSet::GoalCheck);
     let g = &params.goal;
-    for node in &new.0 {
+    for node in &new.nodes {
         let d = g.distance(node.mean);
         if d < stats.closest_distance {
             stats.closest_distance = d;
@@ -453,6 +449,10 @@ pub fn goal_check(
             path_length: node.path_length,
         };
         best.offer(s);
+    }
+    stats.add(&new.tally);
+    for (total, n) in kinds.0.iter_mut().zip(new.tally.failures) {
+        *total += n;
     }
     stats.iterations += 1;
 }

@@ -133,7 +133,7 @@ fn record_iteration(
     if clusters.members.len() > 1
         && let Some(sel) = ext.node
     {
-        let children: Vec<String> = new.0.iter().map(|n| n.id.to_string()).collect();
+        let children: Vec<String> = new.nodes.iter().map(|n| n.id.to_string()).collect();
         let _ = rec.log(
             "tree/splits",
             &rerun::TextLog::new(format!(
