@@ -219,8 +219,8 @@ pub struct Stats {
 
 /// What this iteration's stages counted. Each hand-off from steer on carries it on, and the
 /// goal check, the iteration's last stage, adds it into [`Stats`] and [`FailureKinds`]: the
-/// counters have one writer, not four (stages hand off data, not a blackboard), and three
-/// stages a resource fewer to look up.
+/// counters have one writer, not three (stages hand off data, not a blackboard), and steer
+/// and insertion look up three resources fewer for the goal check's one more.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Tally {
     pub rejected_selections: u64,
