@@ -201,10 +201,10 @@ struct SeenTargets(Vec<(u64, f64, f64)>);
 
 fn watch_targets(
     stats: bevy_ecs::prelude::Res<prrt::planner::Stats>,
-    sampled: bevy_ecs::prelude::Res<prrt::planner::components::Sampled>,
+    record: bevy_ecs::prelude::Res<prrt::planner::components::NewNodes>,
     mut seen: bevy_ecs::prelude::ResMut<SeenTargets>,
 ) {
-    if let Some(t) = sampled.target {
+    if let Some(t) = record.extension.target {
         seen.0.push((stats.iterations, t.x, t.y));
     }
 }
@@ -234,12 +234,12 @@ struct SeenCounts {
 }
 
 fn count_outputs(
-    selected: bevy_ecs::prelude::Res<prrt::planner::components::Selected>,
     clusters: bevy_ecs::prelude::Res<prrt::planner::components::Clusters>,
     new: bevy_ecs::prelude::Res<prrt::planner::components::NewNodes>,
     mut seen: bevy_ecs::prelude::ResMut<SeenCounts>,
 ) {
-    seen.rejected += (selected.target.is_some() && selected.node.is_none()) as u64;
+    let ext = &new.extension;
+    seen.rejected += (ext.target.is_some() && ext.selected.is_none()) as u64;
     // A batch was simulated when the clusters hold its poses.
     let simulated = !clusters.poses.is_empty();
     seen.splits += (clusters.members.len() > 1) as u64;
@@ -250,8 +250,9 @@ fn count_outputs(
 
 #[test]
 fn the_counters_add_up_what_the_stages_handed_on() {
-    // Each stage counts into its hand-off and only the goal check writes the statistics; an
-    // observer that counts from the stage outputs themselves must arrive at the same figures.
+    // Each stage counts into the extension's tally and only the goal check writes the
+    // statistics; an observer that counts from the iteration's record and clusters must
+    // arrive at the same figures.
     let l = load("scenarios/default.ron");
     let mut planner = Planner::new(&l, &Overrides::default());
     planner.world_mut().init_resource::<SeenCounts>();

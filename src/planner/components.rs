@@ -217,10 +217,10 @@ pub struct Stats {
     pub closest_p_reach: f64,
 }
 
-/// What this iteration's stages counted. Each hand-off from steer on carries it on, and the
-/// goal check, the iteration's last stage, adds it into [`Stats`] and [`FailureKinds`]: the
-/// counters have one writer, not three (stages hand off data, not a blackboard), and steer
-/// and insertion look up three resources fewer for the goal check's one more.
+/// What this iteration's stages counted. The extension carries it from steer on, and the goal
+/// check, the iteration's last stage, adds it into [`Stats`] and [`FailureKinds`]: the
+/// counters have one writer (stages hand off data, not a blackboard), and the stages before
+/// it look nothing up to count.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Tally {
     pub rejected_selections: u64,
@@ -251,19 +251,20 @@ impl Stats {
     }
 }
 
-/// Sample's output: where the tree grows towards this iteration, and which iteration it is
-/// (the later stages' streams are named by it). Each hand-off carries on what the next stage
-/// needs of the ones before, so that a stage reads one resource less: every resource a system
-/// takes is a world lookup per iteration (docs/BENCHMARKS.md).
-#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+/// Sample's output, piped into select: where the tree grows towards this iteration, and which
+/// iteration it is (the later stages' streams are named by it). Each hand-off is the value one
+/// stage's system returns and the next one's takes (`In`), carrying on what a later stage or
+/// an observer needs of the ones before: a resource would be a world lookup per system and
+/// iteration (docs/BENCHMARKS.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Sampled {
     pub target: Option<Target>,
     pub iteration: u64,
 }
 
-/// Select's output: the node that passed the probability bias, and those it turned down; the
-/// target and the iteration, carried on.
-#[derive(Resource, Clone, Debug, Default, PartialEq)]
+/// Select's output, piped into steer: the node that passed the probability bias, and those it
+/// turned down; the target and the iteration, carried on.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Selected {
     pub node: Option<u32>,
     pub rejected: Vec<u32>,
@@ -271,21 +272,26 @@ pub struct Selected {
     pub iteration: u64,
 }
 
-/// Steer's output: the node to extend (the selected node, or a near neighbour when the
-/// selected node already had that action) with its entity, and the action; the iteration
-/// and the counts so far.
-#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+/// Steer's output, which propagate and cluster pass on to insertion: the node to extend (the
+/// selected node, or a near neighbour when the selected node already had that action) with
+/// its entity, and the action; the iteration and the counts so far; and, for the record, the
+/// target, the node select chose and those the bias turned down.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Extension {
     pub node: Option<u32>,
     pub entity: Option<Entity>,
     pub action: Option<Action>,
     pub iteration: u64,
     pub tally: Tally,
+    pub target: Option<Target>,
+    pub selected: Option<u32>,
+    pub rejected: Vec<u32>,
 }
 
-/// Propagate's output: every particle's outcome, its end pose, and the friction and model
-/// terms it drove on; the counts so far, carried on (its own, of particles, steps and
-/// failures, are counted at insertion).
+/// Propagate's output beside the extension it passes on: every particle's outcome, its end
+/// pose, and the friction and model terms it drove on (its counts of particles, steps and
+/// failures are made at insertion). A resource, not a piped value: its vectors are kept from
+/// one iteration to the next, so that the loop allocates nothing.
 #[derive(Resource)]
 pub struct Batch<S: Send + Sync + 'static> {
     pub node: Option<u32>,
@@ -293,7 +299,6 @@ pub struct Batch<S: Send + Sync + 'static> {
     pub responses: Vec<crate::vehicle::Response>,
     pub poses: Vec<Pose2>,
     pub out: Option<Propagation<S>>,
-    pub tally: Tally,
 }
 
 impl<S: Send + Sync + 'static> Default for Batch<S> {
@@ -304,19 +309,18 @@ impl<S: Send + Sync + 'static> Default for Batch<S> {
             responses: Vec::new(),
             poses: Vec::new(),
             out: None,
-            tally: Tally::default(),
         }
     }
 }
 
-/// Cluster's output: the pose of every particle of the batch, which failed, and the clusters
-/// of survivors as index lists into the batch; the counts so far, carried on.
+/// Cluster's output beside the extension it passes on: the pose of every particle of the
+/// batch, which failed, and the clusters of survivors as index lists into the batch (a
+/// resource, as [`Batch`] is).
 #[derive(Resource, Clone, Debug, Default, PartialEq)]
 pub struct Clusters {
     pub poses: Vec<Pose2>,
     pub failed: Vec<bool>,
     pub members: Vec<Vec<usize>>,
-    pub tally: Tally,
 }
 
 /// A node created this iteration, for the goal test.
@@ -329,11 +333,13 @@ pub struct NewNode {
     pub mean: Pose2,
 }
 
-/// Insert's output: the nodes this iteration added, and the iteration's counts.
+/// Insert's output, piped into the goal check: the nodes this iteration added, and the
+/// extension they grew from with the iteration's counts. The goal check then keeps it as a
+/// resource, the record of the last iteration that observers read.
 #[derive(Resource, Clone, Debug, Default, PartialEq)]
 pub struct NewNodes {
-    pub nodes: Vec<NewNode>,
-    pub tally: Tally,
+    pub nodes: SmallVec<[NewNode; 2]>,
+    pub extension: Extension,
 }
 
 /// The best goal node so far.

@@ -166,9 +166,6 @@ impl Planner {
             });
         }
         world.insert_resource(best);
-        world.init_resource::<Sampled>();
-        world.init_resource::<Selected>();
-        world.init_resource::<Extension>();
         world.init_resource::<Batch<P::State>>();
         world.init_resource::<Clusters>();
         world.init_resource::<NewNodes>();
@@ -218,14 +215,15 @@ impl Planner {
     }
 
     /// Add observer systems: they run after every iteration ([`PlanSet::Observe`]) and read
-    /// the stage resources, never inside a stage, so the plan does not depend on them.
+    /// the iteration's record (`NewNodes`, with the extension it grew from), the batch, its
+    /// clusters and the tree, never inside a stage, so the plan does not depend on them.
     pub fn observe<M>(&mut self, systems: impl IntoScheduleConfigs<ScheduleSystem, M>) {
         if !self.observed {
             // The observers see this iteration's new entities: the insertion's commands are
             // applied before them. Without an observer they are applied when the iteration
             // ends, which saves the executor a sync point per iteration.
             self.schedule
-                .add_systems(ApplyDeferred.after(PlanSet::GoalCheck).before(PlanSet::Observe));
+                .add_systems(ApplyDeferred.after(PlanSet::Stages).before(PlanSet::Observe));
             self.observed = true;
         }
         self.schedule.add_systems(systems.in_set(PlanSet::Observe));
@@ -356,31 +354,31 @@ impl Planner {
 /// Goal nodes kept per candidate route a choice by evaluation asks for.
 const ROUTE_ROOM: usize = 4;
 
-/// One iteration: the stage systems in their chained sets.
+/// One iteration: the stage systems piped, then the observers.
 fn iteration_schedule<P: Propagator>() -> Schedule {
     let mut schedule = Schedule::new(Iteration);
     schedule.set_executor(SingleThreadedExecutor::new());
     // No stage reads the entities the insertion spawns in the same iteration (the goal check
-    // reads `NewNodes`), so its commands wait for the iteration's end (or for the observers'
-    // sync point, [`Planner::observe`]) rather than for a sync point before the goal check.
+    // takes `NewNodes`), so its commands wait for the iteration's end (or for the observers'
+    // sync point, [`Planner::observe`]).
     schedule.set_build_settings(ScheduleBuildSettings {
         auto_insert_apply_deferred: false,
         ..Default::default()
     });
-    // The stages in `PlanSet::STAGES` order, then the observers.
-    for w in PlanSet::STAGES.windows(2) {
-        schedule.configure_sets(w[1].after(w[0]));
-    }
-    schedule.configure_sets(PlanSet::Observe.after(PlanSet::GoalCheck));
-    schedule.add_systems((
-        systems::sample.in_set(PlanSet::Sample),
-        systems::select.in_set(PlanSet::Select),
-        systems::steer::<P>.in_set(PlanSet::Steer),
-        systems::propagate::<P>.in_set(PlanSet::Propagate),
-        systems::cluster::<P>.in_set(PlanSet::Cluster),
-        systems::insert::<P>.in_set(PlanSet::Insert),
-        systems::goal_check.in_set(PlanSet::GoalCheck),
-    ));
+    schedule.configure_sets(PlanSet::Observe.after(PlanSet::Stages));
+    // One system per stage, each handing its output to the next: piped, the executor runs the
+    // seven as one system and no hand-off is a resource to look up, which halves the schedule's
+    // cost per iteration (docs/BENCHMARKS.md).
+    schedule.add_systems(
+        systems::sample
+            .pipe(systems::select)
+            .pipe(systems::steer::<P>)
+            .pipe(systems::propagate::<P>)
+            .pipe(systems::cluster::<P>)
+            .pipe(systems::insert::<P>)
+            .pipe(systems::goal_check)
+            .in_set(PlanSet::Stages),
+    );
     schedule
 }
 

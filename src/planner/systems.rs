@@ -1,7 +1,8 @@
-//! One planner iteration as thin systems, one per stage of ALGORITHM.md §2, in [`PlanSet`]
-//! order. Each reads the previous stage's resource and writes its own; each that draws random
-//! numbers draws from its own stream `(seed, stage, iteration)`, so an extra draw in one stage
-//! never moves another's.
+//! One planner iteration as thin systems, one per stage of ALGORITHM.md §2, piped in
+//! [`PlanSet::STAGES`] order: each takes the previous stage's output (`In`) and returns its own
+//! (the Monte Carlo batch and its clusters, whose vectors are kept between iterations, are
+//! resources beside it). Each that draws random numbers draws from its own stream `(seed,
+//! stage, iteration)`, so an extra draw in one stage never moves another's.
 
 use super::cluster::{covariance, mean_pose, single_linkage};
 use super::components::*;
@@ -39,12 +40,12 @@ pub fn stage_stream(seed: u64, stage: u64, iteration: u64) -> Xoshiro256PlusPlus
 }
 
 /// Sample a target: the goal with probability `goal_bias`, else uniform over the bounds.
-pub fn sample(params: Local<Config>, stats: Res<Stats>, mut out: ResMut<Sampled>, clock: Local<ClockHandle>) {
+pub fn sample(params: Local<Config>, stats: Res<Stats>, clock: Local<ClockHandle>) -> Sampled {
     clock.0.begin(stats.iterations);
     let _lap = Lap::new(&clock.0, PlanSet::Sample);
     let mut rng = stage_stream(params.seed, stream::SAMPLE, stats.iterations);
     let heading = params.goal.heading.is_some() || params.sample_heading;
-    *out = Sampled {
+    Sampled {
         target: Some(sample_target(
             &mut rng,
             &params.goal,
@@ -54,7 +55,7 @@ pub fn sample(params: Local<Config>, stats: Res<Stats>, mut out: ResMut<Sampled>
             heading,
         )),
         iteration: stats.iterations,
-    };
+    }
 }
 
 /// Nodes tried, nearest first, when the selected node's action would repeat.
@@ -72,19 +73,15 @@ fn passes(bias: Bias, tree: &Tree, id: u32, draw: &mut impl FnMut() -> f64) -> b
 /// Nearest node, then the probability bias (Urmson quality with a floor): the Nearest variant
 /// tests the nearest node only; KNearest tests the k nearest best quality first, each with its
 /// own draw. A target whose every candidate is turned down is counted by the steer stage.
-pub fn select(
-    params: Local<Config>,
-    tree: Res<Tree>,
-    sampled: Res<Sampled>,
-    mut out: ResMut<Selected>,
-    clock: Local<ClockHandle>,
-) {
+pub fn select(In(sampled): In<Sampled>, params: Local<Config>, tree: Res<Tree>, clock: Local<ClockHandle>) -> Selected {
     let _lap = Lap::new(&clock.0, PlanSet::Select);
-    out.node = None;
-    out.rejected.clear();
-    out.target = sampled.target;
-    out.iteration = sampled.iteration;
-    let Some(target) = sampled.target else { return };
+    let mut out = Selected {
+        node: None,
+        rejected: Vec::new(),
+        target: sampled.target,
+        iteration: sampled.iteration,
+    };
+    let Some(target) = sampled.target else { return out };
     // The stream is seeded on its first draw: without a bias (RRT) the stage draws nothing.
     let mut rng = None;
     let iteration = sampled.iteration;
@@ -117,28 +114,31 @@ pub fn select(
         }
         out.rejected.push(id);
     }
+    out
 }
 
 /// The action from the selected node towards the target. When that node already had this
 /// action (simulation is deterministic: it would only copy an existing child), the next
 /// nearest nodes that pass the bias are tried instead. Counts the selections turned down.
 pub fn steer<P: Propagator>(
+    In(selected): In<Selected>,
     params: Local<Config>,
     prop: Res<Prop<P>>,
-    selected: Res<Selected>,
     mut tree: ResMut<Tree>,
-    mut out: ResMut<Extension>,
     clock: Local<ClockHandle>,
-) {
+) -> Extension {
     let _lap = Lap::new(&clock.0, PlanSet::Steer);
-    *out = Extension {
+    let mut out = Extension {
         iteration: selected.iteration,
+        target: selected.target,
+        selected: selected.node,
+        rejected: selected.rejected,
         ..Default::default()
     };
-    let Some(target) = selected.target else { return };
+    let Some(target) = selected.target else { return out };
     let Some(first) = selected.node else {
         out.tally.rejected_selections = 1;
-        return;
+        return out;
     };
     let mut rng = stage_stream(params.seed, stream::STEER, selected.iteration);
     let try_node = |id: u32, rng: &mut Xoshiro256PlusPlus, tree: &mut Tree, out: &mut Extension| -> bool {
@@ -164,6 +164,7 @@ pub fn steer<P: Propagator>(
             }
         }
     }
+    out
 }
 
 /// What propagation keeps between iterations so that it allocates nothing in the usual case:
@@ -195,18 +196,19 @@ impl<S> Default for PropagateScratch<S> {
 }
 
 /// Monte Carlo propagation: N start particles by systematic resampling of the node's
-/// particles, each with its friction from the friction source; the end poses.
+/// particles, each with its friction from the friction source; the end poses. Passes the
+/// extension on.
 #[allow(clippy::too_many_arguments)]
 pub fn propagate<P: Propagator>(
+    In(ext): In<Extension>,
     params: Local<Config>,
     mut prop: ResMut<Prop<P>>,
-    ext: Res<Extension>,
     nodes: Query<&NodeParticles>,
     particles: Query<(&Particle, &ParticleState<P::State>)>,
     mut out: ResMut<Batch<P::State>>,
     mut scratch: Local<PropagateScratch<P::State>>,
     clock: Local<ClockHandle>,
-) {
+) -> Extension {
     let _lap = Lap::new(&clock.0, PlanSet::Propagate);
     let PropagateScratch {
         pool,
@@ -215,7 +217,6 @@ pub fn propagate<P: Propagator>(
         spare,
     } = &mut *scratch;
     out.node = None;
-    out.tally = ext.tally;
     // The last batch's vectors are kept for this one (the planner's loop allocates little).
     if let Some(last) = out.out.take() {
         *spare = last;
@@ -224,10 +225,10 @@ pub fn propagate<P: Propagator>(
     out.responses.clear();
     out.poses.clear();
     let (Some(id), Some(entity), Some(action)) = (ext.node, ext.entity, ext.action) else {
-        return;
+        return ext;
     };
     let Ok(list) = nodes.get(entity) else {
-        return;
+        return ext;
     };
     pool.clear();
     weights.clear();
@@ -242,7 +243,7 @@ pub fn propagate<P: Propagator>(
         }
     }
     if pool.is_empty() {
-        return;
+        return ext;
     }
     let n = params.particles;
     let mut rng = stage_stream(params.seed, stream::PROPAGATE, ext.iteration);
@@ -262,23 +263,25 @@ pub fn propagate<P: Propagator>(
     out.poses.extend(res.ends.iter().map(|s| prop.0.pose(s)));
     out.node = Some(id);
     out.out = Some(res);
+    ext
 }
 
-/// Cluster the surviving end states (without clustering: all survivors in one).
+/// Cluster the surviving end states (without clustering: all survivors in one). Passes the
+/// extension on.
 pub fn cluster<P: Propagator>(
+    In(ext): In<Extension>,
     params: Local<Config>,
     batch: Res<Batch<P::State>>,
     mut out: ResMut<Clusters>,
     (mut alive, mut spare): (Local<Vec<usize>>, Local<Vec<usize>>),
     clock: Local<ClockHandle>,
-) {
+) -> Extension {
     let _lap = Lap::new(&clock.0, PlanSet::Cluster);
     out.poses.clear();
     out.failed.clear();
-    out.tally = batch.tally;
     let Some(res) = &batch.out else {
         out.members.clear();
-        return;
+        return ext;
     };
     out.poses.extend_from_slice(&batch.poses);
     out.failed.extend_from_slice(&res.failed);
@@ -307,6 +310,7 @@ pub fn cluster<P: Propagator>(
                 .collect()
         }
     };
+    ext
 }
 
 /// Insertion's working vectors, kept between iterations: a cluster's weights and end poses,
@@ -320,9 +324,10 @@ pub struct Scratch {
 
 /// Turn each cluster into a child node: P_reach in log space, pruning, mean and covariance,
 /// the mean path, and the share of its mass inside the goal. Counts the batch's particles,
-/// steps and failures, and the nodes.
+/// steps and failures, and the nodes, into the extension's tally.
 #[allow(clippy::too_many_arguments)]
 pub fn insert<P: Propagator>(
+    In(extension): In<Extension>,
     mut commands: Commands,
     entities: &EntityAllocator,
     params: Local<Config>,
@@ -330,24 +335,26 @@ pub fn insert<P: Propagator>(
     clusters: Res<Clusters>,
     mut tree: ResMut<Tree>,
     mut nodes: Query<(&TreeNode, &mut NodeChildren)>,
-    mut out: ResMut<NewNodes>,
     mut scratch: Local<Scratch>,
     clock: Local<ClockHandle>,
-) {
+) -> NewNodes {
     let _lap = Lap::new(&clock.0, PlanSet::Insert);
-    out.nodes.clear();
-    out.tally = clusters.tally;
-    let (Some(id), Some(res)) = (batch.node, &batch.out) else {
-        return;
+    let mut out = NewNodes {
+        nodes: Default::default(),
+        extension,
     };
-    let NewNodes { nodes: new, tally } = &mut *out;
+    let (Some(id), Some(res)) = (batch.node, &batch.out) else {
+        return out;
+    };
+    let NewNodes { nodes: new, extension } = &mut out;
+    let tally = &mut extension.tally;
     tally.particles = res.ends.len() as u64;
     tally.steps = res.sim_steps;
     tally.failed_particles = res.failed.iter().filter(|f| **f).count() as u64;
     tally.failures = res.failures;
     let parent_entity = tree.entities[id as usize];
     let Ok((parent, mut siblings)) = nodes.get_mut(parent_entity) else {
-        return;
+        return out;
     };
     let n = res.ends.len() as f64;
     tally.dead_extensions = clusters.members.is_empty() as u64;
@@ -421,15 +428,19 @@ pub fn insert<P: Propagator>(
         tree.c_max = tree.c_max.max(c);
         tally.nodes += 1;
     }
+    out
 }
 
-/// Goal test of the new nodes and the best solution so far; adds the iteration's counts.
+/// Goal test of the new nodes and the best solution so far; adds the iteration's counts, and
+/// keeps the insertion's output as the record of the iteration for observers.
+#[allow(clippy::too_many_arguments)]
 pub fn goal_check(
+    In(new): In<NewNodes>,
     params: Local<Config>,
-    new: Res<NewNodes>,
     mut stats: ResMut<Stats>,
     mut kinds: ResMut<FailureKinds>,
     mut best: ResMut<Best>,
+    mut record: ResMut<NewNodes>,
     clock: Local<ClockHandle>,
 ) {
     let _lap = Lap::new(&clock.0, PlanSet::GoalCheck);
@@ -450,9 +461,11 @@ pub fn goal_check(
         };
         best.offer(s);
     }
-    stats.add(&new.tally);
-    for (total, n) in kinds.0.iter_mut().zip(new.tally.failures) {
+    let tally = &new.extension.tally;
+    stats.add(tally);
+    for (total, n) in kinds.0.iter_mut().zip(tally.failures) {
         *total += n;
     }
     stats.iterations += 1;
+    *record = new;
 }

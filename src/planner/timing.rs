@@ -14,7 +14,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
-/// The stages of one iteration, in order.
+/// The stages of one iteration, in order (the names the stage clock keeps their times under),
+/// and the two sets of the iteration's schedule.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum PlanSet {
     Sample,
@@ -24,6 +25,8 @@ pub enum PlanSet {
     Cluster,
     Insert,
     GoalCheck,
+    /// The stage systems, piped in [`PlanSet::STAGES`] order into one system of the schedule.
+    Stages,
     /// Observers (recording): after the iteration, never inside it.
     Observe,
 }
@@ -49,6 +52,7 @@ impl PlanSet {
             PlanSet::Cluster => "cluster",
             PlanSet::Insert => "insert",
             PlanSet::GoalCheck => "goal",
+            PlanSet::Stages => "stages",
             PlanSet::Observe => "observe",
         }
     }

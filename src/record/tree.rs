@@ -1,12 +1,10 @@
 //! The planner's recording observer: attached to a [`Planner`] from here (the planner knows
-//! nothing of recording), it runs after GoalCheck, never inside a planning stage, looks only at
-//! what changed this iteration (`Added<TreeNode>` and the stage resources) and logs it on the
+//! nothing of recording), it runs after the stages, never inside one, looks only at
+//! what changed this iteration (`Added<TreeNode>`, the iteration's record and its clusters) and logs it on the
 //! `iteration` timeline.
 
 use super::{Recorder, colour, scene::on_ground};
-use crate::planner::components::{
-    Best, Clusters, Extension, NewNodes, NodeParticles, Particle, Segment, Selected, Stats, Tree, TreeNode,
-};
+use crate::planner::components::{Best, Clusters, NewNodes, NodeParticles, Particle, Segment, Stats, Tree, TreeNode};
 use crate::planner::{Params, Planner};
 use crate::terrain::Terrain;
 use bevy_ecs::prelude::*;
@@ -46,8 +44,6 @@ fn record_iteration(
     stats: Res<Stats>,
     params: Res<Params>,
     tree: Res<Tree>,
-    selected: Res<Selected>,
-    ext: Res<Extension>,
     clusters: Res<Clusters>,
     new: Res<NewNodes>,
     best: Res<Best>,
@@ -110,7 +106,7 @@ fn record_iteration(
             .and_then(|e| nodes.get(*e).ok())
             .map(|n| on_ground(t, n.mean.x, n.mean.y, LIFT))
     };
-    let rejected: Vec<[f32; 3]> = selected.rejected.iter().filter_map(|&id| mean_of(id)).collect();
+    let rejected: Vec<[f32; 3]> = new.extension.rejected.iter().filter_map(|&id| mean_of(id)).collect();
     let _ = rec.log(
         "tree/iteration/rejected",
         &rerun::Points3D::new(rejected)
@@ -131,7 +127,7 @@ fn record_iteration(
             .with_radii([0.03f32]),
     );
     if clusters.members.len() > 1
-        && let Some(sel) = ext.node
+        && let Some(sel) = new.extension.node
     {
         let children: Vec<String> = new.nodes.iter().map(|n| n.id.to_string()).collect();
         let _ = rec.log(
