@@ -433,7 +433,6 @@ pub fn insert<P: Propagator>(
 
 /// Goal test of the new nodes and the best solution so far; adds the iteration's counts, and
 /// keeps the insertion's output as the record of the iteration for observers.
-#[allow(clippy::too_many_arguments)]
 pub fn goal_check(
     In(new): In<NewNodes>,
     params: Local<Config>,
