@@ -1,26 +1,22 @@
-//! Thin systems over the stages, one set each, run in [`SimSet`] order every step over every
-//! batch entity of the world.
+//! Thin systems over the stages, one per stage, piped in step order (control, contact,
+//! conformity, traction, integration, detection) into one system of the [`SimSet::Step`] set,
+//! run every step over every batch entity of the world. Piped, the executor runs one system a
+//! step, not six: at a few microseconds a step, about 950 instructions of a 16-body step's
+//! 23.7 k were the five systems more (docs/BENCHMARKS.md).
 
 use super::components::{Clock, Model};
 use super::lanes::{BodyRecords, BodyTerms, ChassisLanes, WheelLanes};
 use super::stages::{self, COLLISION_EVERY};
 use bevy_ecs::prelude::*;
 
-/// The stages of one simulator step, in order.
+/// The simulator's schedule sets.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SimSet {
-    /// Body command -> wheel speed and steering (control laws).
-    Control,
-    /// Wheel hardpoints against the heightmap.
-    Contact,
-    /// Rocker-bogie joints share the load (6WRB).
-    Conform,
-    /// Suspension and friction-limited tyre forces.
-    Traction,
-    /// Chassis integration.
-    Integrate,
-    /// Failure detection and the clock.
-    Detect,
+    /// One step, the stages piped: [`apply_control`] (body command -> wheel speed and
+    /// steering), [`wheel_contact`] (hardpoints against the heightmap), [`rocker_bogie`] (the
+    /// 6WRB's joints share the load), [`wheel_traction`] (suspension and friction-limited tyre
+    /// forces), [`integrate_bodies`] (the chassis), [`detect_failures`] (failures, the clock).
+    Step,
 }
 
 /// Control law, only for bodies whose command changed.

@@ -149,25 +149,15 @@ impl SimWorld {
         schedule.set_executor(SingleThreadedExecutor::new());
         // No system defers work (no commands), so the step need not end by applying any.
         schedule.set_apply_final_deferred(false);
-        schedule.configure_sets(
-            (
-                SimSet::Control,
-                SimSet::Contact,
-                SimSet::Conform,
-                SimSet::Traction,
-                SimSet::Integrate,
-                SimSet::Detect,
-            )
-                .chain(),
+        schedule.add_systems(
+            apply_control
+                .pipe(wheel_contact)
+                .pipe(rocker_bogie)
+                .pipe(wheel_traction)
+                .pipe(integrate_bodies)
+                .pipe(detect_failures)
+                .in_set(SimSet::Step),
         );
-        schedule.add_systems((
-            apply_control.in_set(SimSet::Control),
-            wheel_contact.in_set(SimSet::Contact),
-            rocker_bogie.in_set(SimSet::Conform),
-            wheel_traction.in_set(SimSet::Traction),
-            integrate_bodies.in_set(SimSet::Integrate),
-            detect_failures.in_set(SimSet::Detect),
-        ));
         let batch = world
             .spawn((
                 Batch,
