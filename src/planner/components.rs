@@ -160,6 +160,13 @@ pub fn counted(mut v: Vec<(u64, &str)>) -> String {
 pub struct FailureKinds(pub [u64; 6]);
 
 impl FailureKinds {
+    /// Add the counts of `other`, kind by kind.
+    pub fn add(&mut self, other: &FailureKinds) {
+        for (total, n) in self.0.iter_mut().zip(other.0) {
+            *total += n;
+        }
+    }
+
     /// The kinds of `failures` counted.
     pub fn of(failures: impl IntoIterator<Item = crate::sim::Failure>) -> Self {
         let mut k = FailureKinds::default();
@@ -228,8 +235,7 @@ pub struct Tally {
     pub particles: u64,
     pub steps: u64,
     pub failed_particles: u64,
-    /// Failed particles by kind, as [`FailureKinds`].
-    pub failures: [u64; 6],
+    pub failures: FailureKinds,
     pub dead_extensions: u64,
     pub cluster_splits: u64,
     pub pruned: u64,

@@ -351,7 +351,7 @@ pub fn insert<P: Propagator>(
     tally.particles = res.ends.len() as u64;
     tally.steps = res.sim_steps;
     tally.failed_particles = res.failed.iter().filter(|f| **f).count() as u64;
-    tally.failures = res.failures;
+    tally.failures = FailureKinds(res.failures);
     let parent_entity = tree.entities[id as usize];
     let Ok((parent, mut siblings)) = nodes.get_mut(parent_entity) else {
         return out;
@@ -462,9 +462,7 @@ pub fn goal_check(
     }
     let tally = &new.extension.tally;
     stats.add(tally);
-    for (total, n) in kinds.0.iter_mut().zip(tally.failures) {
-        *total += n;
-    }
+    kinds.add(&tally.failures);
     stats.iterations += 1;
     *record = new;
 }

@@ -1,7 +1,7 @@
 //! The planner's recording observer: attached to a [`Planner`] from here (the planner knows
-//! nothing of recording), it runs after the stages, never inside one, looks only at
-//! what changed this iteration (`Added<TreeNode>`, the iteration's record and its clusters) and logs it on the
-//! `iteration` timeline.
+//! nothing of recording), it runs after the stages, never inside one, looks only at what
+//! changed this iteration (`Added<TreeNode>`, the iteration's record and its clusters) and
+//! logs it on the `iteration` timeline.
 
 use super::{Recorder, colour, scene::on_ground};
 use crate::planner::components::{Best, Clusters, NewNodes, NodeParticles, Particle, Segment, Stats, Tree, TreeNode};
