@@ -1,5 +1,7 @@
 //! Internal simulator throughput: wheel-steps per second for a Monte Carlo batch of 32 bodies
-//! on `very_rough` terrain, 4WB and 6WRB, on 1 and 2 threads.
+//! on `very_rough` terrain, 4WB and 6WRB, on 1 and 2 threads; and half the batch on one thread,
+//! which is one thread's shard of the two-thread run without the host's share: the whole batch
+//! over the half batch on one thread is the most two threads can give (docs/BENCHMARKS.md).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use prrt::control::DriveCommand;
@@ -66,6 +68,13 @@ fn throughput(c: &mut Criterion) {
                 |b| b.iter(|| pool.install(|| runner.run(&starts, &frictions, command(), STEPS, None))),
             );
         }
+        let half = BODIES / 2;
+        group.throughput(Throughput::Elements(half as u64 * wheels * STEPS));
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let mut runner = BatchRunner::new(model.clone());
+        group.bench_function(format!("{name} half batch {half} x {STEPS} steps, 1 thread"), |b| {
+            b.iter(|| pool.install(|| runner.run(&starts[..half], &frictions[..half], command(), STEPS, None)))
+        });
     }
     group.finish();
 }

@@ -20,36 +20,36 @@ pub enum SimSet {
 }
 
 /// Control law, only for bodies whose command changed.
-pub fn apply_control(model: Res<Model>, mut batches: Query<(&mut BodyTerms, &mut WheelLanes)>) {
-    for (mut terms, mut wheels) in &mut batches {
+pub fn apply_control(mut batches: Query<(&Model, &mut BodyTerms, &mut WheelLanes)>) {
+    for (model, mut terms, mut wheels) in &mut batches {
         stages::control(&model.0, &mut terms, &mut wheels);
     }
 }
 
 /// Raw suspension compression of every wheel of a live body.
-pub fn wheel_contact(model: Res<Model>, mut batches: Query<(&ChassisLanes, &mut WheelLanes)>) {
-    for (chassis, mut wheels) in &mut batches {
+pub fn wheel_contact(mut batches: Query<(&Model, &ChassisLanes, &mut WheelLanes)>) {
+    for (model, chassis, mut wheels) in &mut batches {
         stages::contact(&model.0, chassis, &mut wheels);
     }
 }
 
 /// Rocker-bogie conformity: lift wheels so the six springs share the load.
-pub fn rocker_bogie(model: Res<Model>, mut batches: Query<(&ChassisLanes, &mut BodyRecords, &mut WheelLanes)>) {
-    for (chassis, mut records, mut wheels) in &mut batches {
+pub fn rocker_bogie(mut batches: Query<(&Model, &ChassisLanes, &mut BodyRecords, &mut WheelLanes)>) {
+    for (model, chassis, mut records, mut wheels) in &mut batches {
         stages::conform(&model.0, chassis, &mut records, &mut wheels);
     }
 }
 
 /// Suspension load and friction-limited tyre force of every wheel of a live body.
-pub fn wheel_traction(model: Res<Model>, mut batches: Query<(&ChassisLanes, &BodyTerms, &mut WheelLanes)>) {
-    for (chassis, terms, mut wheels) in &mut batches {
+pub fn wheel_traction(mut batches: Query<(&Model, &ChassisLanes, &BodyTerms, &mut WheelLanes)>) {
+    for (model, chassis, terms, mut wheels) in &mut batches {
         stages::traction(&model.0, chassis, terms, &mut wheels);
     }
 }
 
 /// Integrate every live chassis under its wheels' forces; non-finite results fail the body.
-pub fn integrate_bodies(model: Res<Model>, mut batches: Query<(&mut ChassisLanes, &WheelLanes, &mut BodyRecords)>) {
-    for (mut chassis, wheels, mut records) in &mut batches {
+pub fn integrate_bodies(mut batches: Query<(&Model, &mut ChassisLanes, &WheelLanes, &mut BodyRecords)>) {
+    for (model, mut chassis, wheels, mut records) in &mut batches {
         stages::integrate(&model.0, &mut chassis, wheels, &mut records);
     }
 }
@@ -57,14 +57,13 @@ pub fn integrate_bodies(model: Res<Model>, mut batches: Query<(&mut ChassisLanes
 /// Tip-over, leaving the map, collisions and lack of progress; then the clock runs on by the
 /// step (one system, not two: at a few microseconds a step, each system's own cost shows).
 pub fn detect_failures(
-    model: Res<Model>,
     mut clock: ResMut<Clock>,
-    mut batches: Query<(&mut ChassisLanes, &BodyTerms, &mut BodyRecords)>,
+    mut batches: Query<(&Model, &mut ChassisLanes, &BodyTerms, &mut BodyRecords)>,
 ) {
-    let step = model.0.config.step;
+    let step = clock.step;
     let t = clock.t + step;
     let collide = clock.steps.is_multiple_of(COLLISION_EVERY);
-    for (mut chassis, terms, mut records) in &mut batches {
+    for (model, mut chassis, terms, mut records) in &mut batches {
         stages::detect(&model.0, &mut chassis, terms, &mut records, t, collide);
     }
     clock.steps += 1;

@@ -142,8 +142,10 @@ pub struct SimWorld {
 impl SimWorld {
     pub fn new(model: Arc<SimModel>) -> SimWorld {
         let mut world = World::new();
-        world.insert_resource(Model(model.clone()));
-        world.insert_resource(Clock::default());
+        world.insert_resource(Clock {
+            step: model.config.step,
+            ..Clock::default()
+        });
         let mut schedule = Schedule::new(Step);
         // Bodies in a world are few and a step is short: one thread per world, many worlds.
         schedule.set_executor(SingleThreadedExecutor::new());
@@ -161,6 +163,7 @@ impl SimWorld {
         let batch = world
             .spawn((
                 Batch,
+                Model(model.clone()),
                 ChassisLanes::default(),
                 BodyTerms::default(),
                 BodyRecords::default(),
@@ -199,6 +202,7 @@ impl SimWorld {
         *self.world.resource_mut::<Clock>() = Clock {
             t,
             steps: (t / self.model.config.step).round() as u64,
+            step: self.model.config.step,
         };
         let v = &self.model.vehicle;
         let mut e = self.world.entity_mut(self.batch);
