@@ -1,4 +1,4 @@
-//! Per-body records, the batch's model and the world's clock; the batch's columns are in
+//! Per-body records, and the batch's model and clock; the batch's columns are in
 //! [`super::lanes`].
 
 use super::model::SimModel;
@@ -88,15 +88,14 @@ pub struct LinkageAngles {
 /// The read-only simulation constants a batch is stepped under. A component of the batch
 /// entity, not a resource: the stage systems read it with the columns in the query fetch they
 /// make anyway, where a resource costs a lookup per system and step (about 640 instructions of
-/// a 16-body step's 23.7 k).
+/// a 16-body step's 23.7 k, docs/BENCHMARKS.md).
 #[derive(Component, Clone)]
 pub struct Model(pub Arc<SimModel>);
 
-/// Simulated time, and the step it runs on by.
-#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+/// The batch's simulated time: a component beside its columns, read in the same query fetch
+/// as they are (a resource costs a lookup a step).
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
 pub struct Clock {
     pub t: f64,
     pub steps: u64,
-    /// Length of a step, s.
-    pub step: f64,
 }

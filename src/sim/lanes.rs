@@ -164,6 +164,12 @@ impl LanesMat3 {
     pub fn view(&self, n: usize) -> [View3<'_>; 3] {
         [self.cols[0].view(n), self.cols[1].view(n), self.cols[2].view(n)]
     }
+    /// The first `n` lanes of every column, to write; written out, as [`cut3`] is.
+    #[inline(always)]
+    pub fn cut_mut(&mut self, n: usize) -> [[&mut [f64]; 3]; 3] {
+        let [c0, c1, c2] = &mut self.cols;
+        [c0.range_mut(0..n), c1.range_mut(0..n), c2.range_mut(0..n)]
+    }
     fn resize(&mut self, n: usize) {
         self.cols.iter_mut().for_each(|c| c.resize(n));
     }

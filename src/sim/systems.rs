@@ -56,16 +56,13 @@ pub fn integrate_bodies(mut batches: Query<(&Model, &mut ChassisLanes, &WheelLan
 
 /// Tip-over, leaving the map, collisions and lack of progress; then the clock runs on by the
 /// step (one system, not two: at a few microseconds a step, each system's own cost shows).
-pub fn detect_failures(
-    mut clock: ResMut<Clock>,
-    mut batches: Query<(&Model, &mut ChassisLanes, &BodyTerms, &mut BodyRecords)>,
-) {
-    let step = clock.step;
-    let t = clock.t + step;
-    let collide = clock.steps.is_multiple_of(COLLISION_EVERY);
-    for (model, mut chassis, terms, mut records) in &mut batches {
+pub fn detect_failures(mut batches: Query<(&Model, &mut Clock, &mut ChassisLanes, &BodyTerms, &mut BodyRecords)>) {
+    for (model, mut clock, mut chassis, terms, mut records) in &mut batches {
+        let step = model.0.config.step;
+        let t = clock.t + step;
+        let collide = clock.steps.is_multiple_of(COLLISION_EVERY);
         stages::detect(&model.0, &mut chassis, terms, &mut records, t, collide);
+        clock.steps += 1;
+        clock.t = clock.steps as f64 * step;
     }
-    clock.steps += 1;
-    clock.t = clock.steps as f64 * step;
 }

@@ -142,10 +142,6 @@ pub struct SimWorld {
 impl SimWorld {
     pub fn new(model: Arc<SimModel>) -> SimWorld {
         let mut world = World::new();
-        world.insert_resource(Clock {
-            step: model.config.step,
-            ..Clock::default()
-        });
         let mut schedule = Schedule::new(Step);
         // Bodies in a world are few and a step is short: one thread per world, many worlds.
         schedule.set_executor(SingleThreadedExecutor::new());
@@ -164,6 +160,7 @@ impl SimWorld {
             .spawn((
                 Batch,
                 Model(model.clone()),
+                Clock::default(),
                 ChassisLanes::default(),
                 BodyTerms::default(),
                 BodyRecords::default(),
@@ -199,13 +196,12 @@ impl SimWorld {
     pub fn load_drawn(&mut self, states: &[BodyState], frictions: &[f64], responses: &[Response], cmd: DriveCommand) {
         let n = states.len().min(frictions.len());
         let t = states.first().map_or(0.0, |s| s.t);
-        *self.world.resource_mut::<Clock>() = Clock {
-            t,
-            steps: (t / self.model.config.step).round() as u64,
-            step: self.model.config.step,
-        };
         let v = &self.model.vehicle;
         let mut e = self.world.entity_mut(self.batch);
+        *e.get_mut::<Clock>().expect("batch") = Clock {
+            t,
+            steps: (t / self.model.config.step).round() as u64,
+        };
         let mut chassis = e.get_mut::<ChassisLanes>().expect("batch");
         chassis.resize(n);
         for (i, s) in states[..n].iter().enumerate() {
@@ -312,7 +308,7 @@ impl SimWorld {
             wheels,
             linkage: records.linkage[index],
             health: records.health[index],
-            t: self.world.resource::<Clock>().t,
+            t: self.get::<Clock>().t,
         }
     }
 

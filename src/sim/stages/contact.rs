@@ -17,7 +17,7 @@ pub struct Wheels<'a> {
     pub radius: f64,
 }
 
-super::dispatch! {
+super::kernel! {
     /// Raw compression (also the compression, before any linkage lifts the wheel), ground
     /// normal and contact point of every live body's wheels, from where each hardpoint is in
     /// the world and the ground under it; a failed body's wheels keep what they hold. The

@@ -19,126 +19,128 @@ use crate::sim::model::SimModel;
 use crate::sim::physics;
 use glam::{DMat3, DQuat, DVec2, DVec3};
 
-/// One step of every live chassis under its wheels' forces; a non-finite result fails the body
-/// and leaves its state as it was.
-pub fn integrate(m: &SimModel, c: &mut ChassisLanes, wheels: &WheelLanes, records: &mut BodyRecords) {
-    let vehicle = &m.vehicle;
-    let dt = m.config.step;
-    let n = c.len();
-    let ChassisLanes {
-        p,
-        q,
-        v,
-        w,
-        rotation,
-        inv_inertia,
-        alive,
-        next,
-    } = c;
-    {
-        let [fx, fy, fz] = next.force.range_mut(0..n);
-        let [tx, ty, tz] = next.torque.range_mut(0..n);
-        let r = 0..wheels.slots * n;
-        sum_wheels(
-            p.view(n),
-            wheels.force.range(r.clone()),
-            wheels.point.range(r),
-            fx,
-            fy,
-            fz,
-            tx,
-            ty,
-            tz,
+super::dispatch! {
+    /// One step of every live chassis under its wheels' forces; a non-finite result fails the body
+    /// and leaves its state as it was.
+    pub fn integrate(m: &SimModel, c: &mut ChassisLanes, wheels: &WheelLanes, records: &mut BodyRecords) {
+        let vehicle = &m.vehicle;
+        let dt = m.config.step;
+        let n = c.len();
+        let ChassisLanes {
+            p,
+            q,
+            v,
+            w,
+            rotation,
+            inv_inertia,
+            alive,
+            next,
+        } = c;
+        {
+            let [fx, fy, fz] = next.force.range_mut(0..n);
+            let [tx, ty, tz] = next.torque.range_mut(0..n);
+            let r = 0..wheels.slots * n;
+            sum_wheels(
+                p.view(n),
+                wheels.force.range(r.clone()),
+                wheels.point.range(r),
+                fx,
+                fy,
+                fz,
+                tx,
+                ty,
+                tz,
+            );
+        }
+        let body = Body {
+            p: p.view(n),
+            v: v.view(n),
+            w: w.view(n),
+            rotation: rotation.view(n),
+            inv_inertia: inv_inertia.view(n),
+            force: next.force.view(n),
+            torque: next.torque.view(n),
+            mass: vehicle.mass,
+            inertia: vehicle.inertia,
+            dt,
+        };
+        let [npx, npy, npz] = next.p.range_mut(0..n);
+        let [nvx, nvy, nvz] = next.v.range_mut(0..n);
+        let [nwx, nwy, nwz] = next.w.range_mut(0..n);
+        let [ux, uy, uz] = next.turn.range_mut(0..n);
+        let (angle, sin, cos) = (&mut next.angle[..n], &mut next.sin[..n], &mut next.cos[..n]);
+        motion(
+            &body, npx, npy, npz, nvx, nvy, nvz, nwx, nwy, nwz, ux, uy, uz, angle, sin, cos,
+        );
+        super::large_angles_by_libm(&next.angle[..n], 0.5, &mut next.sin[..n], &mut next.cos[..n]);
+        let turn = Turn {
+            alive: &alive[..n],
+            next_p: next.p.view(n),
+            next_v: next.v.view(n),
+            next_w: next.w.view(n),
+            turn: next.turn.view(n),
+            angle: &next.angle[..n],
+            sin: &next.sin[..n],
+            cos: &next.cos[..n],
+        };
+        let [px, py, pz] = p.range_mut(0..n);
+        let [vx, vy, vz] = v.range_mut(0..n);
+        let [wx, wy, wz] = w.range_mut(0..n);
+        let LanesQuat { x, y, z, w: qw } = &mut *q;
+        let (qx, qy, qz, qw) = (&mut x[..n], &mut y[..n], &mut z[..n], &mut qw[..n]);
+        commit(
+            &turn,
+            px,
+            py,
+            pz,
+            vx,
+            vy,
+            vz,
+            wx,
+            wy,
+            wz,
+            qx,
+            qy,
+            qz,
+            qw,
+            &mut next.moved[..n],
+            &mut next.finite[..n],
+        );
+        for (i, alive) in alive[..n].iter_mut().enumerate().filter(|(_, alive)| **alive) {
+            let health = &mut records.health[i];
+            if next.finite[i] {
+                health.odometer += next.moved[i];
+            } else {
+                health.failure = Some(Failure::NonFinite);
+                *alive = false;
+            }
+        }
+        let [[r0x, r0y, r0z], [r1x, r1y, r1z], [r2x, r2y, r2z]] = rotation.cut_mut(n);
+        let [[i0x, i0y, i0z], [i1x, i1y, i1z], [i2x, i2y, i2z]] = inv_inertia.cut_mut(n);
+        frames(
+            q,
+            vehicle.inertia,
+            &alive[..n],
+            r0x,
+            r0y,
+            r0z,
+            r1x,
+            r1y,
+            r1z,
+            r2x,
+            r2y,
+            r2z,
+            i0x,
+            i0y,
+            i0z,
+            i1x,
+            i1y,
+            i1z,
+            i2x,
+            i2y,
+            i2z,
         );
     }
-    let body = Body {
-        p: p.view(n),
-        v: v.view(n),
-        w: w.view(n),
-        rotation: rotation.view(n),
-        inv_inertia: inv_inertia.view(n),
-        force: next.force.view(n),
-        torque: next.torque.view(n),
-        mass: vehicle.mass,
-        inertia: vehicle.inertia,
-        dt,
-    };
-    let [npx, npy, npz] = next.p.range_mut(0..n);
-    let [nvx, nvy, nvz] = next.v.range_mut(0..n);
-    let [nwx, nwy, nwz] = next.w.range_mut(0..n);
-    let [ux, uy, uz] = next.turn.range_mut(0..n);
-    let (angle, sin, cos) = (&mut next.angle[..n], &mut next.sin[..n], &mut next.cos[..n]);
-    motion(
-        &body, npx, npy, npz, nvx, nvy, nvz, nwx, nwy, nwz, ux, uy, uz, angle, sin, cos,
-    );
-    super::large_angles_by_libm(&next.angle[..n], 0.5, &mut next.sin[..n], &mut next.cos[..n]);
-    let turn = Turn {
-        alive: &alive[..n],
-        next_p: next.p.view(n),
-        next_v: next.v.view(n),
-        next_w: next.w.view(n),
-        turn: next.turn.view(n),
-        angle: &next.angle[..n],
-        sin: &next.sin[..n],
-        cos: &next.cos[..n],
-    };
-    let [px, py, pz] = p.range_mut(0..n);
-    let [vx, vy, vz] = v.range_mut(0..n);
-    let [wx, wy, wz] = w.range_mut(0..n);
-    let LanesQuat { x, y, z, w: qw } = &mut *q;
-    let (qx, qy, qz, qw) = (&mut x[..n], &mut y[..n], &mut z[..n], &mut qw[..n]);
-    commit(
-        &turn,
-        px,
-        py,
-        pz,
-        vx,
-        vy,
-        vz,
-        wx,
-        wy,
-        wz,
-        qx,
-        qy,
-        qz,
-        qw,
-        &mut next.moved[..n],
-        &mut next.finite[..n],
-    );
-    for (i, alive) in alive[..n].iter_mut().enumerate().filter(|(_, alive)| **alive) {
-        let health = &mut records.health[i];
-        if next.finite[i] {
-            health.odometer += next.moved[i];
-        } else {
-            health.failure = Some(Failure::NonFinite);
-            *alive = false;
-        }
-    }
-    let [[r0x, r0y, r0z], [r1x, r1y, r1z], [r2x, r2y, r2z]] = rotation.cols.each_mut().map(|c| c.range_mut(0..n));
-    let [[i0x, i0y, i0z], [i1x, i1y, i1z], [i2x, i2y, i2z]] = inv_inertia.cols.each_mut().map(|c| c.range_mut(0..n));
-    frames(
-        q,
-        vehicle.inertia,
-        &alive[..n],
-        r0x,
-        r0y,
-        r0z,
-        r1x,
-        r1y,
-        r1z,
-        r2x,
-        r2y,
-        r2z,
-        i0x,
-        i0y,
-        i0z,
-        i1x,
-        i1y,
-        i1z,
-        i2x,
-        i2y,
-        i2z,
-    );
 }
 
 super::dispatch! {
@@ -189,7 +191,7 @@ struct Body<'a> {
     dt: f64,
 }
 
-super::dispatch! {
+super::kernel! {
     /// New position and velocities of every lane, the rotation vector of its step with that
     /// vector's length, and the sine and cosine of half of it by the small-turn series (the
     /// caller redoes the rare lane beyond [`physics::SMALL_ANGLE`]).
@@ -253,7 +255,7 @@ struct Turn<'a> {
     cos: &'a [f64],
 }
 
-super::dispatch! {
+super::kernel! {
     /// The step of every live lane whose new state is finite, committed in place: position,
     /// velocities and the turned orientation ([`physics::turned`]); with the plane distance
     /// the centre moved and whether the new state is finite, for the bookkeeping.
@@ -308,7 +310,7 @@ super::dispatch! {
     }
 }
 
-super::dispatch! {
+super::kernel! {
     /// The rotation matrix and world-frame inverse inertia of every lane where `ok`, from its
     /// orientation.
     fn frames(

@@ -8,61 +8,63 @@ use crate::sim::lanes::{BodyRecords, ChassisLanes, WheelLanes};
 use crate::sim::model::SimModel;
 use crate::sim::physics::{self, Linkage};
 
-/// Rocker-bogie conformity (6WRB): lift the wheels so the six springs share the load.
-pub fn conform(m: &SimModel, c: &ChassisLanes, records: &mut BodyRecords, w: &mut WheelLanes) {
-    let v = &m.vehicle;
-    let (Some(linkage), Some(slots)) = (v.linkage.as_ref(), v.linkage_slots) else {
-        return;
-    };
-    let n = c.len();
-    let alive = &c.alive[..n];
-    let lanes = |slot: usize| slot * n..(slot + 1) * n;
-    // [left front, middle, rear, right front, middle, rear] as wheel slots.
-    let [[lf, lm, lr], [rf, rm, rr]] = slots;
-    let order = [lf, lm, lr, rf, rm, rr];
-    let scratch = &mut records.rocker;
-    scratch.resize(n);
-    let raw = order.map(|slot| &w.raw[lanes(slot)]);
-    rocker_angles(
-        linkage,
-        &raw,
-        &mut scratch.angle[..n],
-        &mut scratch.sin[..n],
-        &mut scratch.cos[..n],
-    );
-    super::large_angles_by_libm(&scratch.angle[..n], 1.0, &mut scratch.sin[..n], &mut scratch.cos[..n]);
-    let [lb, rb] = &mut scratch.bogie;
-    let (lifted, a) = (&mut scratch.lifted[..6 * n], &scratch.angle);
-    {
-        let mut six = lifted.chunks_exact_mut(n.max(1));
-        let mut next = || six.next().unwrap_or_default();
-        let (l0, l1, l2, l3, l4, l5) = (next(), next(), next(), next(), next(), next());
-        let sin_cos = (&scratch.sin[..n], &scratch.cos[..n]);
-        lifts(
+super::dispatch! {
+    /// Rocker-bogie conformity (6WRB): lift the wheels so the six springs share the load.
+    pub fn conform(m: &SimModel, c: &ChassisLanes, records: &mut BodyRecords, w: &mut WheelLanes) {
+        let v = &m.vehicle;
+        let (Some(linkage), Some(slots)) = (v.linkage.as_ref(), v.linkage_slots) else {
+            return;
+        };
+        let n = c.len();
+        let alive = &c.alive[..n];
+        let lanes = |slot: usize| slot * n..(slot + 1) * n;
+        // [left front, middle, rear, right front, middle, rear] as wheel slots.
+        let [[lf, lm, lr], [rf, rm, rr]] = slots;
+        let order = [lf, lm, lr, rf, rm, rr];
+        let scratch = &mut records.rocker;
+        scratch.resize(n);
+        let raw = order.map(|slot| &w.raw[lanes(slot)]);
+        rocker_angles(
             linkage,
             &raw,
-            sin_cos,
-            alive,
-            l0,
-            l1,
-            l2,
-            l3,
-            l4,
-            l5,
-            &mut lb[..n],
-            &mut rb[..n],
+            &mut scratch.angle[..n],
+            &mut scratch.sin[..n],
+            &mut scratch.cos[..n],
         );
-    }
-    for (k, &slot) in order.iter().enumerate() {
-        super::blend(&mut w.compression[lanes(slot)], &lifted[k * n..(k + 1) * n], alive);
-    }
-    for (i, _) in alive.iter().enumerate().filter(|(_, alive)| **alive) {
-        records.linkage[i].rocker = a[i];
-        records.linkage[i].bogie = [lb[i], rb[i]];
+        super::large_angles_by_libm(&scratch.angle[..n], 1.0, &mut scratch.sin[..n], &mut scratch.cos[..n]);
+        let [lb, rb] = &mut scratch.bogie;
+        let (lifted, a) = (&mut scratch.lifted[..6 * n], &scratch.angle);
+        {
+            let mut six = lifted.chunks_exact_mut(n.max(1));
+            let mut next = || six.next().unwrap_or_default();
+            let (l0, l1, l2, l3, l4, l5) = (next(), next(), next(), next(), next(), next());
+            let sin_cos = (&scratch.sin[..n], &scratch.cos[..n]);
+            lifts(
+                linkage,
+                &raw,
+                sin_cos,
+                alive,
+                l0,
+                l1,
+                l2,
+                l3,
+                l4,
+                l5,
+                &mut lb[..n],
+                &mut rb[..n],
+            );
+        }
+        for (k, &slot) in order.iter().enumerate() {
+            super::blend(&mut w.compression[lanes(slot)], &lifted[k * n..(k + 1) * n], alive);
+        }
+        for (i, _) in alive.iter().enumerate().filter(|(_, alive)| **alive) {
+            records.linkage[i].rocker = a[i];
+            records.linkage[i].bogie = [lb[i], rb[i]];
+        }
     }
 }
 
-super::dispatch! {
+super::kernel! {
     /// The left rocker angle of every lane, from the raw compressions of its six wheels, with
     /// its sine and cosine by the small-angle series (the caller redoes the rare lane beyond
     /// [`physics::SMALL_ANGLE`]).
@@ -78,7 +80,7 @@ super::dispatch! {
     }
 }
 
-super::dispatch! {
+super::kernel! {
     /// The six compressions after the lift, [left front, middle, rear, right front, middle,
     /// rear], and both bogie angles of every lane, for the rocker angle's sine and cosine; a
     /// failed body's bogie angles are kept (its compressions are kept by the caller).

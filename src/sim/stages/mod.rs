@@ -21,6 +21,12 @@ mod tyres;
 /// bodies per instruction. Both copies give the same bits: the loops call the scalar physics of
 /// [`super::physics`], IEEE addition, multiplication, division and square root are exact in
 /// every lane, and Rust never fuses a multiply and an add on its own.
+///
+/// What is compiled twice is a whole stage (contact, traction, conformity, integration), its
+/// loops inlined ([`kernel`]): the columns reach them without crossing a call, and the setup a
+/// stage repeats every step shrinks (docs/BENCHMARKS.md). Two loops keep copies of their own,
+/// called from their stage: the integration's sum over the wheels and the detection's
+/// verdicts. Inlined, they lose more per body than the call costs.
 macro_rules! dispatch {
     ($(#[$m:meta])* $vis:vis fn $name:ident ( $($arg:ident : $ty:ty),* $(,)? ) $body:block) => {
         $(#[$m])*
@@ -48,6 +54,18 @@ macro_rules! dispatch {
 }
 pub(crate) use dispatch;
 
+/// A lane loop, always inlined into the stage that calls it, which [`dispatch`] compiles
+/// twice: the loop's columns and their lengths do not cross a call.
+macro_rules! kernel {
+    ($(#[$m:meta])* $vis:vis fn $name:ident ( $($arg:ident : $ty:ty),* $(,)? ) $body:block) => {
+        $(#[$m])*
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
+        $vis fn $name($($arg: $ty),*) $body
+    };
+}
+pub(crate) use kernel;
+
 /// Re-borrows each named `&mut` column as exactly `n` lanes (`cut!(n; a, b)`), or as the `n`
 /// lanes of wheel slot `s` in a slot-major column (`cut!(n, slot s; a, b)`). The compiler then
 /// sees every length, so a loop over `0..n` has no bounds checks and no scalar tail.
@@ -65,7 +83,7 @@ pub(crate) fn pick(ok: bool, new: f64, old: f64) -> f64 {
     f64::from_bits((new.to_bits() & mask) | (old.to_bits() & !mask))
 }
 
-dispatch! {
+kernel! {
     /// `to = from` in the lanes where `ok`.
     pub(crate) fn blend(to: &mut [f64], from: &[f64], ok: &[bool]) {
         let n = to.len();
@@ -138,113 +156,117 @@ pub fn control(m: &SimModel, terms: &mut BodyTerms, wheels: &mut WheelLanes) {
     }
 }
 
-/// Raw suspension compression, ground normal and contact point of every wheel of a live body,
-/// in one vectorised loop per wheel slot ([`contact`]).
-pub fn contact(m: &SimModel, c: &ChassisLanes, w: &mut WheelLanes) {
-    let v = &m.vehicle;
-    let mut hardpoints = [glam::DVec3::ZERO; crate::sim::MAX_WHEELS];
-    for (to, spec) in hardpoints.iter_mut().zip(&v.wheels) {
-        *to = spec.hardpoint;
+dispatch! {
+    /// Raw suspension compression, ground normal and contact point of every wheel of a live body,
+    /// in one vectorised loop per wheel slot ([`contact`]).
+    pub fn contact(m: &SimModel, c: &ChassisLanes, w: &mut WheelLanes) {
+        let v = &m.vehicle;
+        let mut hardpoints = [glam::DVec3::ZERO; crate::sim::MAX_WHEELS];
+        for (to, spec) in hardpoints.iter_mut().zip(&v.wheels) {
+            *to = spec.hardpoint;
+        }
+        let wheels = contact::Wheels {
+            grid: m.terrain.map.grid(),
+            hardpoints: &hardpoints[..v.wheels.len()],
+            radius: v.wheel_radius,
+        };
+        let r = 0..v.wheels.len() * c.len();
+        let [nx, ny, nz] = w.normal.range_mut(r.clone());
+        let [px, py, pz] = w.point.range_mut(r.clone());
+        contact::wheels(
+            &c.frame(),
+            &wheels,
+            &mut w.raw[r.clone()],
+            &mut w.compression[r],
+            nx,
+            ny,
+            nz,
+            px,
+            py,
+            pz,
+        );
     }
-    let wheels = contact::Wheels {
-        grid: m.terrain.map.grid(),
-        hardpoints: &hardpoints[..v.wheels.len()],
-        radius: v.wheel_radius,
-    };
-    let r = 0..v.wheels.len() * c.len();
-    let [nx, ny, nz] = w.normal.range_mut(r.clone());
-    let [px, py, pz] = w.point.range_mut(r.clone());
-    contact::wheels(
-        &c.frame(),
-        &wheels,
-        &mut w.raw[r.clone()],
-        &mut w.compression[r],
-        nx,
-        ny,
-        nz,
-        px,
-        py,
-        pz,
-    );
 }
 
 pub use linkage::conform;
 
-/// Suspension load and friction-limited tyre force of every wheel of a live body, in one
-/// vectorised loop per wheel slot ([`tyres`]).
-pub fn traction(m: &SimModel, c: &ChassisLanes, terms: &BodyTerms, w: &mut WheelLanes) {
-    let v = &m.vehicle;
-    let consts = tyres::Constants {
-        stiffness: v.stiffness,
-        damping: v.damping,
-        lower: v.lower,
-        upper: v.upper,
-        max_force: v.limits.max_torque / v.wheel_radius,
-        inv_dt: 1.0 / m.config.step,
-    };
-    let n = c.len();
-    let r = 0..w.slots * n;
-    let friction = &m.terrain.friction;
-    // The terrain's friction patches (a search over shapes) stay out of the lane loop; on
-    // uniform terrain the bodies' own coefficients are read as they are.
-    if !friction.is_uniform() {
-        let (x, y) = (&w.point.x[r.clone()], &w.point.y[r.clone()]);
-        for (k, mu) in w.mu[r.clone()].iter_mut().enumerate() {
-            *mu = terms.mu[k % n] * friction.scale_at(x[k], y[k]);
+dispatch! {
+    /// Suspension load and friction-limited tyre force of every wheel of a live body, in one
+    /// vectorised loop per wheel slot ([`tyres`]).
+    pub fn traction(m: &SimModel, c: &ChassisLanes, terms: &BodyTerms, w: &mut WheelLanes) {
+        let v = &m.vehicle;
+        let consts = tyres::Constants {
+            stiffness: v.stiffness,
+            damping: v.damping,
+            lower: v.lower,
+            upper: v.upper,
+            max_force: v.limits.max_torque / v.wheel_radius,
+            inv_dt: 1.0 / m.config.step,
+        };
+        let n = c.len();
+        let r = 0..w.slots * n;
+        let friction = &m.terrain.friction;
+        // The terrain's friction patches (a search over shapes) stay out of the lane loop; on
+        // uniform terrain the bodies' own coefficients are read as they are.
+        if !friction.is_uniform() {
+            let (x, y) = (&w.point.x[r.clone()], &w.point.y[r.clone()]);
+            for (k, mu) in w.mu[r.clone()].iter_mut().enumerate() {
+                *mu = terms.mu[k % n] * friction.scale_at(x[k], y[k]);
+            }
         }
+        let WheelLanes {
+            rim_cmd,
+            steer_sin,
+            steer_cos,
+            implicit_long,
+            implicit_lat,
+            raw,
+            compression,
+            previous,
+            normal,
+            point,
+            force,
+            load,
+            rim_speed,
+            ground_speed,
+            slipping,
+            mu,
+            ..
+        } = &mut *w;
+        let input = tyres::Inputs {
+            frame: c.frame(),
+            slip: &terms.slip[..n],
+            hold: &terms.hold[..n],
+            rolling: &terms.rolling[..n],
+            rim_cmd: &rim_cmd[r.clone()],
+            steer_sin: &steer_sin[r.clone()],
+            steer_cos: &steer_cos[r.clone()],
+            implicit_long: &implicit_long[r.clone()],
+            implicit_lat: &implicit_lat[r.clone()],
+            raw: &raw[r.clone()],
+            compression: &compression[r.clone()],
+            normal: normal.range(r.clone()),
+            point: point.range(r.clone()),
+            mu: if friction.is_uniform() {
+                &terms.mu[..n]
+            } else {
+                &mu[r.clone()]
+            },
+        };
+        let [fx, fy, fz] = force.range_mut(r.clone());
+        tyres::run(
+            &consts,
+            &input,
+            &mut previous[r.clone()],
+            fx,
+            fy,
+            fz,
+            &mut load[r.clone()],
+            &mut rim_speed[r.clone()],
+            &mut ground_speed[r.clone()],
+            &mut slipping[r],
+        );
     }
-    let WheelLanes {
-        rim_cmd,
-        steer_sin,
-        steer_cos,
-        implicit_long,
-        implicit_lat,
-        raw,
-        compression,
-        previous,
-        normal,
-        point,
-        force,
-        load,
-        rim_speed,
-        ground_speed,
-        slipping,
-        mu,
-        ..
-    } = &mut *w;
-    let input = tyres::Inputs {
-        frame: c.frame(),
-        slip: &terms.slip[..n],
-        hold: &terms.hold[..n],
-        rolling: &terms.rolling[..n],
-        rim_cmd: &rim_cmd[r.clone()],
-        steer_sin: &steer_sin[r.clone()],
-        steer_cos: &steer_cos[r.clone()],
-        implicit_long: &implicit_long[r.clone()],
-        implicit_lat: &implicit_lat[r.clone()],
-        raw: &raw[r.clone()],
-        compression: &compression[r.clone()],
-        normal: normal.range(r.clone()),
-        point: point.range(r.clone()),
-        mu: if friction.is_uniform() {
-            &terms.mu[..n]
-        } else {
-            &mu[r.clone()]
-        },
-    };
-    let [fx, fy, fz] = force.range_mut(r.clone());
-    tyres::run(
-        &consts,
-        &input,
-        &mut previous[r.clone()],
-        fx,
-        fy,
-        fz,
-        &mut load[r.clone()],
-        &mut rim_speed[r.clone()],
-        &mut ground_speed[r.clone()],
-        &mut slipping[r],
-    );
 }
 
 pub use integrate::integrate;

@@ -39,7 +39,7 @@ pub struct Inputs<'a> {
     pub mu: &'a [f64],
 }
 
-super::dispatch! {
+super::kernel! {
     /// Suspension load and friction-limited tyre force of every live body's wheels; a failed
     /// body's wheels keep what they hold.
     pub fn run(
