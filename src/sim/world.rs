@@ -131,12 +131,11 @@ fn ground_plane_normal(model: &SimModel, x: f64, y: f64, yaw: f64) -> DVec3 {
 struct Step;
 
 /// One world holding a batch of bodies: one batch entity whose components are the bodies' and
-/// wheels' columns.
+/// wheels' columns, and the model they are stepped under.
 pub struct SimWorld {
     world: World,
     schedule: Schedule,
     batch: Entity,
-    model: Arc<SimModel>,
 }
 
 impl SimWorld {
@@ -159,7 +158,7 @@ impl SimWorld {
         let batch = world
             .spawn((
                 Batch,
-                Model(model.clone()),
+                Model(model),
                 Clock::default(),
                 ChassisLanes::default(),
                 BodyTerms::default(),
@@ -167,16 +166,11 @@ impl SimWorld {
                 WheelLanes::default(),
             ))
             .id();
-        SimWorld {
-            world,
-            schedule,
-            batch,
-            model,
-        }
+        SimWorld { world, schedule, batch }
     }
 
     pub fn model(&self) -> &Arc<SimModel> {
-        &self.model
+        &self.get::<Model>().0
     }
 
     fn get<C: Component>(&self) -> &C {
@@ -196,11 +190,12 @@ impl SimWorld {
     pub fn load_drawn(&mut self, states: &[BodyState], frictions: &[f64], responses: &[Response], cmd: DriveCommand) {
         let n = states.len().min(frictions.len());
         let t = states.first().map_or(0.0, |s| s.t);
-        let v = &self.model.vehicle;
+        let model = self.model().clone();
+        let v = &model.vehicle;
         let mut e = self.world.entity_mut(self.batch);
         *e.get_mut::<Clock>().expect("batch") = Clock {
             t,
-            steps: (t / self.model.config.step).round() as u64,
+            steps: (t / model.config.step).round() as u64,
         };
         let mut chassis = e.get_mut::<ChassisLanes>().expect("batch");
         chassis.resize(n);
