@@ -3,6 +3,7 @@
 
 pub mod budget;
 pub mod cli;
+pub mod clock;
 pub mod control;
 pub mod diag;
 pub mod exec;

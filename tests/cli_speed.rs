@@ -121,3 +121,47 @@ fn six_discs_growth_is_also_given_at_equal_work() {
     let nodes: u64 = fixed[6].parse().unwrap();
     assert!(nodes > 10_000 && nodes <= 50_001, "{text}");
 }
+
+#[test]
+fn the_threads_figure_takes_apart_what_two_threads_gave() {
+    let (code, out, err) = prrt(&["bench", "--only", "threads", "--rounds", "5", "--threads", "2"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        !out.contains("six_discs") && !out.contains("ATRV"),
+        "--only threads: {out}"
+    );
+    for vehicle in ["4WB", "6WRB"] {
+        let median = |what: &str| -> f64 {
+            let line = out
+                .lines()
+                .find(|l| l.starts_with(&format!("threads {vehicle:<5} {what}")))
+                .unwrap_or_else(|| panic!("no `{what}` for {vehicle}: {out}"));
+            assert!(line.ends_with("n = 5)"), "{line}");
+            line.split("median ")
+                .nth(1)
+                .unwrap()
+                .split(' ')
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap()
+        };
+        let (speedup, bound) = (median("speed-up"), median("the most they could give"));
+        // Timing ratios: tests run side by side in CI, so only their sign is certain.
+        assert!(speedup > 0.0 && speedup.is_finite(), "{vehicle}: speed-up {speedup}");
+        assert!(bound > 0.0 && bound.is_finite(), "{vehicle}: bound {bound}");
+        // A thread is on a CPU at most as long as the wall clock runs.
+        let cpu = median("side by side, the shards' thread CPU time over their wall time");
+        assert!(cpu > 0.0 && cpu <= 1.01, "{vehicle}: CPU over wall {cpu}");
+        assert!(median("the pool's start and join") >= 0.0);
+        assert!(median("one thread, M wheel-steps per second") > 0.1);
+        let shares = out
+            .lines()
+            .find(|l| l.starts_with(&format!("threads {vehicle:<5} runs whose shards")))
+            .unwrap_or_else(|| panic!("no share line for {vehicle}: {out}"));
+        for part in shares.split(": ").skip(1) {
+            let pct: f64 = part.split(' ').next().unwrap().parse().unwrap();
+            assert!((0.0..=100.0).contains(&pct), "{shares}");
+        }
+    }
+}

@@ -280,6 +280,7 @@ fn every_numeric_flag_has_a_range_checked_before_work() {
         (vec!["bench"], "--seeds", &["0", "1e300", "100000000"]),
         (vec!["bench"], "--threads", &["0", "100000"]),
         (vec!["bench"], "--first-seed", &["-1", "1e300", "2000000000000"]),
+        (vec!["bench"], "--rounds", &["0", "1e300", "100000000"]),
         (vec!["robot-sim"], "--friction", &["-0.5", "NaN", "1e300"]),
         (vec!["robot-sim"], "--speedup", &["1e-300", "NaN", "1e300", "0"]),
         (vec!["robot-sim"], "--duration", &["NaN", "-1", "1e300"]),

@@ -1,6 +1,7 @@
 //! `prrt bench`: planner figures as medians over seeds (build time of the paper's ATRV-Jr
 //! scenarios, tree growth and first solution on `six_discs`, nearest-node lookups).
 
+use crate::clock::process_cpu_seconds;
 use crate::planner::index::NodeIndex;
 use crate::planner::{Outcome, Overrides, Planner, Termination, plan};
 use crate::scenario::{Algorithm, Loaded, load_scenario};
@@ -41,6 +42,10 @@ pub struct Args {
     /// wall and CPU seconds, tree states, iterations, solved).
     #[arg(long, value_name = "FILE", conflicts_with = "ompl_log")]
     pub runs_csv: Option<PathBuf>,
+    /// Rounds of the threads figure: each runs the batch on one thread, on --threads, and
+    /// each of their shards alone.
+    #[arg(long, default_value_t = 200)]
+    pub rounds: usize,
 }
 
 impl Args {
@@ -58,6 +63,9 @@ pub enum Figure {
     SixDiscs,
     /// Nearest-node lookups on random trees.
     Nearest,
+    /// The simulator's reference batch on one thread and on --threads, interleaved, with
+    /// what the host took (each shard side by side against alone, CPU time against wall).
+    Threads,
 }
 
 /// The planner setting the ATRV-Jr figures are taken at.
@@ -95,7 +103,7 @@ pub const PAPER_EXTEND_LENGTH: f64 = 1.0;
 
 /// The spread of `v` scaled by `scale`, as the docs quote figures: median, interquartile range
 /// (linear interpolation), full range and count, to `decimals`.
-fn spread(v: &[f64], scale: f64, decimals: usize) -> String {
+pub(super) fn spread(v: &[f64], scale: f64, decimals: usize) -> String {
     let mut s: Vec<f64> = v.iter().map(|x| x * scale).collect();
     s.sort_by(f64::total_cmp);
     let q = |p: f64| {
@@ -129,17 +137,6 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-/// CPU seconds used by the process so far (all threads), from the scheduler's own count:
-/// `getrusage` advances in clock ticks, too coarse for a run of a few milliseconds.
-fn cpu_seconds() -> f64 {
-    let mut t = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: clock_gettime fills the timespec it is given.
-    if unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) } != 0 {
-        return f64::NAN;
-    }
-    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
-}
-
 fn load(root: &Path, rel: &str) -> super::CliResult<Loaded> {
     Ok(load_scenario(&root.join(rel))?)
 }
@@ -152,6 +149,7 @@ pub fn run(a: Args) -> super::CliResult {
         0,
         1 << 40,
     )?;
+    super::count_in("--rounds", a.rounds, 1, 100_000)?;
     let pool = super::worker_pool(Some(a.threads))?;
     if let Some(file) = &a.ompl_log {
         return super::ompl_log::benchmark(&a, file, &pool);
@@ -178,6 +176,9 @@ pub fn run(a: Args) -> super::CliResult {
     }
     if wanted(Figure::Nearest) {
         nearest(&mut out);
+    }
+    if wanted(Figure::Threads) {
+        super::bench_threads::threads(&a, &root, &mut out)?;
     }
     print!("{out}");
     if let Some(file) = &a.runs_csv {
@@ -244,9 +245,9 @@ fn timed_run(pool: &rayon::ThreadPool, l: &Loaded, o: &Overrides) -> (crate::pla
 
 /// A planning run in `pool` with the CPU seconds it took.
 fn timed(pool: &rayon::ThreadPool, run: impl FnOnce() -> Outcome + Send) -> (Outcome, f64) {
-    let c0 = cpu_seconds();
+    let c0 = process_cpu_seconds();
     let r = pool.install(run);
-    (r, cpu_seconds() - c0)
+    (r, process_cpu_seconds() - c0)
 }
 
 /// Iterations of the equal-work growth figure: about the tree the build before issue #17 grew

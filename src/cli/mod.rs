@@ -2,6 +2,7 @@
 //! this one parses arguments, and `main` maps the result to an exit code ([`error`]).
 
 mod bench;
+mod bench_threads;
 mod check;
 mod compare;
 pub mod error;

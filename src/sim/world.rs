@@ -14,6 +14,7 @@ use bevy_ecs::schedule::{ScheduleLabel, SingleThreadedExecutor};
 use glam::{DQuat, DVec2, DVec3};
 use rayon::prelude::*;
 use std::sync::Arc;
+use std::time::Instant;
 
 /// The most wheels a vehicle has (6WB, 6WRB).
 pub const MAX_WHEELS: usize = 6;
@@ -334,6 +335,23 @@ pub struct BatchResult {
 pub struct BatchRunner {
     model: Arc<SimModel>,
     worlds: Vec<SimWorld>,
+    shards: Vec<ShardTime>,
+}
+
+/// How long one shard of the last run took on its worker: the wall time, and the time the
+/// worker thread was on a CPU. Side by side with the other shards, a shard that takes longer
+/// than it does alone while its CPU time stays equal to its wall time was not kept waiting by
+/// us but ran on a slower CPU (`prrt bench --only threads`, docs/BENCHMARKS.md). Reading the
+/// clocks costs about 2 us a shard, a few thousandths of a pRRT extension's batch.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ShardTime {
+    pub bodies: usize,
+    pub wall_seconds: f64,
+    pub cpu_seconds: f64,
+    /// The pool worker that ran it: two shards on one worker ran one after the other.
+    pub worker: Option<usize>,
+    /// The CPU it started on.
+    pub cpu: Option<usize>,
 }
 
 impl BatchRunner {
@@ -341,11 +359,17 @@ impl BatchRunner {
         BatchRunner {
             model,
             worlds: Vec::new(),
+            shards: Vec::new(),
         }
     }
 
     pub fn model(&self) -> &Arc<SimModel> {
         &self.model
+    }
+
+    /// Each shard's times in the last run, in shard order.
+    pub fn last_shards(&self) -> &[ShardTime] {
+        &self.shards
     }
 
     /// Simulate every state with its friction under `cmd` for `steps` steps, recording poses
@@ -361,7 +385,13 @@ impl BatchRunner {
         self.run_drawn(states, frictions, &[], cmd, steps, record_every)
     }
 
-    /// [`run`](Self::run) with each body's own response terms (empty: the vehicle's).
+    /// [`run`](Self::run) with each body's own response terms; bodies past the end of
+    /// `responses` (all of them when it is empty) get the vehicle's, as in
+    /// [`SimWorld::load_drawn`].
+    ///
+    /// # Panics
+    /// If `frictions` does not hold one friction per state: a shorter list would silently
+    /// drop bodies from the batch.
     pub fn run_drawn(
         &mut self,
         states: &[BodyState],
@@ -371,6 +401,11 @@ impl BatchRunner {
         steps: u64,
         record_every: Option<u64>,
     ) -> BatchResult {
+        assert_eq!(
+            frictions.len(),
+            states.len(),
+            "BatchRunner::run_drawn: one friction per state"
+        );
         let threads = rayon::current_num_threads().max(1).min(states.len().max(1));
         while self.worlds.len() < threads {
             self.worlds.push(SimWorld::new(self.model.clone()));
@@ -384,19 +419,22 @@ impl BatchRunner {
                 (
                     s,
                     f,
-                    // Empty: every body gets the vehicle's terms.
-                    if responses.is_empty() {
-                        &[]
-                    } else {
-                        &responses[k * chunk..k * chunk + s.len()]
-                    },
+                    // The shard's part of `responses`: short or empty past its end.
+                    responses
+                        .get(k * chunk..)
+                        .map_or(&[][..], |r| &r[..r.len().min(s.len())]),
                 )
             })
             .collect();
-        let results: Vec<BatchResult> = self.worlds[..shards.len()]
+        let results: Vec<(BatchResult, ShardTime)> = self.worlds[..shards.len()]
             .par_iter_mut()
             .zip(shards.par_iter())
             .map(|(world, &(s, f, r))| {
+                let (wall, cpu, on) = (
+                    Instant::now(),
+                    crate::clock::thread_cpu_seconds(),
+                    crate::clock::current_cpu(),
+                );
                 world.load_drawn(s, f, r, cmd);
                 let mut paths = vec![Vec::new(); if record_every.is_some() { world.len() } else { 0 }];
                 for k in 0..steps {
@@ -414,16 +452,26 @@ impl BatchRunner {
                         break;
                     }
                 }
-                BatchResult {
+                let result = BatchResult {
                     states: world.states(),
                     paths,
-                }
+                };
+                let time = ShardTime {
+                    bodies: s.len(),
+                    wall_seconds: wall.elapsed().as_secs_f64(),
+                    cpu_seconds: crate::clock::thread_cpu_seconds() - cpu,
+                    worker: rayon::current_thread_index(),
+                    cpu: on,
+                };
+                (result, time)
             })
             .collect();
         let mut out = BatchResult::default();
-        for r in results {
+        self.shards.clear();
+        for (r, time) in results {
             out.states.extend(r.states);
             out.paths.extend(r.paths);
+            self.shards.push(time);
         }
         out
     }
