@@ -1,8 +1,9 @@
 //! Internal simulator throughput: wheel-steps per second for the reference batch (32 bodies on
-//! `very_rough` terrain, `prrt::sim::reference`), 4WB and 6WRB, on 1 and 2 threads; and half
-//! the batch on one thread, which is one thread's shard of the two-thread run without the
-//! host's share: the whole batch over the half batch on one thread is the most two threads can
-//! give (docs/BENCHMARKS.md). `prrt bench --only threads` measures the same runs interleaved.
+//! `very_rough` terrain, `prrt::sim::reference`), 4WB and 6WRB, on 1 and 2 threads (2 also
+//! pinned, `prrt::pool`); and half the batch on one thread, which is one thread's shard of the
+//! two-thread run without the host's share: the whole batch over the half batch on one thread
+//! is the most two threads can give (docs/BENCHMARKS.md). `prrt bench --only threads` measures
+//! the same runs interleaved.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use prrt::scenario::load_vehicle;
@@ -16,11 +17,12 @@ fn throughput(c: &mut Criterion) {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/vehicles/{name}.ron"));
         let b = ReferenceBatch::new(&load_vehicle(&path).unwrap()).expect("a start every body survives");
         group.throughput(Throughput::Elements(b.wheel_steps(BODIES)));
-        for threads in [1, 2] {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        for (threads, pinned) in [(1, false), (2, false), (2, true)] {
+            let pool = prrt::pool::build(threads, pinned).unwrap();
             let mut runner = BatchRunner::new(b.model.clone());
+            let kind = if pinned { ", pinned" } else { "" };
             group.bench_function(
-                format!("{name} batch {BODIES} x {STEPS} steps, {threads} thread(s)"),
+                format!("{name} batch {BODIES} x {STEPS} steps, {threads} thread(s){kind}"),
                 |t| t.iter(|| pool.install(|| runner.run(&b.starts, &b.frictions, command(), STEPS, None))),
             );
         }

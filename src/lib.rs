@@ -14,6 +14,7 @@ pub mod ipc;
 pub mod physics;
 pub mod planner;
 pub mod plant;
+pub mod pool;
 pub mod prior;
 pub mod progress;
 pub mod record;

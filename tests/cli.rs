@@ -178,16 +178,25 @@ fn simulate_rejects_a_bad_action() {
 #[test]
 fn plan_writes_a_plan_that_reads_back_and_is_thread_independent() {
     let tmp = tempfile::tempdir().unwrap();
-    let (a, b) = (tmp.path().join("a.ron"), tmp.path().join("b.ron"));
-    for (threads, out) in [("1", &a), ("2", &b)] {
-        let (code, stdout, err) = prrt(&[
+    let (a, b, c) = (
+        tmp.path().join("a.ron"),
+        tmp.path().join("b.ron"),
+        tmp.path().join("c.ron"),
+    );
+    // The third run holds its workers to a CPU each (`--pin-threads`, a global flag).
+    for (threads, out, pin) in [("1", &a, false), ("2", &b, false), ("2", &c, true)] {
+        let mut args = vec![
             "plan",
             "scenarios/atrv_test2.ron",
             "--threads",
             threads,
             "--out",
             out.to_str().unwrap(),
-        ]);
+        ];
+        if pin {
+            args.push("--pin-threads");
+        }
+        let (code, stdout, err) = prrt(&args);
         assert_eq!(code, 0, "{err}");
         for needle in [
             "solved",
@@ -203,6 +212,7 @@ fn plan_writes_a_plan_that_reads_back_and_is_thread_independent() {
         }
     }
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&c).unwrap());
     let plan = prrt::planner::Plan::load(&a).unwrap();
     assert!(!plan.actions.is_empty() && plan.mean_path.len() > plan.actions.len());
     assert_eq!(plan.nodes.len(), plan.actions.len() + 1);

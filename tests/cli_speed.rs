@@ -131,11 +131,13 @@ fn the_threads_figure_takes_apart_what_two_threads_gave() {
         "--only threads: {out}"
     );
     for vehicle in ["4WB", "6WRB"] {
-        let median = |what: &str| -> f64 {
-            let line = out
-                .lines()
+        let row = |what: &str| -> &str {
+            out.lines()
                 .find(|l| l.starts_with(&format!("threads {vehicle:<5} {what}")))
-                .unwrap_or_else(|| panic!("no `{what}` for {vehicle}: {out}"));
+                .unwrap_or_else(|| panic!("no `{what}` for {vehicle}: {out}"))
+        };
+        let median = |what: &str| -> f64 {
+            let line = row(what);
             assert!(line.ends_with("n = 5)"), "{line}");
             line.split("median ")
                 .nth(1)
@@ -146,22 +148,28 @@ fn the_threads_figure_takes_apart_what_two_threads_gave() {
                 .parse()
                 .unwrap()
         };
-        let (speedup, bound) = (median("speed-up"), median("the most they could give"));
-        // Timing ratios: tests run side by side in CI, so only their sign is certain.
-        assert!(speedup > 0.0 && speedup.is_finite(), "{vehicle}: speed-up {speedup}");
-        assert!(bound > 0.0 && bound.is_finite(), "{vehicle}: bound {bound}");
-        // A thread is on a CPU at most as long as the wall clock runs.
-        let cpu = median("side by side, the shards' thread CPU time over their wall time");
-        assert!(cpu > 0.0 && cpu <= 1.01, "{vehicle}: CPU over wall {cpu}");
-        assert!(median("the pool's start and join") >= 0.0);
         assert!(median("one thread, M wheel-steps per second") > 0.1);
-        let shares = out
-            .lines()
-            .find(|l| l.starts_with(&format!("threads {vehicle:<5} runs whose shards")))
-            .unwrap_or_else(|| panic!("no share line for {vehicle}: {out}"));
-        for part in shares.split(": ").skip(1) {
-            let pct: f64 = part.split(' ').next().unwrap().parse().unwrap();
-            assert!((0.0..=100.0).contains(&pct), "{shares}");
+        // Timing ratios: tests run side by side in CI, so only their sign is certain.
+        let bound = median("the most the workers could give");
+        assert!(bound > 0.0 && bound.is_finite(), "{vehicle}: bound {bound}");
+        for pool in ["plain", "pinned"] {
+            let speedup = median(&format!("{pool} pool, speed-up"));
+            assert!(
+                speedup > 0.0 && speedup.is_finite(),
+                "{vehicle} {pool}: speed-up {speedup}"
+            );
+            // A thread is on a CPU at most as long as the wall clock runs.
+            let cpu = median(&format!(
+                "{pool} pool, the shards' thread CPU time over their wall time"
+            ));
+            assert!(cpu > 0.0 && cpu <= 1.01, "{vehicle} {pool}: CPU over wall {cpu}");
+            assert!(median(&format!("{pool} pool, the slowest shard's time side by side")) > 0.0);
+            assert!(median(&format!("{pool} pool, the pool's start and join")) >= 0.0);
+            let shares = row(&format!("{pool} pool, runs whose shards"));
+            for part in shares.split(": ").skip(1) {
+                let pct: f64 = part.split(' ').next().unwrap().parse().unwrap();
+                assert!((0.0..=100.0).contains(&pct), "{shares}");
+            }
         }
     }
 }

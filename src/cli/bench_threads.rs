@@ -1,39 +1,54 @@
 //! `prrt bench --only threads`: how much faster the simulator's reference batch runs on
-//! `--threads` workers than on one, and where the rest went. Each round runs the batch on one
-//! thread, then on the workers, then each of their shards alone on one thread, so every ratio
-//! is taken within a round and the host's swings between rounds cancel. Side by side, a shard
-//! that is slower than alone while its thread's CPU time equals its wall time was not kept
-//! waiting by prrt: its CPU ran slower (docs/BENCHMARKS.md, "Two threads").
+//! `--threads` workers than on one, plain and pinned (`crate::pool`), and where the rest went.
+//! Each round runs the batch on one thread, then on each pool, then each shard alone on one
+//! thread, so every ratio is taken within a round and the host's swings between rounds cancel.
+//! Side by side, a shard slower than alone while its thread's CPU time equals its wall time was
+//! not kept waiting by prrt: its CPU ran slower. Shards run on one worker, one after the other,
+//! mean the second worker did not get a CPU in time (docs/BENCHMARKS.md, "Two threads").
 
 use super::bench::{Args, spread};
 use crate::scenario::load_vehicle;
-use crate::sim::BatchRunner;
 use crate::sim::reference::{BODIES, ReferenceBatch, STEPS, command};
+use crate::sim::{BatchRunner, ShardTime};
 use std::fmt::Write;
 use std::path::Path;
 use std::time::Instant;
 
-/// What one round measured, as ratios and times.
-struct Round {
+/// What one round measured on one pool, as ratios and times.
+#[derive(Default)]
+struct Pooled {
     speedup: f64,
-    bound: f64,
     side_over_alone: f64,
     cpu_over_wall: f64,
     dispatch: f64,
     cold_dispatch: f64,
-    one_thread_rate: f64,
-    /// 1 when every shard of the timed pooled run ran on one worker, one after the other.
+    /// 1 when every shard of the timed run ran on one worker, one after the other.
     one_worker: f64,
-    /// 1 when every shard of the timed pooled run started on one CPU.
+    /// 1 when every shard of the timed run started on one CPU.
     one_cpu: f64,
 }
 
+struct Round {
+    bound: f64,
+    one_thread_rate: f64,
+    pools: [Pooled; 2],
+}
+
+/// The two pools, plain and pinned, with the runner each uses.
+struct Pools {
+    one: rayon::ThreadPool,
+    many: [(rayon::ThreadPool, BatchRunner); 2],
+    single: BatchRunner,
+}
+
+const POOL_NAMES: [&str; 2] = ["plain", "pinned"];
+
 pub(super) fn threads(a: &Args, root: &Path, out: &mut String) -> super::CliResult {
-    let one = super::worker_pool(Some(1))?;
-    let many = super::worker_pool(Some(a.threads))?;
+    let pool =
+        |threads, pinned| crate::pool::build(threads, pinned).map_err(|e| super::bad_arg("--threads", e.to_string()));
     let _ = writeln!(
         out,
-        "threads: the reference batch ({BODIES} bodies x {STEPS} steps, very_rough) on 1 and {} threads, {} rounds",
+        "threads: the reference batch ({BODIES} bodies x {STEPS} steps, very_rough) on 1 thread and on {} (plain and pinned pools), {} rounds",
         a.threads, a.rounds
     );
     for name in ["4wb", "6wrb"] {
@@ -45,120 +60,140 @@ pub(super) fn threads(a: &Args, root: &Path, out: &mut String) -> super::CliResu
             ));
         };
         // Made once: a runner builds its worlds on its first run, which no round should time.
-        let mut runners = [BatchRunner::new(b.model.clone()), BatchRunner::new(b.model.clone())];
-        let rounds: Vec<Round> = (0..a.rounds).map(|_| round(&b, &one, &many, &mut runners)).collect();
-        let label = name.to_uppercase();
-        let col = |f: fn(&Round) -> f64| rounds.iter().map(f).collect::<Vec<f64>>();
-        let rows: [(&str, Vec<f64>, f64, usize); 7] = [
-            ("speed-up, one thread's time over theirs", col(|r| r.speedup), 1.0, 3),
+        let runner = || BatchRunner::new(b.model.clone());
+        let mut pools = Pools {
+            one: pool(1, false)?,
+            many: [(pool(a.threads, false)?, runner()), (pool(a.threads, true)?, runner())],
+            single: runner(),
+        };
+        let rounds: Vec<Round> = (0..a.rounds).map(|_| round(&b, &mut pools)).collect();
+        report(out, &name.to_uppercase(), &rounds);
+    }
+    Ok(())
+}
+
+fn report(out: &mut String, label: &str, rounds: &[Round]) {
+    let line = |out: &mut String, what: &str, v: Vec<f64>, scale: f64, decimals: usize| {
+        let _ = writeln!(out, "threads {label:<5} {what}: {}", spread(&v, scale, decimals));
+    };
+    line(
+        out,
+        "one thread, M wheel-steps per second",
+        rounds.iter().map(|r| r.one_thread_rate).collect(),
+        1e-6,
+        2,
+    );
+    let bound = rounds.iter().map(|r| r.bound).collect();
+    line(
+        out,
+        "the most the workers could give: one thread's time over the slowest shard's alone",
+        bound,
+        1.0,
+        3,
+    );
+    for (k, kind) in POOL_NAMES.iter().enumerate() {
+        let col = |f: fn(&Pooled) -> f64| rounds.iter().map(|r| f(&r.pools[k])).collect::<Vec<f64>>();
+        let rows: [(&str, Vec<f64>, f64, usize); 5] = [
+            ("speed-up, one thread's time over theirs", col(|p| p.speedup), 1.0, 3),
             (
-                "the most they could give: one thread's time over the slowest shard's alone",
-                col(|r| r.bound),
+                "the slowest shard's time side by side over the slowest one's alone",
+                col(|p| p.side_over_alone),
                 1.0,
                 3,
             ),
             (
-                "side by side, the slowest shard's time over the slowest one's alone",
-                col(|r| r.side_over_alone),
-                1.0,
-                3,
-            ),
-            (
-                "side by side, the shards' thread CPU time over their wall time",
-                col(|r| r.cpu_over_wall),
+                "the shards' thread CPU time over their wall time",
+                col(|p| p.cpu_over_wall),
                 1.0,
                 3,
             ),
             (
                 "the pool's start and join (their time less the slowest shard's), us",
-                col(|r| r.dispatch),
+                col(|p| p.dispatch),
                 1e6,
                 1,
             ),
             (
                 "the same after the pool slept (the round's first run on it), us",
-                col(|r| r.cold_dispatch),
+                col(|p| p.cold_dispatch),
                 1e6,
                 1,
             ),
-            (
-                "one thread, M wheel-steps per second",
-                col(|r| r.one_thread_rate),
-                1e-6,
-                2,
-            ),
         ];
         for (what, v, scale, decimals) in rows {
-            let _ = writeln!(out, "threads {label:<5} {what}: {}", spread(&v, scale, decimals));
+            line(out, &format!("{kind} pool, {what}"), v, scale, decimals);
         }
-        let share = |f: fn(&Round) -> f64| 100.0 * rounds.iter().map(f).sum::<f64>() / rounds.len() as f64;
+        let share =
+            |f: fn(&Pooled) -> f64| 100.0 * rounds.iter().map(|r| f(&r.pools[k])).sum::<f64>() / rounds.len() as f64;
         let _ = writeln!(
             out,
-            "threads {label:<5} runs whose shards all ran on one worker, one after the other: {:.1} %; all started on one CPU: {:.1} %",
-            share(|r| r.one_worker),
-            share(|r| r.one_cpu)
+            "threads {label:<5} {kind} pool, runs whose shards all ran on one worker, one after the other: {:.1} %; all started on one CPU: {:.1} %",
+            share(|p| p.one_worker),
+            share(|p| p.one_cpu)
         );
     }
-    Ok(())
 }
 
-/// One round: the whole batch on one thread, the whole batch on the pool, then each of the
-/// pool's shards alone on one thread. Each is run twice and timed the second time, when the
-/// pool's workers are awake as they are in a plan's back-to-back batches; the pool's first run
-/// shows what waking them costs. The speed-up is exactly the bound, over the slow-down side by
-/// side, over one plus the dispatch's share of the slowest shard.
-fn round(
-    b: &ReferenceBatch,
-    one: &rayon::ThreadPool,
-    many: &rayon::ThreadPool,
-    runners: &mut [BatchRunner; 2],
-) -> Round {
-    let [single, pooled] = runners;
+/// One round: the whole batch on one thread, the whole batch on each pool, then each of the
+/// shards alone on one thread. Each is run twice and timed the second time, when the pool's
+/// workers are awake as they are in a plan's back-to-back batches; a pool's first run shows
+/// what waking them costs. A pool's speed-up is exactly the bound, over its slow-down side by
+/// side, over one plus the dispatch's share of its slowest shard.
+fn round(b: &ReferenceBatch, p: &mut Pools) -> Round {
+    // Timed on a worker of the pool, as the planner, which runs on one, calls the runner: the
+    // worker takes a shard itself and the time holds no hand-over from outside the pool.
     let run = |pool: &rayon::ThreadPool, runner: &mut BatchRunner, from: usize, n: usize| {
-        let t = Instant::now();
-        let r = pool.install(|| {
-            runner.run(
-                &b.starts[from..from + n],
-                &b.frictions[from..from + n],
-                command(),
-                STEPS,
-                None,
-            )
+        let (starts, frictions) = (&b.starts[from..from + n], &b.frictions[from..from + n]);
+        let wall = pool.install(|| {
+            let t = Instant::now();
+            std::hint::black_box(runner.run(starts, frictions, command(), STEPS, None));
+            t.elapsed().as_secs_f64()
         });
-        std::hint::black_box(r);
-        let wall = t.elapsed().as_secs_f64();
         (
             wall,
             wall - runner.last_shards().iter().map(|s| s.wall_seconds).fold(0.0, f64::max),
         )
     };
-    run(one, single, 0, BODIES);
-    let (whole, _) = run(one, single, 0, BODIES);
-    let (_, cold_dispatch) = run(many, pooled, 0, BODIES);
-    let (together, dispatch) = run(many, pooled, 0, BODIES);
-    let all_one = |f: fn(&crate::sim::ShardTime) -> Option<usize>| {
-        let mut it = pooled.last_shards().iter().map(f);
-        let first = it.next().flatten();
-        (first.is_some() && it.all(|x| x == first)) as u8 as f64
-    };
-    let (one_worker, one_cpu) = (all_one(|s| s.worker), all_one(|s| s.cpu));
-    let (mut from, mut slowest_alone, mut slowest_side, mut cpu, mut wall) = (0, 0.0f64, 0.0f64, 0.0, 0.0);
-    for s in pooled.last_shards() {
-        run(one, single, from, s.bodies);
-        run(one, single, from, s.bodies);
-        slowest_alone = slowest_alone.max(single.last_shards()[0].wall_seconds);
-        slowest_side = slowest_side.max(s.wall_seconds);
-        (cpu, wall, from) = (cpu + s.cpu_seconds, wall + s.wall_seconds, from + s.bodies);
+    run(&p.one, &mut p.single, 0, BODIES);
+    let (whole, _) = run(&p.one, &mut p.single, 0, BODIES);
+    let mut pooled: [(Pooled, Vec<ShardTime>); 2] = Default::default();
+    for ((pool, runner), (out, shards)) in p.many.iter_mut().zip(pooled.iter_mut()) {
+        let (_, cold_dispatch) = run(pool, runner, 0, BODIES);
+        let (together, dispatch) = run(pool, runner, 0, BODIES);
+        *shards = runner.last_shards().to_vec();
+        let all_one = |f: fn(&ShardTime) -> Option<usize>| {
+            let first = shards.first().and_then(f);
+            (first.is_some() && shards.iter().all(|s| f(s) == first)) as u8 as f64
+        };
+        let (cpu, wall) = shards
+            .iter()
+            .fold((0.0, 0.0), |(c, w), s| (c + s.cpu_seconds, w + s.wall_seconds));
+        *out = Pooled {
+            speedup: whole / together,
+            cpu_over_wall: cpu / wall,
+            dispatch,
+            cold_dispatch,
+            one_worker: all_one(|s| s.worker),
+            one_cpu: all_one(|s| s.cpu),
+            ..Pooled::default()
+        };
     }
+    // Both pools cut the batch the same way (one shard per worker, in order).
+    let (mut from, mut slowest_alone) = (0, 0.0f64);
+    for s in &pooled[0].1 {
+        run(&p.one, &mut p.single, from, s.bodies);
+        run(&p.one, &mut p.single, from, s.bodies);
+        slowest_alone = slowest_alone.max(p.single.last_shards()[0].wall_seconds);
+        from += s.bodies;
+    }
+    let pools = pooled.map(|(mut out, shards)| {
+        let slowest_side = shards.iter().map(|s| s.wall_seconds).fold(0.0, f64::max);
+        out.side_over_alone = slowest_side / slowest_alone;
+        out
+    });
     Round {
-        speedup: whole / together,
         bound: whole / slowest_alone,
-        side_over_alone: slowest_side / slowest_alone,
-        cpu_over_wall: cpu / wall,
-        dispatch,
-        cold_dispatch,
         one_thread_rate: b.wheel_steps(BODIES) as f64 / whole,
-        one_worker,
-        one_cpu,
+        pools,
     }
 }

@@ -31,7 +31,15 @@ use std::process::ExitCode;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// Hold each worker thread to a CPU of its own. For hosts that pack threads onto few CPUs
+    /// (some virtual machines) and for dedicated robot computers; on a machine busy with other
+    /// work it can be slower (docs/BENCHMARKS.md, "Two threads").
+    #[arg(long, global = true)]
+    pub pin_threads: bool,
 }
+
+/// `--pin-threads`, for [`worker_pool`]: set once per run, before any pool is built.
+static PIN_THREADS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
@@ -103,6 +111,7 @@ pub fn command() -> clap::Command {
 }
 
 pub fn run(cli: Cli) -> CliResult {
+    PIN_THREADS.store(cli.pin_threads, std::sync::atomic::Ordering::Relaxed);
     match cli.command {
         Command::Check { file } => check::run(file),
         Command::Plan(a) => plan::run(a),
@@ -172,7 +181,8 @@ pub(crate) fn load_or_report(path: Option<PathBuf>) -> CliResult<(PathBuf, crate
 /// Most worker threads a command accepts.
 pub const MAX_THREADS: usize = 1024;
 
-/// A worker pool of `threads` threads (`None` = one per core), or report why not.
+/// A worker pool of `threads` threads (`None` = one per core), pinned under `--pin-threads`,
+/// or report why not.
 pub(crate) fn worker_pool(threads: Option<usize>) -> CliResult<rayon::ThreadPool> {
     if let Some(n) = threads
         && !(1..=MAX_THREADS).contains(&n)
@@ -182,10 +192,8 @@ pub(crate) fn worker_pool(threads: Option<usize>) -> CliResult<rayon::ThreadPool
             format!("expected 1..={MAX_THREADS} threads, got {n}"),
         ));
     }
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .build()
-        .map_err(|e| bad_arg("--threads", e.to_string()))
+    let pinned = PIN_THREADS.load(std::sync::atomic::Ordering::Relaxed);
+    crate::pool::build(threads.unwrap_or(0), pinned).map_err(|e| bad_arg("--threads", e.to_string()))
 }
 
 /// Open the recording a command asked for and log the terrain into it; a recording that cannot
