@@ -260,7 +260,10 @@ fn shrink(words: &mut Vec<String>) {
             set_value(words, "--shard", format!("{k}/{}", n * 1000));
         }
         "execute" | "compare" => cap(words, "--runs", 3, None),
-        "bench" => cap(words, "--seeds", 2, Some(9)),
+        "bench" => {
+            cap(words, "--seeds", 2, Some(9));
+            cap(words, "--rounds", 20, Some(200));
+        }
         "fit" => cap(words, "--evals", 40, Some(400)),
         _ => {}
     }
