@@ -1,17 +1,11 @@
 //! Cost of the terrain queries every wheel makes every simulator step.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use prrt::terrain::generate::{GeneratedTerrain, Layer, generate};
+use prrt::terrain::generate::generate;
 use std::hint::black_box;
 
 fn queries(c: &mut Criterion) {
-    let spec = GeneratedTerrain {
-        size: (20.0, 20.0),
-        resolution: 0.05,
-        origin: (0.0, 0.0),
-        seed: Some(1),
-        layers: vec![Layer::VeryRough],
-    };
+    let spec = prrt::sim::reference::terrain();
     let map = generate(&spec, 1);
     let pts: Vec<(f64, f64)> = (0..1024)
         .map(|k| ((k * 37 % 1999) as f64 * 0.01, (k * 53 % 1999) as f64 * 0.01))

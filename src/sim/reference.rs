@@ -27,14 +27,7 @@ impl ReferenceBatch {
     /// The batch for `vehicle`, or None when no start on the terrain lets every body survive
     /// [`STEPS`] steps.
     pub fn new(vehicle: &VehicleSpec) -> Option<ReferenceBatch> {
-        let spec = GeneratedTerrain {
-            size: (20.0, 20.0),
-            resolution: 0.05,
-            origin: (0.0, 0.0),
-            seed: Some(1),
-            layers: vec![Layer::VeryRough],
-        };
-        let terrain = Arc::new(Terrain::new(generate(&spec, 1)));
+        let terrain = Arc::new(Terrain::new(generate(&terrain(), 1)));
         let model = Arc::new(SimModel::new(vehicle, terrain, vec![], SimulatorConfig::default()));
         let frictions: Vec<f64> = (0..BODIES)
             .map(|i| 0.3 + 0.6 * i as f64 / (BODIES - 1) as f64)
@@ -57,6 +50,18 @@ impl ReferenceBatch {
     /// Wheel-steps in one run of `bodies` bodies.
     pub fn wheel_steps(&self, bodies: usize) -> u64 {
         (bodies * self.model.vehicle.wheels.len()) as u64 * STEPS
+    }
+}
+
+/// The reference terrain: 20 m x 20 m of `very_rough` at 5 cm (also what `benches/terrain.rs`
+/// queries).
+pub fn terrain() -> GeneratedTerrain {
+    GeneratedTerrain {
+        size: (20.0, 20.0),
+        resolution: 0.05,
+        origin: (0.0, 0.0),
+        seed: Some(1),
+        layers: vec![Layer::VeryRough],
     }
 }
 
