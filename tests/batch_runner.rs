@@ -1,10 +1,12 @@
 //! The batch runner's contract beyond the physics: each shard's times are reported, a short
-//! list of response terms means the vehicle's for the rest (on every shard), and a friction
-//! list of the wrong length is refused rather than silently dropping bodies.
+//! list of response terms means the vehicle's for the rest (on every shard), a friction
+//! list of the wrong length is refused rather than silently dropping bodies, and a burst of
+//! steps is the same bits as as many single steps.
 
+use prrt::control::DriveCommand;
 use prrt::scenario::load_vehicle;
 use prrt::sim::reference::{BODIES, ReferenceBatch, STEPS, command};
-use prrt::sim::{BatchResult, BatchRunner};
+use prrt::sim::{BatchResult, BatchRunner, BodyState, SimWorld};
 use prrt::vehicle::Response;
 use std::path::Path;
 
@@ -76,4 +78,67 @@ fn bodies_past_the_end_of_the_responses_get_the_vehicles_on_every_shard() {
 fn a_friction_list_of_the_wrong_length_is_refused() {
     let b = batch();
     BatchRunner::new(b.model.clone()).run(&b.starts, &b.frictions[..10], command(), STEPS, None);
+}
+
+/// Every body's state, to the bit (`{:?}` tells -0.0 from 0.0 and shows every digit).
+fn bits(w: &SimWorld) -> Vec<String> {
+    w.states().iter().map(|s| format!("{s:?}")).collect()
+}
+
+#[test]
+fn a_burst_of_steps_is_the_same_bits_as_single_steps() {
+    for name in ["4wb", "6wrb", "atrv_jr"] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/vehicles/{name}.ron"));
+        let b = ReferenceBatch::new(&load_vehicle(&path).unwrap()).expect("a start every body survives");
+        // The reference bodies, and two more that drive off the 20 m map within the run, so
+        // that bodies fail inside a burst too.
+        let mut starts = b.starts.clone();
+        starts.extend([
+            BodyState::at_rest(&b.model, 19.6, 10.0, 0.0),
+            BodyState::at_rest(&b.model, 10.0, 19.7, std::f64::consts::FRAC_PI_2),
+        ]);
+        let mut frictions = b.frictions.clone();
+        frictions.extend([0.6, 0.8]);
+        let turn = DriveCommand {
+            v: 0.4,
+            curvature: -0.3,
+        };
+        let mut single = SimWorld::new(b.model.clone());
+        single.load(&starts, &frictions, command());
+        let mut burst = SimWorld::new(b.model.clone());
+        burst.load(&starts, &frictions, command());
+        // A new command for one body between bursts, and bursts of uneven lengths.
+        for (k, steps) in [1, 56, 143].into_iter().enumerate() {
+            if k == 2 {
+                single.command_body(3, turn);
+                burst.command_body(3, turn);
+            }
+            for _ in 0..steps {
+                single.step();
+            }
+            burst.advance(steps);
+            assert_eq!(bits(&single), bits(&burst), "{name}, burst {k}");
+        }
+        let failed = burst.states().iter().filter(|s| s.health.failure.is_some()).count();
+        assert_eq!(failed, 2, "{name}: the two bodies at the edge leave the map");
+        assert_eq!(burst.states()[0].health.steps, 200, "{name}");
+
+        // The runner's bursts end where it records a pose, and at the end of the run.
+        let mut runner = BatchRunner::new(b.model.clone());
+        let run = on_threads(1, || runner.run(&starts, &frictions, command(), 200, Some(7)));
+        let mut stepped = SimWorld::new(b.model.clone());
+        stepped.load(&starts, &frictions, command());
+        let mut paths = vec![Vec::new(); starts.len()];
+        for k in 1..=200u64 {
+            stepped.step();
+            if k % 7 == 0 || k == 200 {
+                for (i, p) in paths.iter_mut().enumerate() {
+                    p.push(stepped.pose(i));
+                }
+            }
+        }
+        assert_eq!(format!("{:?}", run.paths), format!("{paths:?}"), "{name}");
+        assert_eq!(run.paths[0].len(), 200 / 7 + 1);
+        assert_eq!(format!("{:?}", run.states), format!("{:?}", stepped.states()), "{name}");
+    }
 }

@@ -156,9 +156,7 @@ impl Plant for InternalPlant {
     fn advance(&mut self, seconds: f64) -> Result<PlantState, PlantError> {
         let dt = self.world.model().config.step;
         let steps = (seconds / dt).round() as u64;
-        for _ in 0..steps {
-            self.world.step();
-        }
+        self.world.advance(steps);
         self.t += steps as f64 * dt;
         Ok(self.state())
     }

@@ -86,16 +86,18 @@ pub struct LinkageAngles {
 }
 
 /// The read-only simulation constants a batch is stepped under. A component of the batch
-/// entity, not a resource: the stage systems read it with the columns in the query fetch they
-/// make anyway, where a resource costs a lookup per system and step (about 640 instructions of
-/// a 16-body step's 23.7 k, docs/BENCHMARKS.md).
+/// entity, not a resource: the system reads it with the columns in the query fetch it makes
+/// anyway, where a resource costs a lookup per run (docs/BENCHMARKS.md).
 #[derive(Component, Clone)]
 pub struct Model(pub Arc<SimModel>);
 
-/// The batch's simulated time: a component beside its columns, read in the same query fetch
-/// as they are (a resource costs a lookup a step).
+/// The batch's simulated time and the steps the schedule's next run takes: a component beside
+/// its columns, read in the same query fetch as they are.
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
 pub struct Clock {
     pub t: f64,
     pub steps: u64,
+    /// Steps the next run of the schedule advances the batch, set by
+    /// [`SimWorld::advance`](crate::sim::SimWorld::advance) before it runs the schedule.
+    pub burst: u64,
 }

@@ -16,6 +16,9 @@ use rayon::prelude::*;
 use std::sync::Arc;
 use std::time::Instant;
 
+/// An unrecorded batch run stops early when every body has failed; it looks this often, steps.
+const LOOK_FOR_SURVIVORS_EVERY: u64 = 32;
+
 /// The most wheels a vehicle has (6WB, 6WRB).
 pub const MAX_WHEELS: usize = 6;
 
@@ -147,15 +150,7 @@ impl SimWorld {
         schedule.set_executor(SingleThreadedExecutor::new());
         // No system defers work (no commands), so the step need not end by applying any.
         schedule.set_apply_final_deferred(false);
-        schedule.add_systems(
-            apply_control
-                .pipe(wheel_contact)
-                .pipe(rocker_bogie)
-                .pipe(wheel_traction)
-                .pipe(integrate_bodies)
-                .pipe(detect_failures)
-                .in_set(SimSet::Step),
-        );
+        schedule.add_systems(advance_batches.in_set(SimSet::Step));
         let batch = world
             .spawn((
                 Batch,
@@ -197,6 +192,7 @@ impl SimWorld {
         *e.get_mut::<Clock>().expect("batch") = Clock {
             t,
             steps: (t / model.config.step).round() as u64,
+            burst: 0,
         };
         let mut chassis = e.get_mut::<ChassisLanes>().expect("batch");
         chassis.resize(n);
@@ -268,7 +264,15 @@ impl SimWorld {
         terms.command_new[index] = true;
     }
 
+    /// One fixed step of every body.
     pub fn step(&mut self) {
+        self.advance(1);
+    }
+
+    /// `steps` fixed steps of every body, in one run of the schedule: the same states as
+    /// `steps` calls of [`step`](Self::step), without paying the schedule's own cost every step.
+    pub fn advance(&mut self, steps: u64) {
+        self.world.get_mut::<Clock>(self.batch).expect("batch").burst = steps;
         self.schedule.run(&mut self.world);
     }
 
@@ -437,18 +441,20 @@ impl BatchRunner {
                 );
                 world.load_drawn(s, f, r, cmd);
                 let mut paths = vec![Vec::new(); if record_every.is_some() { world.len() } else { 0 }];
-                for k in 0..steps {
-                    world.step();
-                    if let Some(every) = record_every
-                        && ((k + 1).is_multiple_of(every.max(1)) || k + 1 == steps)
-                    {
+                // In bursts up to the next pose to record or, unrecorded, to the next look for
+                // a batch with no body left (failed bodies cost nothing, but a batch of them
+                // stops early; their tracks end there too, as a failed body no longer moves).
+                let stride = record_every.map_or(LOOK_FOR_SURVIVORS_EVERY, |every| every.max(1));
+                let mut done = 0;
+                while done < steps {
+                    let burst = stride.min(steps - done);
+                    world.advance(burst);
+                    done += burst;
+                    if record_every.is_some() {
                         for (i, p) in paths.iter_mut().enumerate() {
                             p.push(world.pose(i));
                         }
-                    }
-                    // Failed bodies cost nothing, but stop early when none is left (tracks
-                    // then end early too: a failed body no longer moves).
-                    if record_every.is_none() && (k + 1).is_multiple_of(32) && world.all_failed() {
+                    } else if world.all_failed() {
                         break;
                     }
                 }

@@ -4,7 +4,8 @@
 //! floating-point order as the single-body functions, so a body's path does not depend on the
 //! batch it rides in.
 
-use super::lanes::{BodyTerms, ChassisLanes, WheelLanes};
+use super::components::Clock;
+use super::lanes::{BodyRecords, BodyTerms, ChassisLanes, WheelLanes};
 use super::model::SimModel;
 use super::physics;
 use crate::control::{clamp_command, wheel_command};
@@ -127,6 +128,27 @@ pub fn avx2_enabled() -> bool {
 /// Chassis-terrain collisions are tested every this many steps (100 Hz at the default 5 ms:
 /// the chassis moves about 1.4 cm between tests at the paper's 5 km/h).
 pub const COLLISION_EVERY: u64 = 2;
+
+/// One step of a batch: the stages in their order, then the clock runs on by the step.
+pub fn step(
+    m: &SimModel,
+    clock: &mut Clock,
+    c: &mut ChassisLanes,
+    terms: &mut BodyTerms,
+    records: &mut BodyRecords,
+    w: &mut WheelLanes,
+) {
+    control(m, terms, w);
+    contact(m, c, w);
+    conform(m, c, records, w);
+    traction(m, c, terms, w);
+    integrate(m, c, w, records);
+    let dt = m.config.step;
+    let collide = clock.steps.is_multiple_of(COLLISION_EVERY);
+    detect(m, c, terms, records, clock.t + dt, collide);
+    clock.steps += 1;
+    clock.t = clock.steps as f64 * dt;
+}
 
 /// Control law for every body whose command changed: wheel rim speed, steering and the implicit
 /// tyre factors (they depend on the steering).
