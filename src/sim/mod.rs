@@ -2,8 +2,7 @@
 //! of bodies (a Monte Carlo batch, each with its own friction) is an entity whose components are
 //! columns over its bodies and their wheels ([`lanes`]); one schedule run advances it by a
 //! burst of fixed steps, each through the stages in order ([`SimSet::Step`]), every body in
-//! lockstep. See
-//! `docs/SIMULATOR.md` for the model and its assumptions.
+//! lockstep. See `docs/SIMULATOR.md` for the model and its assumptions.
 
 pub mod components;
 pub mod lanes;

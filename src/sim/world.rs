@@ -441,9 +441,8 @@ impl BatchRunner {
                 );
                 world.load_drawn(s, f, r, cmd);
                 let mut paths = vec![Vec::new(); if record_every.is_some() { world.len() } else { 0 }];
-                // In bursts up to the next pose to record or, unrecorded, to the next look for
-                // a batch with no body left (failed bodies cost nothing, but a batch of them
-                // stops early; their tracks end there too, as a failed body no longer moves).
+                // In bursts up to the next pose to record or, unrecorded, to the next look for a
+                // batch with no body left: failed bodies cost little, but none need run on.
                 let stride = record_every.map_or(LOOK_FOR_SURVIVORS_EVERY, |every| every.max(1));
                 let mut done = 0;
                 while done < steps {
