@@ -95,8 +95,26 @@ fn replay_batch(model: &Arc<SimModel>, tracks: &[Track]) -> Vec<Residual> {
     let mut next_check = vec![0usize; tracks.len()];
     let mut sums = vec![0.0f64; tracks.len()];
     let mut ends = vec![0.0f64; tracks.len()];
+    // Between the steps where some track is checked or changes its command nothing is read or
+    // set, so the world runs there in one burst: the same states as step by step, without the
+    // schedule's own cost every step.
+    let command_at = |t: &Track, s: usize| t.commands.get(s).copied().unwrap_or(stop);
+    let mut events: Vec<usize> = tracks
+        .iter()
+        .flat_map(|t| {
+            let changes = (0..steps).filter(|&s| command_at(t, s) != if s == 0 { stop } else { command_at(t, s - 1) });
+            t.checks.iter().map(|c| c.0).chain(changes)
+        })
+        .filter(|&s| s < steps)
+        .chain([steps])
+        .collect();
+    events.sort_unstable();
+    events.dedup();
     // Checks at step 0 (none are made: the replay starts on the first row).
-    for s in 0..=steps {
+    let mut at = 0;
+    for s in events {
+        world.advance((s - at) as u64);
+        at = s;
         for (i, t) in tracks.iter().enumerate() {
             while next_check[i] < t.checks.len() && t.checks[next_check[i]].0 == s {
                 let (_, x, y) = t.checks[next_check[i]];
@@ -111,13 +129,12 @@ fn replay_batch(model: &Arc<SimModel>, tracks: &[Track]) -> Vec<Residual> {
             break;
         }
         for (i, t) in tracks.iter().enumerate() {
-            let cmd = t.commands.get(s).copied().unwrap_or(stop);
+            let cmd = command_at(t, s);
             if cmd != current[i] {
                 world.command_body(i, cmd);
                 current[i] = cmd;
             }
         }
-        world.step();
     }
     tracks
         .iter()
@@ -135,5 +152,96 @@ pub fn mean(rs: &[Residual]) -> Residual {
     Residual {
         along: rs.iter().map(|r| r.along).sum::<f64>() / n,
         endpoint: rs.iter().map(|r| r.endpoint).sum::<f64>() / n,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::load_scenario;
+
+    /// The replay step by step, checks and commands looked at every step (the loop the bursts
+    /// replaced), as the reference the bursts must match to the bit; and whether every body
+    /// drove to the end (a failed body no longer obeys its commands).
+    fn replay_step_by_step(model: &Arc<SimModel>, tracks: &[Track]) -> (Vec<Residual>, bool) {
+        let mut world = SimWorld::new(model.clone());
+        let states: Vec<BodyState> = tracks
+            .iter()
+            .map(|t| BodyState::at_rest(model, t.start.0, t.start.1, t.start.2))
+            .collect();
+        let frictions: Vec<f64> = tracks.iter().map(|t| t.friction).collect();
+        let stop = DriveCommand { v: 0.0, curvature: 0.0 };
+        world.load(&states, &frictions, stop);
+        let steps = tracks.iter().map(|t| t.commands.len()).max().unwrap_or(0);
+        let mut errors = vec![Vec::new(); tracks.len()];
+        for s in 0..=steps {
+            for (i, t) in tracks.iter().enumerate() {
+                for &(_, x, y) in t.checks.iter().filter(|c| c.0 == s) {
+                    let p = world.pose(i);
+                    errors[i].push(((p[0] - x).powi(2) + (p[1] - y).powi(2)).sqrt());
+                }
+            }
+            if s == steps {
+                break;
+            }
+            for (i, t) in tracks.iter().enumerate() {
+                world.command_body(i, t.commands.get(s).copied().unwrap_or(stop));
+            }
+            world.step();
+        }
+        let residuals = errors
+            .iter()
+            .map(|e| Residual {
+                along: (e.iter().map(|e| e * e).sum::<f64>() / e.len().max(1) as f64).sqrt(),
+                endpoint: e.last().copied().unwrap_or(0.0),
+            })
+            .collect();
+        (residuals, world.states().iter().all(|s| s.health.failure.is_none()))
+    }
+
+    #[test]
+    fn bursts_between_checks_and_command_changes_replay_the_same_bits() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let loaded = load_scenario(&root.join("scenarios/fig2_slope.ron")).unwrap();
+        let model = Arc::new(SimModel::from_loaded(&loaded));
+        // Tracks of different lengths, commands changing at different steps (one never does,
+        // one starts stopped), and checks at step 0, off the 10 Hz grid and at the end.
+        let tracks: Vec<Track> = (0..5)
+            .map(|i| {
+                let steps = 300 + 37 * i;
+                let commands = (0..steps)
+                    .map(|s| DriveCommand {
+                        v: if i == 4 && s < 50 { 0.0 } else { 0.6 },
+                        curvature: if i == 3 {
+                            0.0
+                        } else if (s / (41 + 13 * i)) % 2 == 0 {
+                            0.2
+                        } else {
+                            -0.15
+                        },
+                    })
+                    .collect();
+                let checks = [0, 7 + i, 20, 133, steps - 1, steps]
+                    .into_iter()
+                    .map(|s| (s, 0.01 * s as f64, 0.5))
+                    .collect();
+                Track {
+                    // The benchmark's lanes beside the mound (benches/fit.rs).
+                    start: (
+                        1.0,
+                        if i % 2 == 0 { 2.0 } else { -2.0 } - 0.5 * i as f64,
+                        0.05 * i as f64,
+                    ),
+                    friction: 0.5 + 0.1 * i as f64,
+                    commands,
+                    checks,
+                }
+            })
+            .collect();
+        let bursts = replay_batch(&model, &tracks);
+        let (single, survived) = replay_step_by_step(&model, &tracks);
+        assert!(survived, "every body drives its whole log");
+        assert_eq!(format!("{bursts:?}"), format!("{single:?}"));
+        assert!(bursts.iter().all(|r| r.along > 0.0 && r.endpoint > 0.0));
     }
 }
