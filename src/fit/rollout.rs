@@ -81,28 +81,36 @@ pub fn replay(model: &Arc<SimModel>, tracks: &[Track]) -> Vec<Residual> {
         .concat()
 }
 
-fn replay_batch(model: &Arc<SimModel>, tracks: &[Track]) -> Vec<Residual> {
+/// The command before a log's first row and after its last.
+const STOP: DriveCommand = DriveCommand { v: 0.0, curvature: 0.0 };
+
+/// A world holding one body per track, at rest on its start and friction, stopped.
+fn start(model: &Arc<SimModel>, tracks: &[Track]) -> SimWorld {
     let mut world = SimWorld::new(model.clone());
     let states: Vec<BodyState> = tracks
         .iter()
         .map(|t| BodyState::at_rest(model, t.start.0, t.start.1, t.start.2))
         .collect();
     let frictions: Vec<f64> = tracks.iter().map(|t| t.friction).collect();
-    let stop = DriveCommand { v: 0.0, curvature: 0.0 };
-    world.load(&states, &frictions, stop);
+    world.load(&states, &frictions, STOP);
+    world
+}
+
+fn replay_batch(model: &Arc<SimModel>, tracks: &[Track]) -> Vec<Residual> {
+    let mut world = start(model, tracks);
     let steps = tracks.iter().map(|t| t.commands.len()).max().unwrap_or(0);
-    let mut current = vec![stop; tracks.len()];
+    let mut current = vec![STOP; tracks.len()];
     let mut next_check = vec![0usize; tracks.len()];
     let mut sums = vec![0.0f64; tracks.len()];
     let mut ends = vec![0.0f64; tracks.len()];
     // Between the steps where some track is checked or changes its command nothing is read or
     // set, so the world runs there in one burst: the same states as step by step, without the
     // schedule's own cost every step.
-    let command_at = |t: &Track, s: usize| t.commands.get(s).copied().unwrap_or(stop);
+    let command_at = |t: &Track, s: usize| t.commands.get(s).copied().unwrap_or(STOP);
     let mut events: Vec<usize> = tracks
         .iter()
         .flat_map(|t| {
-            let changes = (0..steps).filter(|&s| command_at(t, s) != if s == 0 { stop } else { command_at(t, s - 1) });
+            let changes = (0..steps).filter(|&s| command_at(t, s) != if s == 0 { STOP } else { command_at(t, s - 1) });
             t.checks.iter().map(|c| c.0).chain(changes)
         })
         .filter(|&s| s < steps)
@@ -164,14 +172,7 @@ mod tests {
     /// replaced), as the reference the bursts must match to the bit; and whether every body
     /// drove to the end (a failed body no longer obeys its commands).
     fn replay_step_by_step(model: &Arc<SimModel>, tracks: &[Track]) -> (Vec<Residual>, bool) {
-        let mut world = SimWorld::new(model.clone());
-        let states: Vec<BodyState> = tracks
-            .iter()
-            .map(|t| BodyState::at_rest(model, t.start.0, t.start.1, t.start.2))
-            .collect();
-        let frictions: Vec<f64> = tracks.iter().map(|t| t.friction).collect();
-        let stop = DriveCommand { v: 0.0, curvature: 0.0 };
-        world.load(&states, &frictions, stop);
+        let mut world = start(model, tracks);
         let steps = tracks.iter().map(|t| t.commands.len()).max().unwrap_or(0);
         let mut errors = vec![Vec::new(); tracks.len()];
         for s in 0..=steps {
@@ -185,7 +186,7 @@ mod tests {
                 break;
             }
             for (i, t) in tracks.iter().enumerate() {
-                world.command_body(i, t.commands.get(s).copied().unwrap_or(stop));
+                world.command_body(i, t.commands.get(s).copied().unwrap_or(STOP));
             }
             world.step();
         }
