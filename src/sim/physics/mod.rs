@@ -52,8 +52,9 @@ pub fn tipped(r: &DMat3, tan_max_roll: f64, sin_max_pitch: f64) -> bool {
     // pitch = asin(-r20), roll = atan2(r21, r22) with r_ij = row i, column j.
     let (r20, r21, r22) = (r.x_axis.z, r.y_axis.z, r.z_axis.z);
     let pitch_out = r20.abs() > sin_max_pitch;
-    let roll_out = r22 <= 0.0 || r21.abs() > tan_max_roll * r22;
-    pitch_out || roll_out
+    // `|`, not `||`: no branch, so that a lane loop over bodies vectorises.
+    let roll_out = (r22 <= 0.0) | (r21.abs() > tan_max_roll * r22);
+    pitch_out | roll_out
 }
 
 /// Suspension compression at which a wheel just touches the ground, measured from the unloaded

@@ -122,21 +122,16 @@ super::dispatch! {
             let inside = (p.x >= x0) & (p.x <= x1) & (p.y >= y0) & (p.y <= y1);
             let tipped = physics::tipped(&r, checks.tan_max_roll, checks.sin_max_pitch);
             // The first corner under the terrain, found from the last corner back.
-            let mut rock = 4;
+            let mut rock = 4u32;
             if checks.collide {
                 for k in (0..4).rev() {
                     let corner = p + r * checks.corners[k];
                     let under = corner.z < checks.grid.height(corner.x, corner.y);
-                    rock = if under { k as u8 } else { rock };
+                    rock = if under { k as u32 } else { rock };
                 }
             }
-            *verdict = if !inside {
-                OUT_OF_MAP
-            } else if tipped {
-                TIPPED
-            } else {
-                rock
-            };
+            let v = if tipped { TIPPED as u32 } else { rock };
+            *verdict = if inside { v } else { OUT_OF_MAP as u32 } as u8;
         }
     }
 }
