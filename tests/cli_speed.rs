@@ -173,3 +173,50 @@ fn the_threads_figure_takes_apart_what_two_threads_gave() {
         }
     }
 }
+
+#[test]
+fn bench_runs_the_lane_loops_asked_for_and_times_them_against_the_next_narrower() {
+    let header = |out: &str| -> String {
+        let first = out.lines().next().unwrap_or_default();
+        first
+            .split("simulator lane loops ")
+            .nth(1)
+            .unwrap_or_else(|| panic!("{out}"))
+            .to_owned()
+    };
+    let (code, out, err) = prrt(&["bench", "--only", "threads", "--rounds", "2", "--simd", "baseline"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(header(&out).starts_with("baseline (scalar)"), "{out}");
+    assert!(
+        !out.contains("lane loops' speed-up"),
+        "nothing is narrower than the baseline: {out}"
+    );
+    // Uncapped: the CPU's widest, timed against the level below it where there is one.
+    let (code, out, err) = prrt(&["bench", "--only", "threads", "--rounds", "2"]);
+    assert_eq!(code, 0, "{err}");
+    let widest = header(&out);
+    assert!(!widest.contains("capped"), "{out}");
+    if !widest.starts_with("baseline") {
+        let level = widest.split(' ').next().unwrap();
+        for vehicle in ["4WB", "6WRB"] {
+            let row = out
+                .lines()
+                .find(|l| {
+                    l.starts_with(&format!(
+                        "threads {vehicle:<5} one thread, {level} lane loops' speed-up over "
+                    ))
+                })
+                .unwrap_or_else(|| panic!("{vehicle}: {out}"));
+            let median: f64 = row
+                .split("median ")
+                .nth(1)
+                .unwrap()
+                .split(' ')
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap();
+            assert!(median > 0.0 && median.is_finite(), "{row}");
+        }
+    }
+}

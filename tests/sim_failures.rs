@@ -10,6 +10,7 @@ use prrt::scenario::{SimulatorConfig, load_vehicle};
 use prrt::sim::components::Health;
 use prrt::sim::lanes::{BodyRecords, BodyTerms, ChassisLanes};
 use prrt::sim::physics::{self, RigidState};
+use prrt::sim::stages::simd::{self, Simd};
 use prrt::sim::{Failure, SimModel};
 use prrt::terrain::generate::stamp_rocks;
 use prrt::terrain::{Heightmap, Rock, Terrain};
@@ -146,17 +147,17 @@ fn the_batched_checks_give_every_body_the_plain_verdict_in_either_copy() {
     );
     for collide in [true, false] {
         let mut seen = std::collections::BTreeMap::new();
-        for avx2 in [false, true] {
+        for level in Simd::ALL.into_iter().filter(|&l| l <= simd::available()) {
             let (mut c, mut r) = (chassis.clone(), records.clone());
-            prrt::sim::stages::use_avx2(avx2);
+            simd::limit(level);
             prrt::sim::stages::detect(&m, &mut c, &terms, &mut r, t, collide);
-            prrt::sim::stages::use_avx2(true);
+            simd::limit(Simd::Avx512);
             for (i, &(p, q)) in poses.iter().enumerate() {
                 let mut want = records.health[i];
                 if chassis.alive[i] {
                     reference(&m, p, q, &mut want, terms.command[i], t, collide);
                 }
-                assert_eq!(r.health[i], want, "body {i}, collide {collide}, avx2 {avx2}");
+                assert_eq!(r.health[i], want, "body {i}, collide {collide}, {}", level.name());
                 assert_eq!(c.alive[i], chassis.alive[i] && want.failure.is_none(), "body {i}");
                 if chassis.alive[i] {
                     *seen.entry(format!("{:?}", want.failure)).or_insert(0) += 1;

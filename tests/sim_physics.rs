@@ -2,6 +2,7 @@
 
 use prrt::control::DriveCommand;
 use prrt::scenario::{SimulatorConfig, load_vehicle};
+use prrt::sim::stages::simd::{self, Simd};
 use prrt::sim::{BatchRunner, BodyState, Failure, SimModel, SimWorld};
 use prrt::terrain::generate::{GeneratedTerrain, Layer, generate};
 use prrt::terrain::{Heightmap, Terrain};
@@ -319,15 +320,23 @@ fn a_body_moves_the_same_alone_in_any_batch_and_in_either_copy() {
         let responses: Vec<_> = (0..12)
             .map(|k| if k == 2 || k == 11 { m.vehicle.response } else { other })
             .collect();
-        let run = |avx2: bool| {
-            prrt::sim::stages::use_avx2(avx2);
+        let run = |level: Simd| {
+            simd::limit(level);
             let out = BatchRunner::new(m.clone()).run_drawn(&starts, &mus, &responses, cmd, 300, Some(7));
-            prrt::sim::stages::use_avx2(true);
+            simd::limit(Simd::Avx512);
             out
         };
-        let (baseline, batch) = (run(false), run(true));
-        // On a CPU without AVX2 both runs take the baseline copy.
-        assert_eq!(baseline, batch, "{name}: the two copies differ");
+        // Every copy this CPU has against the baseline (a level it lacks runs its widest).
+        let baseline = run(Simd::Baseline);
+        for level in Simd::ALL.into_iter().filter(|&l| l <= simd::available()) {
+            assert_eq!(
+                run(level),
+                baseline,
+                "{name}: the {} copy differs from the baseline",
+                level.name()
+            );
+        }
+        let batch = baseline;
         assert_eq!(
             (&batch.states[2], &batch.paths[2]),
             (&alone.states[0], &alone.paths[0]),

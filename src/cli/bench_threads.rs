@@ -1,6 +1,7 @@
 //! `prrt bench --only threads`: how much faster the simulator's reference batch runs on
 //! `--threads` workers than on one, plain and pinned (`crate::pool`), and where the rest went.
-//! Each round runs the batch on one thread, then on each pool, then each shard alone on one
+//! Each round runs the batch on one thread (also at the next narrower copy of the simulator's
+//! lane loops, `crate::sim::stages::simd`), then on each pool, then each shard alone on one
 //! thread, so every ratio is taken within a round and the host's swings between rounds cancel.
 //! Side by side, a shard slower than alone while its thread's CPU time equals its wall time was
 //! not kept waiting by prrt: its CPU ran slower. Shards run on one worker, one after the other,
@@ -9,6 +10,7 @@
 use super::bench::{Args, spread};
 use crate::scenario::load_vehicle;
 use crate::sim::reference::{BODIES, ReferenceBatch, STEPS, command};
+use crate::sim::stages::simd::{self, Simd};
 use crate::sim::{BatchRunner, ShardTime};
 use std::fmt::Write;
 use std::path::Path;
@@ -31,6 +33,9 @@ struct Pooled {
 struct Round {
     bound: f64,
     one_thread_rate: f64,
+    /// One thread's time at the next narrower copy of the lane loops over its time at the
+    /// current one, where there is a narrower one.
+    over_narrower: Option<f64>,
     pools: [Pooled; 2],
 }
 
@@ -72,6 +77,11 @@ pub(super) fn threads(a: &Args, root: &Path, out: &mut String) -> super::CliResu
     Ok(())
 }
 
+/// The copy of the lane loops one below the current one, if any.
+fn narrower() -> Option<Simd> {
+    Simd::ALL.into_iter().rev().find(|&l| l < simd::current())
+}
+
 fn report(out: &mut String, label: &str, rounds: &[Round]) {
     let line = |out: &mut String, what: &str, v: Vec<f64>, scale: f64, decimals: usize| {
         let _ = writeln!(out, "threads {label:<5} {what}: {}", spread(&v, scale, decimals));
@@ -83,6 +93,20 @@ fn report(out: &mut String, label: &str, rounds: &[Round]) {
         1e-6,
         2,
     );
+    let over: Vec<f64> = rounds.iter().filter_map(|r| r.over_narrower).collect();
+    if let Some(narrower) = narrower() {
+        line(
+            out,
+            &format!(
+                "one thread, {} lane loops' speed-up over {}'s",
+                simd::current().name(),
+                narrower.name()
+            ),
+            over,
+            1.0,
+            3,
+        );
+    }
     let bound = rounds.iter().map(|r| r.bound).collect();
     line(
         out,
@@ -156,6 +180,14 @@ fn round(b: &ReferenceBatch, p: &mut Pools) -> Round {
     };
     run(&p.one, &mut p.single, 0, BODIES);
     let (whole, _) = run(&p.one, &mut p.single, 0, BODIES);
+    let over_narrower = narrower().map(|level| {
+        let now = simd::current();
+        simd::limit(level);
+        run(&p.one, &mut p.single, 0, BODIES);
+        let (narrow, _) = run(&p.one, &mut p.single, 0, BODIES);
+        simd::limit(now);
+        narrow / whole
+    });
     let mut pooled: [(Pooled, Vec<ShardTime>); 2] = Default::default();
     for ((pool, runner), (out, shards)) in p.many.iter_mut().zip(pooled.iter_mut()) {
         let (_, cold_dispatch) = run(pool, runner, 0, BODIES);
@@ -194,6 +226,7 @@ fn round(b: &ReferenceBatch, p: &mut Pools) -> Round {
     Round {
         bound: whole / slowest_alone,
         one_thread_rate: b.wheel_steps(BODIES) as f64 / whole,
+        over_narrower,
         pools,
     }
 }

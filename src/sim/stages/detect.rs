@@ -121,7 +121,9 @@ super::dispatch! {
             let (p, r) = (p.get(i), matrix_at(&rotation, i));
             let inside = (p.x >= x0) & (p.x <= x1) & (p.y >= y0) & (p.y <= y1);
             let tipped = physics::tipped(&r, checks.tan_max_roll, checks.sin_max_pitch);
-            // The first corner under the terrain, found from the last corner back.
+            // The first corner under the terrain, found from the last corner back. Selects on
+            // 32-bit lanes, narrowed to the byte at the end: picked as bytes, or through an
+            // `if`-chain, the loop stayed scalar (BENCHMARKS.md, "Eight lanes").
             let mut rock = 4u32;
             if checks.collide {
                 for k in (0..4).rev() {

@@ -16,47 +16,11 @@ mod integrate;
 mod linkage;
 mod tyres;
 
-/// Defines the function `$name` with the body given, compiled twice: for x86-64's baseline and
-/// for AVX2; the AVX2 copy runs when the CPU has it. The lane loops need it: at the baseline
-/// (SSE2, two f64 per register) LLVM's cost model keeps them scalar; with AVX2 they run four
-/// bodies per instruction. Both copies give the same bits: the loops call the scalar physics of
-/// [`super::physics`], IEEE addition, multiplication, division and square root are exact in
-/// every lane, and Rust never fuses a multiply and an add on its own.
-///
-/// What is compiled twice is a whole stage (contact, traction, conformity, integration), its
-/// loops inlined ([`kernel`]): the columns reach them without crossing a call, and the setup a
-/// stage repeats every step shrinks (docs/BENCHMARKS.md). Two loops keep copies of their own,
-/// called from their stage: the integration's sum over the wheels and the detection's
-/// verdicts. Inlined, they lose more per body than the call costs.
-macro_rules! dispatch {
-    ($(#[$m:meta])* $vis:vis fn $name:ident ( $($arg:ident : $ty:ty),* $(,)? ) $body:block) => {
-        $(#[$m])*
-        #[allow(clippy::too_many_arguments)]
-        $vis fn $name($($arg: $ty),*) {
-            #[inline(always)]
-            #[allow(clippy::too_many_arguments)]
-            fn kernel($($arg: $ty),*) $body
-            #[cfg(target_arch = "x86_64")]
-            {
-                #[target_feature(enable = "avx2")]
-                #[allow(clippy::too_many_arguments)]
-                fn avx2($($arg: $ty),*) {
-                    kernel($($arg),*)
-                }
-                if $crate::sim::stages::avx2_enabled() {
-                    // SAFETY: the CPU has AVX2, the only feature `avx2` is compiled for.
-                    unsafe { avx2($($arg),*) };
-                    return;
-                }
-            }
-            kernel($($arg),*)
-        }
-    };
-}
-pub(crate) use dispatch;
+pub mod simd;
+pub(crate) use simd::dispatch;
 
 /// A lane loop, always inlined into the stage that calls it, which [`dispatch`] compiles
-/// twice: the loop's columns and their lengths do not cross a call.
+/// once per SIMD level: the loop's columns and their lengths do not cross a call.
 macro_rules! kernel {
     ($(#[$m:meta])* $vis:vis fn $name:ident ( $($arg:ident : $ty:ty),* $(,)? ) $body:block) => {
         $(#[$m])*
@@ -107,22 +71,6 @@ pub(crate) fn large_angles_by_libm(angle: &[f64], scale: f64, sin: &mut [f64], c
             (sin[i], cos[i]) = x.sin_cos();
         }
     }
-}
-
-/// Whether [`dispatch`] may take the AVX2 copies (see [`use_avx2`]).
-static AVX2_ALLOWED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
-
-/// Allow (the default) or forbid the AVX2 copies of the lane loops. The results are the same
-/// bits either way; this exists so that a test, or a user in doubt, can check that they are.
-pub fn use_avx2(allowed: bool) {
-    AVX2_ALLOWED.store(allowed, std::sync::atomic::Ordering::Relaxed);
-}
-
-/// True when the AVX2 copies are allowed and the CPU has AVX2.
-#[cfg(target_arch = "x86_64")]
-#[inline]
-pub fn avx2_enabled() -> bool {
-    AVX2_ALLOWED.load(std::sync::atomic::Ordering::Relaxed) && std::arch::is_x86_feature_detected!("avx2")
 }
 
 /// Chassis-terrain collisions are tested every this many steps (100 Hz at the default 5 ms:
