@@ -314,6 +314,9 @@ pub struct BodyTerms {
     pub command: Vec<DriveCommand>,
     /// The command changed since the control law last ran for this body.
     pub command_new: Vec<bool>,
+    /// Some body's command changed since the control law last ran: most steps change none,
+    /// and then the control stage skips its pass over the bodies.
+    pub any_new: bool,
 }
 
 impl BodyTerms {
@@ -325,6 +328,15 @@ impl BodyTerms {
         self.response.resize(n, Response::NEUTRAL);
         self.command.resize(n, DriveCommand { v: 0.0, curvature: 0.0 });
         self.command_new.resize(n, true);
+        self.any_new |= self.command_new.iter().any(|&new| new);
+    }
+
+    /// Command body `i`; the control law runs for it before the next step.
+    #[inline]
+    pub fn set_command(&mut self, i: usize, cmd: DriveCommand) {
+        self.command[i] = cmd;
+        self.command_new[i] = true;
+        self.any_new = true;
     }
 }
 

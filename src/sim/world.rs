@@ -210,8 +210,7 @@ impl SimWorld {
             terms.hold[i] = response.lateral_hold;
             terms.rolling[i] = response.rolling_resistance;
             terms.response[i] = response;
-            terms.command[i] = cmd;
-            terms.command_new[i] = true;
+            terms.set_command(i, cmd);
         }
         let mut records = e.get_mut::<BodyRecords>().expect("batch");
         records.resize(n);
@@ -251,8 +250,7 @@ impl SimWorld {
         let mut terms = self.world.get_mut::<BodyTerms>(self.batch).expect("batch");
         for i in 0..terms.command.len() {
             if terms.command[i] != cmd {
-                terms.command[i] = cmd;
-                terms.command_new[i] = true;
+                terms.set_command(i, cmd);
             }
         }
     }
@@ -260,8 +258,7 @@ impl SimWorld {
     /// Command one body.
     pub fn command_body(&mut self, index: usize, cmd: DriveCommand) {
         let mut terms = self.world.get_mut::<BodyTerms>(self.batch).expect("batch");
-        terms.command[index] = cmd;
-        terms.command_new[index] = true;
+        terms.set_command(index, cmd);
     }
 
     /// One fixed step of every body.

@@ -161,10 +161,24 @@ super::dispatch! {
         let n = fx.len();
         cut!(n; fy, fz, tx, ty, tz);
         let p = p.cut(n);
-        for c in [&mut *fx, &mut *fy, &mut *fz, &mut *tx, &mut *ty, &mut *tz] {
-            c.fill(0.0);
+        let slots = force.x.len() / n.max(1);
+        if slots == 0 {
+            for c in [fx, fy, fz, tx, ty, tz] {
+                c.fill(0.0);
+            }
+            return;
         }
-        for slot in 0..force.x.len() / n.max(1) {
+        // The first slot is added onto zero as it comes, not onto sums filled with zeros first
+        // (six fills a step): `0.0 + x` is kept as written, so -0.0 still becomes +0.0.
+        let (force0, point0) = (force.slot(0, n), point.slot(0, n));
+        for i in 0..n {
+            let f = force0.get(i);
+            let total = DVec3::ZERO + f;
+            let torque = DVec3::ZERO + (point0.get(i) - p.get(i)).cross(f);
+            (fx[i], fy[i], fz[i]) = (total.x, total.y, total.z);
+            (tx[i], ty[i], tz[i]) = (torque.x, torque.y, torque.z);
+        }
+        for slot in 1..slots {
             let (force, point) = (force.slot(slot, n), point.slot(slot, n));
             for i in 0..n {
                 let f = force.get(i);

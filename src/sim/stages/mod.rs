@@ -103,6 +103,9 @@ pub fn step(
 pub fn control(m: &SimModel, terms: &mut BodyTerms, wheels: &mut WheelLanes) {
     let v = &m.vehicle;
     let dt = m.config.step;
+    if !std::mem::take(&mut terms.any_new) {
+        return;
+    }
     for i in 0..terms.command.len() {
         if !std::mem::take(&mut terms.command_new[i]) {
             continue;
