@@ -1,10 +1,10 @@
 //! Internal simulator throughput: wheel-steps per second for the reference batch (32 bodies on
 //! `very_rough` terrain, `prrt::sim::reference`), 4WB and 6WRB, on 1 and 2 threads (2 also
 //! pinned, `prrt::pool`), with the widest lane loops the CPU has (one thread also with AVX2's,
-//! where the CPU has wider: `prrt::sim::stages::simd`); and half the batch on one thread, which is one thread's shard of the
-//! two-thread run without the host's share: the whole batch over the half batch on one thread
-//! is the most two threads can give (docs/BENCHMARKS.md). `prrt bench --only threads` measures
-//! the same runs interleaved.
+//! where the CPU has wider: `prrt::sim::stages::simd`); and half the batch on one thread,
+//! which is one thread's shard of the two-thread run without the host's share: the whole batch
+//! over the half batch on one thread is the most two threads can give (docs/BENCHMARKS.md).
+//! `prrt bench --only threads` measures the same runs interleaved.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use prrt::scenario::load_vehicle;

@@ -139,14 +139,7 @@ fn the_threads_figure_takes_apart_what_two_threads_gave() {
         let median = |what: &str| -> f64 {
             let line = row(what);
             assert!(line.ends_with("n = 5)"), "{line}");
-            line.split("median ")
-                .nth(1)
-                .unwrap()
-                .split(' ')
-                .next()
-                .unwrap()
-                .parse()
-                .unwrap()
+            median_of(line)
         };
         assert!(median("one thread, M wheel-steps per second") > 0.1);
         // Timing ratios: tests run side by side in CI, so only their sign is certain.
@@ -207,16 +200,16 @@ fn bench_runs_the_lane_loops_asked_for_and_times_them_against_the_next_narrower(
                     ))
                 })
                 .unwrap_or_else(|| panic!("{vehicle}: {out}"));
-            let median: f64 = row
-                .split("median ")
-                .nth(1)
-                .unwrap()
-                .split(' ')
-                .next()
-                .unwrap()
-                .parse()
-                .unwrap();
+            let median = median_of(row);
             assert!(median > 0.0 && median.is_finite(), "{row}");
         }
     }
+}
+
+/// The median a `prrt bench` spread line gives ("... median 1.234 (interquartile ...").
+fn median_of(line: &str) -> f64 {
+    let value = line.split("median ").nth(1).and_then(|r| r.split(' ').next());
+    value
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no median in {line}"))
 }
