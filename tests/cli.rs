@@ -154,6 +154,37 @@ fn simulate_prints_bodies_and_writes_the_trajectory_csv() {
 }
 
 #[test]
+fn every_copy_of_the_lane_loops_writes_the_same_trajectories() {
+    // A user in doubt caps the simulator's lane loops with --simd and compares the bytes. On a
+    // CPU without a level, that run takes its widest, and the check still holds.
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |level: &str| {
+        let csv = tmp.path().join(format!("{level}.csv"));
+        let (code, out, err) = prrt(&[
+            "simulate",
+            "scenarios/atrv_test3.ron",
+            "--particles",
+            "24",
+            "--action",
+            "0.6,0.1,2",
+            "--action",
+            "0.4,-0.2,2",
+            "--simd",
+            level,
+            "--csv",
+            csv.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "--simd {level}: {err}");
+        (std::fs::read(&csv).unwrap(), out.replace(&format!("{level}.csv"), ""))
+    };
+    let baseline = run("baseline");
+    assert!(baseline.0.len() > 24 * 100, "a trajectory of every body");
+    for level in ["avx2", "avx512"] {
+        assert!(run(level) == baseline, "--simd {level} differs from the baseline");
+    }
+}
+
+#[test]
 fn a_failed_body_s_trajectory_ends_where_it_failed() {
     let tmp = tempfile::tempdir().unwrap();
     let csv = tmp.path().join("fail.csv");

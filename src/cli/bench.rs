@@ -5,7 +5,7 @@ use crate::clock::process_cpu_seconds;
 use crate::planner::index::NodeIndex;
 use crate::planner::{Outcome, Overrides, Planner, Termination, plan};
 use crate::scenario::{Algorithm, Loaded, load_scenario};
-use crate::sim::stages::simd::{self, Simd};
+use crate::sim::stages::simd;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -47,31 +47,6 @@ pub struct Args {
     /// each of their shards alone.
     #[arg(long, default_value_t = 200)]
     pub rounds: usize,
-    /// The widest copy of the simulator's lane loops to run (default: the widest the CPU has).
-    /// Every copy gives the same bits; this compares their speed.
-    #[arg(long, value_enum, value_name = "LEVEL")]
-    pub simd: Option<SimdLevel>,
-}
-
-/// `--simd`: a ceiling on the simulator's lane loops (`crate::sim::stages::simd`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum SimdLevel {
-    /// x86-64's baseline: scalar loops.
-    Baseline,
-    /// Four bodies an instruction.
-    Avx2,
-    /// Eight bodies an instruction (x86-64-v4).
-    Avx512,
-}
-
-impl SimdLevel {
-    fn level(self) -> Simd {
-        match self {
-            SimdLevel::Baseline => Simd::Baseline,
-            SimdLevel::Avx2 => Simd::Avx2,
-            SimdLevel::Avx512 => Simd::Avx512,
-        }
-    }
 }
 
 impl Args {
@@ -193,7 +168,6 @@ pub fn run(a: Args) -> super::CliResult {
     )?;
     super::count_in("--rounds", a.rounds, 1, 100_000)?;
     let pool = super::worker_pool(Some(a.threads))?;
-    simd::limit(a.simd.map_or(Simd::Avx512, SimdLevel::level));
     if let Some(file) = &a.ompl_log {
         return super::ompl_log::benchmark(&a, file, &pool);
     }
