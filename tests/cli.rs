@@ -207,6 +207,22 @@ fn simulate_rejects_a_bad_action() {
 }
 
 #[test]
+fn an_unknown_simd_level_is_refused_with_the_levels_there_are() {
+    for args in [
+        &["simulate", "--simd", "avx1024"][..],
+        &["bench", "--simd", "AVX-512"][..],
+    ] {
+        let (code, out, err) = prrt(args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(out.is_empty(), "{args:?}: nothing runs: {out}");
+        assert!(
+            err.contains("--simd <LEVEL>") && err.contains("baseline, avx2, avx512"),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+#[test]
 fn plan_writes_a_plan_that_reads_back_and_is_thread_independent() {
     let tmp = tempfile::tempdir().unwrap();
     let (a, b, c) = (

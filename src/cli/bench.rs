@@ -140,7 +140,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 /// Which copy of the simulator's lane loops the figures ran, and whether `--simd` held it below
 /// the CPU's widest.
-pub(super) fn lane_loops() -> String {
+fn lane_loops() -> String {
     let (now, cpu) = (simd::current(), simd::available());
     let capped = if now < cpu {
         format!(", capped by --simd (the CPU has {})", cpu.name())

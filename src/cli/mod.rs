@@ -40,28 +40,7 @@ pub struct Cli {
     /// The widest copy of the simulator's lane loops to run (default: the widest the CPU has).
     /// Every copy gives the same bits; this compares their speed, or checks that they agree.
     #[arg(long, global = true, value_enum, value_name = "LEVEL")]
-    pub simd: Option<SimdLevel>,
-}
-
-/// `--simd`: a ceiling on the simulator's lane loops (`crate::sim::stages::simd`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum SimdLevel {
-    /// x86-64's baseline: scalar loops.
-    Baseline,
-    /// Four bodies an instruction.
-    Avx2,
-    /// Eight bodies an instruction (x86-64-v4).
-    Avx512,
-}
-
-impl SimdLevel {
-    fn level(self) -> Simd {
-        match self {
-            SimdLevel::Baseline => Simd::Baseline,
-            SimdLevel::Avx2 => Simd::Avx2,
-            SimdLevel::Avx512 => Simd::Avx512,
-        }
-    }
+    pub simd: Option<Simd>,
 }
 
 /// `--pin-threads`, for [`worker_pool`]: set once per run, before any pool is built.
@@ -138,7 +117,7 @@ pub fn command() -> clap::Command {
 
 pub fn run(cli: Cli) -> CliResult {
     PIN_THREADS.store(cli.pin_threads, std::sync::atomic::Ordering::Relaxed);
-    simd::limit(cli.simd.map_or(Simd::Avx512, SimdLevel::level));
+    simd::limit(cli.simd.unwrap_or(Simd::Avx512));
     match cli.command {
         Command::Check { file } => check::run(file),
         Command::Plan(a) => plan::run(a),

@@ -101,11 +101,11 @@ pub fn step(
 /// Control law for every body whose command changed: wheel rim speed, steering and the implicit
 /// tyre factors (they depend on the steering).
 pub fn control(m: &SimModel, terms: &mut BodyTerms, wheels: &mut WheelLanes) {
-    let v = &m.vehicle;
-    let dt = m.config.step;
     if !std::mem::take(&mut terms.any_new) {
         return;
     }
+    let v = &m.vehicle;
+    let dt = m.config.step;
     for i in 0..terms.command.len() {
         if !std::mem::take(&mut terms.command_new[i]) {
             continue;

@@ -11,8 +11,8 @@
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU8, Ordering};
 
-/// A copy of the lane loops, narrowest first.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+/// A copy of the lane loops, narrowest first (`--simd baseline|avx2|avx512` on the CLI).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, clap::ValueEnum)]
 pub enum Simd {
     /// x86-64's baseline (SSE2), or any other architecture: scalar loops.
     Baseline,
