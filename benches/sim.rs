@@ -4,6 +4,8 @@
 //! where the CPU has wider: `prrt::sim::stages::simd`); and half the batch on one thread,
 //! which is one thread's shard of the two-thread run without the host's share: the whole batch
 //! over the half batch on one thread is the most two threads can give (docs/BENCHMARKS.md).
+//! And one body fewer than the half batch: a batch that is not a whole number of vectors,
+//! stored padded to one (`simd::padded`), should cost what the half batch costs.
 //! `prrt bench --only threads` measures the same runs interleaved.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -44,12 +46,15 @@ fn throughput(c: &mut Criterion) {
             simd::limit(widest);
         }
         let half = BODIES / 2;
-        group.throughput(Throughput::Elements(b.wheel_steps(half)));
         let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
         let mut runner = BatchRunner::new(b.model.clone());
-        group.bench_function(format!("{name} half batch {half} x {STEPS} steps, 1 thread"), |t| {
-            t.iter(|| pool.install(|| runner.run(&b.starts[..half], &b.frictions[..half], command(), STEPS, None)))
-        });
+        for n in [half, half - 1] {
+            group.throughput(Throughput::Elements(b.wheel_steps(n)));
+            let what = if n == half { "half batch" } else { "batch" };
+            group.bench_function(format!("{name} {what} {n} x {STEPS} steps, 1 thread"), |t| {
+                t.iter(|| pool.install(|| runner.run(&b.starts[..n], &b.frictions[..n], command(), STEPS, None)))
+            });
+        }
     }
     group.finish();
 }

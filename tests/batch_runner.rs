@@ -1,7 +1,8 @@
 //! The batch runner's contract beyond the physics: each shard's times are reported, a short
 //! list of response terms means the vehicle's for the rest (on every shard), a friction
-//! list of the wrong length is refused rather than silently dropping bodies, and a burst of
-//! steps is the same bits as as many single steps.
+//! list of the wrong length is refused rather than silently dropping bodies, a burst of
+//! steps is the same bits as as many single steps, and a body's path is the same bits in a
+//! batch of any size (padded to whole vectors or not).
 
 use prrt::control::DriveCommand;
 use prrt::scenario::load_vehicle;
@@ -80,6 +81,19 @@ fn a_friction_list_of_the_wrong_length_is_refused() {
     BatchRunner::new(b.model.clone()).run(&b.starts, &b.frictions[..10], command(), STEPS, None);
 }
 
+/// The reference bodies, and two more that drive off the 20 m map within the run, so that
+/// bodies fail inside a burst too.
+fn starts_with_failures(b: &ReferenceBatch) -> (Vec<BodyState>, Vec<f64>) {
+    let mut starts = b.starts.clone();
+    starts.extend([
+        BodyState::at_rest(&b.model, 19.6, 10.0, 0.0),
+        BodyState::at_rest(&b.model, 10.0, 19.7, std::f64::consts::FRAC_PI_2),
+    ]);
+    let mut frictions = b.frictions.clone();
+    frictions.extend([0.6, 0.8]);
+    (starts, frictions)
+}
+
 /// Every body's state, to the bit (`{:?}` tells -0.0 from 0.0 and shows every digit).
 fn bits(w: &SimWorld) -> Vec<String> {
     w.states().iter().map(|s| format!("{s:?}")).collect()
@@ -90,15 +104,7 @@ fn a_burst_of_steps_is_the_same_bits_as_single_steps() {
     for name in ["4wb", "6wrb", "atrv_jr"] {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/vehicles/{name}.ron"));
         let b = ReferenceBatch::new(&load_vehicle(&path).unwrap()).expect("a start every body survives");
-        // The reference bodies, and two more that drive off the 20 m map within the run, so
-        // that bodies fail inside a burst too.
-        let mut starts = b.starts.clone();
-        starts.extend([
-            BodyState::at_rest(&b.model, 19.6, 10.0, 0.0),
-            BodyState::at_rest(&b.model, 10.0, 19.7, std::f64::consts::FRAC_PI_2),
-        ]);
-        let mut frictions = b.frictions.clone();
-        frictions.extend([0.6, 0.8]);
+        let (starts, frictions) = starts_with_failures(&b);
         let turn = DriveCommand {
             v: 0.4,
             curvature: -0.3,
@@ -140,5 +146,47 @@ fn a_burst_of_steps_is_the_same_bits_as_single_steps() {
         assert_eq!(format!("{:?}", run.paths), format!("{paths:?}"), "{name}");
         assert_eq!(run.paths[0].len(), 200 / 7 + 1);
         assert_eq!(format!("{:?}", run.states), format!("{:?}", stepped.states()), "{name}");
+    }
+}
+
+/// A batch whose size is not a whole number of vectors is stored with padding lanes
+/// (`simd::padded`): they must change no body's bits, never be counted or returned, and not
+/// keep a batch of failed bodies running.
+#[test]
+fn a_bodys_path_is_the_same_bits_in_a_batch_of_any_size() {
+    for name in ["4wb", "6wrb"] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/vehicles/{name}.ron"));
+        let b = ReferenceBatch::new(&load_vehicle(&path).unwrap()).expect("a start every body survives");
+        let (mut starts, mut frictions) = starts_with_failures(&b);
+        // Spread the failing bodies through the batch: one of them ends the windows below.
+        starts.rotate_right(9);
+        frictions.rotate_right(9);
+        let alone: Vec<String> = (0..starts.len())
+            .map(|i| {
+                let mut w = SimWorld::new(b.model.clone());
+                w.load(&starts[i..=i], &frictions[i..=i], command());
+                w.advance(200);
+                bits(&w)[0].clone()
+            })
+            .collect();
+        let mut w = SimWorld::new(b.model.clone());
+        for n in (2..=17).chain([starts.len()]) {
+            // A window ending on the second failing body (the 9th), and one ending on a survivor.
+            for from in [9 - n.min(9), starts.len() - n] {
+                w.load(&starts[from..from + n], &frictions[from..from + n], command());
+                w.advance(200);
+                assert_eq!(w.len(), n, "{name}: {n} bodies");
+                assert_eq!(bits(&w), alone[from..from + n], "{name}: {n} bodies from {from}");
+            }
+        }
+        // A batch of bodies that all fail is over, whatever its padding holds.
+        let edge = &starts[7..9];
+        assert!(edge.iter().all(|s| s.rigid.p.x > 19.0 || s.rigid.p.y > 19.0), "{name}");
+        let mut runner = BatchRunner::new(b.model.clone());
+        let done = on_threads(1, || runner.run(edge, &frictions[7..9], command(), 2000, None));
+        assert!(done.states.iter().all(|s| s.health.failure.is_some()), "{name}");
+        // The clock tells how far the batch ran: it stops at the first look after the last failure.
+        let end = 2000.0 * b.model.config.step;
+        assert!(done.states.iter().all(|s| s.t < end / 2.0), "{name}: stopped early");
     }
 }

@@ -4,7 +4,8 @@
 //! start every body survives, so that every step counted is a step simulated.
 
 use super::model::SimModel;
-use super::world::{BatchRunner, BodyState};
+use super::runner::BatchRunner;
+use super::world::BodyState;
 use crate::control::DriveCommand;
 use crate::scenario::SimulatorConfig;
 use crate::terrain::Terrain;

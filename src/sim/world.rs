@@ -1,23 +1,18 @@
-//! A simulator world: a batch of bodies stepping in lockstep through one schedule, and a runner
-//! that splits a batch over worker threads (one world each) with results independent of the
-//! split, since bodies never interact.
+//! A simulator world: a batch of bodies stepping in lockstep through one schedule
+//! ([`super::runner`] splits a batch over worker threads, one world each).
 
 use super::components::*;
 use super::lanes::{Batch, BodyRecords, BodyTerms, ChassisLanes, WheelLanes};
 use super::model::SimModel;
 use super::physics::RigidState;
+use super::stages::simd;
 use super::systems::*;
 use crate::control::DriveCommand;
 use crate::vehicle::Response;
 use bevy_ecs::prelude::*;
 use bevy_ecs::schedule::{ScheduleLabel, SingleThreadedExecutor};
 use glam::{DQuat, DVec2, DVec3};
-use rayon::prelude::*;
 use std::sync::Arc;
-use std::time::Instant;
-
-/// An unrecorded batch run stops early when every body has failed; it looks this often, steps.
-const LOOK_FOR_SURVIVORS_EVERY: u64 = 32;
 
 /// The most wheels a vehicle has (6WB, 6WRB).
 pub const MAX_WHEELS: usize = 6;
@@ -140,6 +135,8 @@ pub struct SimWorld {
     world: World,
     schedule: Schedule,
     batch: Entity,
+    /// Bodies loaded: the lanes before the padding.
+    bodies: usize,
 }
 
 impl SimWorld {
@@ -162,7 +159,12 @@ impl SimWorld {
                 WheelLanes::default(),
             ))
             .id();
-        SimWorld { world, schedule, batch }
+        SimWorld {
+            world,
+            schedule,
+            batch,
+            bodies: 0,
+        }
     }
 
     pub fn model(&self) -> &Arc<SimModel> {
@@ -183,8 +185,16 @@ impl SimWorld {
 
     /// [`load`](Self::load) with each body's own traction and actuation terms (a particle's
     /// draw); bodies past the end of `responses` get the vehicle's.
+    ///
+    /// The columns may hold a few lanes more than the bodies ([`simd::padded`]): copies of the
+    /// last body, failed from the start, so that the lane loops end on a full vector instead of
+    /// a scalar tail. They are never stepped, counted or returned.
     pub fn load_drawn(&mut self, states: &[BodyState], frictions: &[f64], responses: &[Response], cmd: DriveCommand) {
         let n = states.len().min(frictions.len());
+        let lanes = simd::padded(n);
+        // Lane i holds body i, or a padding copy of the last one.
+        let body = |i: usize| i.min(n.saturating_sub(1));
+        self.bodies = n;
         let t = states.first().map_or(0.0, |s| s.t);
         let model = self.model().clone();
         let v = &model.vehicle;
@@ -195,17 +205,18 @@ impl SimWorld {
             burst: 0,
         };
         let mut chassis = e.get_mut::<ChassisLanes>().expect("batch");
-        chassis.resize(n);
-        for (i, s) in states[..n].iter().enumerate() {
+        chassis.resize(lanes);
+        for i in 0..lanes {
+            let s = &states[body(i)];
             // A state that arrives non-finite is failed at once: no NaN ever enters a step.
-            chassis.alive[i] = s.health.alive() && s.rigid.is_finite();
+            chassis.alive[i] = i < n && s.health.alive() && s.rigid.is_finite();
             chassis.set_rigid(i, &s.rigid, v.inertia);
         }
         let mut terms = e.get_mut::<BodyTerms>().expect("batch");
-        terms.resize(n);
-        for (i, mu) in frictions[..n].iter().enumerate() {
-            let response = responses.get(i).copied().unwrap_or(v.response);
-            terms.mu[i] = mu * response.friction_scale;
+        terms.resize(lanes);
+        for i in 0..lanes {
+            let response = responses.get(body(i)).copied().unwrap_or(v.response);
+            terms.mu[i] = frictions[body(i)] * response.friction_scale;
             terms.slip[i] = response.slip_stiffness;
             terms.hold[i] = response.lateral_hold;
             terms.rolling[i] = response.rolling_resistance;
@@ -213,8 +224,9 @@ impl SimWorld {
             terms.set_command(i, cmd);
         }
         let mut records = e.get_mut::<BodyRecords>().expect("batch");
-        records.resize(n);
-        for (i, s) in states[..n].iter().enumerate() {
+        records.resize(lanes);
+        for i in 0..lanes {
+            let s = &states[body(i)];
             records.health[i] = s.health;
             if !s.rigid.is_finite() {
                 records.health[i].failure = Some(Failure::NonFinite);
@@ -227,9 +239,9 @@ impl SimWorld {
         }
         let mut wheels = e.get_mut::<WheelLanes>().expect("batch");
         let wheels = &mut *wheels;
-        wheels.reshape(n, v.wheels.len());
-        for (i, s) in states[..n].iter().enumerate() {
-            for (slot, ws) in s.wheels.iter().take(v.wheels.len()).enumerate() {
+        wheels.reshape(lanes, v.wheels.len());
+        for i in 0..lanes {
+            for (slot, ws) in states[body(i)].wheels.iter().take(v.wheels.len()).enumerate() {
                 let k = wheels.at(slot, i);
                 wheels.raw[k] = ws.raw;
                 wheels.previous[k] = ws.raw;
@@ -273,8 +285,9 @@ impl SimWorld {
         self.schedule.run(&mut self.world);
     }
 
+    /// The bodies loaded (the columns may hold padding lanes past them).
     pub fn len(&self) -> usize {
-        self.get::<ChassisLanes>().len()
+        self.bodies
     }
 
     pub fn is_empty(&self) -> bool {
@@ -283,7 +296,9 @@ impl SimWorld {
 
     /// True when every body has failed (nothing left to simulate).
     pub fn all_failed(&self) -> bool {
-        self.get::<BodyRecords>().health.iter().all(|h| !h.alive())
+        self.get::<BodyRecords>().health[..self.bodies]
+            .iter()
+            .all(|h| !h.alive())
     }
 
     /// Current state of body `index`.
@@ -320,161 +335,5 @@ impl SimWorld {
 
     pub fn states(&self) -> Vec<BodyState> {
         (0..self.len()).map(|i| self.state(i)).collect()
-    }
-}
-
-/// What a batch run returns: end states and, when asked, each body's pose track.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct BatchResult {
-    pub states: Vec<BodyState>,
-    /// Per body: (x, y, z, yaw, pitch, roll) after every `record_every` steps and after the last.
-    pub paths: Vec<Vec<[f64; 6]>>,
-}
-
-/// Runs batches over worker threads: the batch is cut into one contiguous shard per thread of
-/// the current rayon pool, each shard in its own world.
-pub struct BatchRunner {
-    model: Arc<SimModel>,
-    worlds: Vec<SimWorld>,
-    shards: Vec<ShardTime>,
-}
-
-/// How long one shard of the last run took on its worker: the wall time, and the time the
-/// worker thread was on a CPU. Side by side with the other shards, a shard that takes longer
-/// than it does alone while its CPU time stays equal to its wall time was not kept waiting by
-/// us but ran on a slower CPU (`prrt bench --only threads`, docs/BENCHMARKS.md). Reading the
-/// clocks costs about 2 us a shard, a few thousandths of a pRRT extension's batch.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ShardTime {
-    pub bodies: usize,
-    pub wall_seconds: f64,
-    pub cpu_seconds: f64,
-    /// The pool worker that ran it: two shards on one worker ran one after the other.
-    pub worker: Option<usize>,
-    /// The CPU it started on.
-    pub cpu: Option<usize>,
-}
-
-impl BatchRunner {
-    pub fn new(model: Arc<SimModel>) -> BatchRunner {
-        BatchRunner {
-            model,
-            worlds: Vec::new(),
-            shards: Vec::new(),
-        }
-    }
-
-    pub fn model(&self) -> &Arc<SimModel> {
-        &self.model
-    }
-
-    /// Each shard's times in the last run, in shard order.
-    pub fn last_shards(&self) -> &[ShardTime] {
-        &self.shards
-    }
-
-    /// Simulate every state with its friction under `cmd` for `steps` steps, recording poses
-    /// every `record_every` steps when given.
-    pub fn run(
-        &mut self,
-        states: &[BodyState],
-        frictions: &[f64],
-        cmd: DriveCommand,
-        steps: u64,
-        record_every: Option<u64>,
-    ) -> BatchResult {
-        self.run_drawn(states, frictions, &[], cmd, steps, record_every)
-    }
-
-    /// [`run`](Self::run) with each body's own response terms; bodies past the end of
-    /// `responses` (all of them when it is empty) get the vehicle's, as in
-    /// [`SimWorld::load_drawn`].
-    ///
-    /// # Panics
-    /// If `frictions` does not hold one friction per state: a shorter list would silently
-    /// drop bodies from the batch.
-    pub fn run_drawn(
-        &mut self,
-        states: &[BodyState],
-        frictions: &[f64],
-        responses: &[Response],
-        cmd: DriveCommand,
-        steps: u64,
-        record_every: Option<u64>,
-    ) -> BatchResult {
-        assert_eq!(
-            frictions.len(),
-            states.len(),
-            "BatchRunner::run_drawn: one friction per state"
-        );
-        let threads = rayon::current_num_threads().max(1).min(states.len().max(1));
-        while self.worlds.len() < threads {
-            self.worlds.push(SimWorld::new(self.model.clone()));
-        }
-        let chunk = states.len().div_ceil(threads).max(1);
-        let shards: Vec<(&[BodyState], &[f64], &[Response])> = states
-            .chunks(chunk)
-            .zip(frictions.chunks(chunk))
-            .enumerate()
-            .map(|(k, (s, f))| {
-                (
-                    s,
-                    f,
-                    // The shard's part of `responses`: short or empty past its end.
-                    responses
-                        .get(k * chunk..)
-                        .map_or(&[][..], |r| &r[..r.len().min(s.len())]),
-                )
-            })
-            .collect();
-        let results: Vec<(BatchResult, ShardTime)> = self.worlds[..shards.len()]
-            .par_iter_mut()
-            .zip(shards.par_iter())
-            .map(|(world, &(s, f, r))| {
-                let (wall, cpu, on) = (
-                    Instant::now(),
-                    crate::clock::thread_cpu_seconds(),
-                    crate::clock::current_cpu(),
-                );
-                world.load_drawn(s, f, r, cmd);
-                let mut paths = vec![Vec::new(); if record_every.is_some() { world.len() } else { 0 }];
-                // In bursts up to the next pose to record or, unrecorded, to the next look for a
-                // batch with no body left: failed bodies cost little, but none need run on.
-                let stride = record_every.map_or(LOOK_FOR_SURVIVORS_EVERY, |every| every.max(1));
-                let mut done = 0;
-                while done < steps {
-                    let burst = stride.min(steps - done);
-                    world.advance(burst);
-                    done += burst;
-                    if record_every.is_some() {
-                        for (i, p) in paths.iter_mut().enumerate() {
-                            p.push(world.pose(i));
-                        }
-                    } else if world.all_failed() {
-                        break;
-                    }
-                }
-                let result = BatchResult {
-                    states: world.states(),
-                    paths,
-                };
-                let time = ShardTime {
-                    bodies: s.len(),
-                    wall_seconds: wall.elapsed().as_secs_f64(),
-                    cpu_seconds: crate::clock::thread_cpu_seconds() - cpu,
-                    worker: rayon::current_thread_index(),
-                    cpu: on,
-                };
-                (result, time)
-            })
-            .collect();
-        let mut out = BatchResult::default();
-        self.shards.clear();
-        for (r, time) in results {
-            out.states.extend(r.states);
-            out.paths.extend(r.paths);
-            self.shards.push(time);
-        }
-        out
     }
 }
