@@ -145,6 +145,14 @@ fn the_threads_figure_takes_apart_what_two_threads_gave() {
         // Timing ratios: tests run side by side in CI, so only their sign is certain.
         let bound = median("the most the workers could give");
         assert!(bound > 0.0 && bound.is_finite(), "{vehicle}: bound {bound}");
+        // Where each worker holds a CPU of its own, the same shard is timed on each of them,
+        // and the pinned pool's slowest shard against itself alone on its CPU.
+        if prrt::pool::allowed_cpus().len() >= 2 {
+            let spread = median("the same shard alone on each worker's CPU, the slowest CPU's time over");
+            assert!(spread >= 1.0 && spread.is_finite(), "{vehicle}: spread {spread}");
+            let own = median("pinned pool, the slowest shard's time side by side over its own alone");
+            assert!(own > 0.0 && own.is_finite(), "{vehicle}: {own}");
+        }
         for pool in ["plain", "pinned"] {
             let speedup = median(&format!("{pool} pool, speed-up"));
             assert!(

@@ -65,7 +65,8 @@ pub enum Figure {
     /// Nearest-node lookups on random trees.
     Nearest,
     /// The simulator's reference batch on one thread and on --threads, interleaved, with
-    /// what the host took (each shard side by side against alone, CPU time against wall).
+    /// what the host took (each shard side by side against alone, on its own CPU too; the same
+    /// shard on each CPU; CPU time against wall).
     Threads,
 }
 

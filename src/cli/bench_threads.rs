@@ -4,8 +4,12 @@
 //! lane loops, `crate::sim::stages::simd`), then on each pool, then each shard alone on one
 //! thread, so every ratio is taken within a round and the host's swings between rounds cancel.
 //! Side by side, a shard slower than alone while its thread's CPU time equals its wall time was
-//! not kept waiting by prrt: its CPU ran slower. Shards run on one worker, one after the other,
-//! mean the second worker did not get a CPU in time (docs/BENCHMARKS.md, "Two threads").
+//! not kept waiting by prrt: its CPU ran slower. Each round also times the pinned pool's shards
+//! alone on their own CPUs, and one shard on every CPU: the first tells whether side by side
+//! slows a CPU down (shared caches, memory, a shared core), the second whether the CPUs simply
+//! run at different speeds at the time, which a batch cut in equal shards waits out. Shards run
+//! on one worker, one after the other, mean the second worker did not get a CPU in time
+//! (docs/BENCHMARKS.md, "Two threads" and "Whole vectors").
 
 use super::bench::{Args, spread};
 use crate::scenario::load_vehicle;
@@ -28,10 +32,16 @@ struct Pooled {
     one_worker: f64,
     /// 1 when every shard of the timed run started on one CPU.
     one_cpu: f64,
+    /// Pinned pool only: the slowest shard's time side by side over its own time alone on the
+    /// same CPU.
+    side_over_own: Option<f64>,
 }
 
 struct Round {
     bound: f64,
+    /// The same shard alone on each of the pinned workers' CPUs: the slowest time over the
+    /// fastest.
+    cpu_spread: f64,
     one_thread_rate: f64,
     /// One thread's time at the next narrower copy of the lane loops over its time at the
     /// current one, where there is a narrower one.
@@ -39,11 +49,13 @@ struct Round {
     pools: [Pooled; 2],
 }
 
-/// The two pools, plain and pinned, with the runner each uses.
+/// The two pools, plain and pinned, with the runner each uses; and a pool of one on each of the
+/// pinned workers' CPUs.
 struct Pools {
     one: rayon::ThreadPool,
     many: [(rayon::ThreadPool, BatchRunner); 2],
     single: BatchRunner,
+    on_cpu: Vec<(rayon::ThreadPool, BatchRunner)>,
 }
 
 const POOL_NAMES: [&str; 2] = ["plain", "pinned"];
@@ -66,10 +78,19 @@ pub(super) fn threads(a: &Args, root: &Path, out: &mut String) -> super::CliResu
         };
         // Made once: a runner builds its worlds on its first run, which no round should time.
         let runner = || BatchRunner::new(b.model.clone());
+        let pinned = pool(a.threads, true)?;
+        // The CPU each pinned worker holds (in worker order), as the pool's start handler chose it.
+        let mut on_cpu = Vec::new();
+        for allowed in pinned.broadcast(|_| crate::pool::allowed_cpus()) {
+            let [cpu] = allowed[..] else { continue };
+            let one = crate::pool::build_on(cpu).map_err(|e| super::bad_arg("--threads", e.to_string()))?;
+            on_cpu.push((one, runner()));
+        }
         let mut pools = Pools {
             one: pool(1, false)?,
-            many: [(pool(a.threads, false)?, runner()), (pool(a.threads, true)?, runner())],
+            many: [(pool(a.threads, false)?, runner()), (pinned, runner())],
             single: runner(),
+            on_cpu,
         };
         let rounds: Vec<Round> = (0..a.rounds).map(|_| round(&b, &mut pools)).collect();
         report(out, &name.to_uppercase(), &rounds);
@@ -115,6 +136,15 @@ fn report(out: &mut String, label: &str, rounds: &[Round]) {
         1.0,
         3,
     );
+    if rounds.iter().all(|r| r.cpu_spread > 0.0) {
+        line(
+            out,
+            "the same shard alone on each worker's CPU, the slowest CPU's time over the fastest's",
+            rounds.iter().map(|r| r.cpu_spread).collect(),
+            1.0,
+            3,
+        );
+    }
     for (k, kind) in POOL_NAMES.iter().enumerate() {
         let col = |f: fn(&Pooled) -> f64| rounds.iter().map(|r| f(&r.pools[k])).collect::<Vec<f64>>();
         let rows: [(&str, Vec<f64>, f64, usize); 5] = [
@@ -146,6 +176,16 @@ fn report(out: &mut String, label: &str, rounds: &[Round]) {
         ];
         for (what, v, scale, decimals) in rows {
             line(out, &format!("{kind} pool, {what}"), v, scale, decimals);
+        }
+        let own: Vec<f64> = rounds.iter().filter_map(|r| r.pools[k].side_over_own).collect();
+        if own.len() == rounds.len() {
+            line(
+                out,
+                &format!("{kind} pool, the slowest shard's time side by side over its own alone on its CPU"),
+                own,
+                1.0,
+                3,
+            );
         }
         let share =
             |f: fn(&Pooled) -> f64| 100.0 * rounds.iter().map(|r| f(&r.pools[k])).sum::<f64>() / rounds.len() as f64;
@@ -218,13 +258,40 @@ fn round(b: &ReferenceBatch, p: &mut Pools) -> Round {
         slowest_alone = slowest_alone.max(p.single.last_shards()[0].wall_seconds);
         from += s.bodies;
     }
-    let pools = pooled.map(|(mut out, shards)| {
+    // The pinned pool's shard k alone on worker k's CPU, and the first shard on every CPU.
+    let (mut from, mut own) = (0, Vec::new());
+    let (mut fastest, mut slowest) = (f64::INFINITY, 0.0f64);
+    let first = pooled[1].1.first().map_or(0, |s| s.bodies);
+    for (s, (one, runner)) in pooled[1].1.iter().zip(p.on_cpu.iter_mut()) {
+        // Timed as the shards are: the second run, by the shard's own clock.
+        let mut alone = |from, n| {
+            run(one, runner, from, n);
+            run(one, runner, from, n);
+            runner.last_shards()[0].wall_seconds
+        };
+        own.push((s.wall_seconds, alone(from, s.bodies)));
+        let t = alone(0, first);
+        (fastest, slowest) = (fastest.min(t), slowest.max(t));
+        from += s.bodies;
+    }
+    // The shard the batch waited for, against itself alone on its CPU.
+    let side_over_own = (own.len() == pooled[1].1.len())
+        .then(|| {
+            own.iter()
+                .copied()
+                .fold((0.0, 1.0), |a, b| if b.0 > a.0 { b } else { a })
+        })
+        .map(|(side, alone)| side / alone);
+    let cpu_spread = if p.on_cpu.len() > 1 { slowest / fastest } else { 0.0 };
+    let mut pools = pooled.map(|(mut out, shards)| {
         let slowest_side = shards.iter().map(|s| s.wall_seconds).fold(0.0, f64::max);
         out.side_over_alone = slowest_side / slowest_alone;
         out
     });
+    pools[1].side_over_own = side_over_own;
     Round {
         bound: whole / slowest_alone,
+        cpu_spread,
         one_thread_rate: b.wheel_steps(BODIES) as f64 / whole,
         over_narrower,
         pools,

@@ -26,6 +26,17 @@ pub fn build(threads: usize, pinned: bool) -> Result<ThreadPool, ThreadPoolBuild
         .build()
 }
 
+/// A pool of one worker held to `cpu` (free to move if the system refuses): to time the same
+/// work on each CPU in turn (`prrt bench --only threads`).
+pub fn build_on(cpu: usize) -> Result<ThreadPool, ThreadPoolBuildError> {
+    ThreadPoolBuilder::new()
+        .num_threads(1)
+        .start_handler(move |_| {
+            let _ = pin_to(cpu);
+        })
+        .build()
+}
+
 /// The CPUs this process may run on, in order.
 pub fn allowed_cpus() -> Vec<usize> {
     #[cfg(target_os = "linux")]
@@ -75,6 +86,9 @@ mod tests {
         for (worker, allowed) in seen {
             assert_eq!(allowed, [cpus[worker]], "worker {worker}");
         }
+        // A pool of one on a CPU of choice: the last one allowed.
+        let last = *cpus.last().unwrap();
+        assert_eq!(build_on(last).unwrap().broadcast(|_| allowed_cpus()), [vec![last]]);
         // A plain pool's workers keep the whole set.
         let plain = build(threads, false).unwrap();
         assert!(plain.broadcast(|_| allowed_cpus()).iter().all(|a| *a == cpus));
