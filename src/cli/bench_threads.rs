@@ -274,14 +274,11 @@ fn round(b: &ReferenceBatch, p: &mut Pools) -> Round {
         (fastest, slowest) = (fastest.min(t), slowest.max(t));
         from += s.bodies;
     }
-    // The shard the batch waited for, against itself alone on its CPU.
-    let side_over_own = (own.len() == pooled[1].1.len())
-        .then(|| {
-            own.iter()
-                .copied()
-                .fold((0.0, 1.0), |a, b| if b.0 > a.0 { b } else { a })
-        })
-        .map(|(side, alone)| side / alone);
+    // The shard the batch waited for, against itself alone on its CPU (where every shard had one).
+    let side_over_own = match own.iter().copied().max_by(|a, b| a.0.total_cmp(&b.0)) {
+        Some((side, alone)) if own.len() == pooled[1].1.len() => Some(side / alone),
+        _ => None,
+    };
     let cpu_spread = if p.on_cpu.len() > 1 { slowest / fastest } else { 0.0 };
     let mut pools = pooled.map(|(mut out, shards)| {
         let slowest_side = shards.iter().map(|s| s.wall_seconds).fold(0.0, f64::max);
