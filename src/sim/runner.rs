@@ -21,7 +21,7 @@ pub struct BatchResult {
 }
 
 /// Runs batches over worker threads: the batch is cut into one contiguous shard per thread of
-/// the current rayon pool, each shard in its own world.
+/// the current rayon pool (fewer where whole vectors need fewer), each shard in its own world.
 pub struct BatchRunner {
     model: Arc<SimModel>,
     worlds: Vec<SimWorld>,
@@ -100,7 +100,10 @@ impl BatchRunner {
         while self.worlds.len() < threads {
             self.worlds.push(SimWorld::new(self.model.clone()));
         }
-        let chunk = states.len().div_ceil(threads).max(1);
+        // Shards of whole vectors where an equal cut would leave a padded tail in each
+        // (`simd::padded`): the slowest shard is the same size either way, and fewer lanes run.
+        // 32 bodies on three workers of eight lanes: 16 + 16, not 11 + 11 + 10 padded to 16 each.
+        let chunk = super::stages::simd::padded(states.len().div_ceil(threads)).max(1);
         let shards: Vec<(&[BodyState], &[f64], &[Response])> = states
             .chunks(chunk)
             .zip(frictions.chunks(chunk))
