@@ -61,8 +61,8 @@ struct Pools {
 const POOL_NAMES: [&str; 2] = ["plain", "pinned"];
 
 pub(super) fn threads(a: &Args, root: &Path, out: &mut String) -> super::CliResult {
-    let pool =
-        |threads, pinned| crate::pool::build(threads, pinned).map_err(|e| super::bad_arg("--threads", e.to_string()));
+    let refused = |e: rayon::ThreadPoolBuildError| super::bad_arg("--threads", e.to_string());
+    let pool = |threads, pinned| crate::pool::build(threads, pinned).map_err(refused);
     let _ = writeln!(
         out,
         "threads: the reference batch ({BODIES} bodies x {STEPS} steps, very_rough) on 1 thread and on {} (plain and pinned pools), {} rounds",
@@ -83,7 +83,7 @@ pub(super) fn threads(a: &Args, root: &Path, out: &mut String) -> super::CliResu
         let mut on_cpu = Vec::new();
         for allowed in pinned.broadcast(|_| crate::pool::allowed_cpus()) {
             let [cpu] = allowed[..] else { continue };
-            let one = crate::pool::build_on(cpu).map_err(|e| super::bad_arg("--threads", e.to_string()))?;
+            let one = crate::pool::build_on(cpu).map_err(refused)?;
             on_cpu.push((one, runner()));
         }
         let mut pools = Pools {
@@ -218,6 +218,12 @@ fn round(b: &ReferenceBatch, p: &mut Pools) -> Round {
             wall - runner.last_shards().iter().map(|s| s.wall_seconds).fold(0.0, f64::max),
         )
     };
+    // A shard alone on a pool of one: run twice, timed the second time by the shard's own clock.
+    let alone = |pool: &rayon::ThreadPool, runner: &mut BatchRunner, from: usize, n: usize| {
+        run(pool, runner, from, n);
+        run(pool, runner, from, n);
+        runner.last_shards()[0].wall_seconds
+    };
     run(&p.one, &mut p.single, 0, BODIES);
     let (whole, _) = run(&p.one, &mut p.single, 0, BODIES);
     let over_narrower = narrower().map(|level| {
@@ -253,9 +259,7 @@ fn round(b: &ReferenceBatch, p: &mut Pools) -> Round {
     // Both pools cut the batch the same way (one shard per worker, in order).
     let (mut from, mut slowest_alone) = (0, 0.0f64);
     for s in &pooled[0].1 {
-        run(&p.one, &mut p.single, from, s.bodies);
-        run(&p.one, &mut p.single, from, s.bodies);
-        slowest_alone = slowest_alone.max(p.single.last_shards()[0].wall_seconds);
+        slowest_alone = slowest_alone.max(alone(&p.one, &mut p.single, from, s.bodies));
         from += s.bodies;
     }
     // The pinned pool's shard k alone on worker k's CPU, and the first shard on every CPU.
@@ -263,14 +267,8 @@ fn round(b: &ReferenceBatch, p: &mut Pools) -> Round {
     let (mut fastest, mut slowest) = (f64::INFINITY, 0.0f64);
     let first = pooled[1].1.first().map_or(0, |s| s.bodies);
     for (s, (one, runner)) in pooled[1].1.iter().zip(p.on_cpu.iter_mut()) {
-        // Timed as the shards are: the second run, by the shard's own clock.
-        let mut alone = |from, n| {
-            run(one, runner, from, n);
-            run(one, runner, from, n);
-            runner.last_shards()[0].wall_seconds
-        };
-        own.push((s.wall_seconds, alone(from, s.bodies)));
-        let t = alone(0, first);
+        own.push((s.wall_seconds, alone(one, runner, from, s.bodies)));
+        let t = alone(one, runner, 0, first);
         (fastest, slowest) = (fastest.min(t), slowest.max(t));
         from += s.bodies;
     }
@@ -279,7 +277,7 @@ fn round(b: &ReferenceBatch, p: &mut Pools) -> Round {
         Some((side, alone)) if own.len() == pooled[1].1.len() => Some(side / alone),
         _ => None,
     };
-    let cpu_spread = if p.on_cpu.len() > 1 { slowest / fastest } else { 0.0 };
+    let cpu_spread = if own.len() > 1 { slowest / fastest } else { 0.0 };
     let mut pools = pooled.map(|(mut out, shards)| {
         let slowest_side = shards.iter().map(|s| s.wall_seconds).fold(0.0, f64::max);
         out.side_over_alone = slowest_side / slowest_alone;
