@@ -207,43 +207,26 @@ pub struct ChassisLanes {
     pub next: NextLanes,
 }
 
-/// What the integration stage computes before it commits a step (see `stages::integrate`).
+/// The integration stage's columns besides the state (see `stages::integrate`).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct NextLanes {
-    /// The wheels' summed force and torque about the CoM.
+    /// The wheels' summed force and torque about the CoM (the traction stage adds them up).
     pub force: Lanes3,
     pub torque: Lanes3,
-    pub p: Lanes3,
-    pub v: Lanes3,
-    pub w: Lanes3,
-    pub q: LanesQuat,
-    /// The rotation vector of the step, its length, and the sine and cosine of half of it.
-    pub turn: Lanes3,
-    pub angle: Vec<f64>,
-    pub sin: Vec<f64>,
-    pub cos: Vec<f64>,
     /// The plane distance the chassis centre moved, and whether the new state is finite.
     pub moved: Vec<f64>,
     pub finite: Vec<bool>,
+    /// A live lane whose half-turn is beyond the small-angle series: stepped apart.
+    pub large: Vec<bool>,
 }
 
 impl NextLanes {
     fn resize(&mut self, n: usize) {
-        for c in [
-            &mut self.force,
-            &mut self.torque,
-            &mut self.p,
-            &mut self.v,
-            &mut self.w,
-            &mut self.turn,
-        ] {
-            c.resize(n);
-        }
-        self.q.resize(n);
-        for c in [&mut self.angle, &mut self.sin, &mut self.cos, &mut self.moved] {
-            c.resize(n, 0.0);
-        }
+        self.force.resize(n);
+        self.torque.resize(n);
+        self.moved.resize(n, 0.0);
         self.finite.resize(n, false);
+        self.large.resize(n, false);
     }
 }
 
@@ -275,6 +258,20 @@ impl ChassisLanes {
             rotation: self.rotation.view(n),
             alive: &self.alive,
         }
+    }
+    /// [`Self::frame`], and the integration stage's columns to write (the traction stage sums
+    /// the wheels' forces into them).
+    #[inline(always)]
+    pub fn frame_and_sums(&mut self) -> (FrameView<'_>, &mut NextLanes) {
+        let n = self.len();
+        let frame = FrameView {
+            p: self.p.view(n),
+            v: self.v.view(n),
+            w: self.w.view(n),
+            rotation: self.rotation.view(n),
+            alive: &self.alive,
+        };
+        (frame, &mut self.next)
     }
     #[inline]
     pub fn rigid(&self, i: usize) -> RigidState {

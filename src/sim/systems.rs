@@ -1,5 +1,5 @@
 //! The simulator's one system: it advances every batch entity of the world by its clock's
-//! burst of steps, each step through the six stages in order ([`stages::step`]: control,
+//! burst of steps, each step through the six stages in order ([`stages::steps`]: control,
 //! contact, conformity, traction, integration, detection).
 //!
 //! One system running a burst of steps, not one system per stage run once per step: a step of
@@ -37,8 +37,15 @@ type Columns<'a> = (
 pub fn advance_batches(mut batches: Query<Columns>) {
     for (model, mut clock, mut chassis, mut terms, mut records, mut wheels) in &mut batches {
         let clock = &mut *clock;
-        for _ in 0..clock.burst {
-            stages::step(&model.0, clock, &mut chassis, &mut terms, &mut records, &mut wheels);
-        }
+        let burst = clock.burst;
+        stages::steps(
+            &model.0,
+            clock,
+            &mut chassis,
+            &mut terms,
+            &mut records,
+            &mut wheels,
+            burst,
+        );
     }
 }

@@ -140,6 +140,18 @@ pub struct Grid<'a> {
     last_cell: (i32, i32),
 }
 
+/// The sample index at or below `f`, a float index that the clamp into `[0, max]` left in
+/// range or NaN (which takes index 0, as `f as i32` would). Not `f as i32`: its saturation
+/// makes LLVM convert lane by lane, six instructions a lane, where an unchecked conversion of a
+/// value known in range is one vector instruction for every lane.
+#[inline(always)]
+fn cell(f: f64) -> i32 {
+    let f = if f.is_nan() { 0.0 } else { f };
+    // SAFETY: `f` is finite and in [0, max], and max = samples - 1 < i32::MAX
+    // (`Heightmap::grid` checked the count), so truncation is exact and in range.
+    unsafe { f.to_int_unchecked::<i32>() }
+}
+
 impl Grid<'_> {
     /// The four samples around (x, y) and the fractional offsets inside their cell (outside the
     /// map the terrain continues flat at the edge height; leaving the map is detected elsewhere).
@@ -147,9 +159,8 @@ impl Grid<'_> {
     fn corners(&self, x: f64, y: f64) -> ([f64; 4], f64, f64) {
         let fx = ((x - self.origin.0) * self.inv_resolution).clamp(0.0, self.max.0);
         let fy = ((y - self.origin.1) * self.inv_resolution).clamp(0.0, self.max.1);
-        // NaN converts to 0; anything else is in [0, max] already.
-        let i = (fx as i32).min(self.last_cell.0);
-        let j = (fy as i32).min(self.last_cell.1);
+        let i = cell(fx).min(self.last_cell.0);
+        let j = cell(fy).min(self.last_cell.1);
         let base = (j * self.nx + i) as usize;
         let nx = self.nx as usize;
         // SAFETY: `Heightmap::grid` checked nx, ny >= 2 and len = nx * ny; 0 <= i <= nx - 2 and

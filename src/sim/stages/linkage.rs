@@ -8,7 +8,7 @@ use crate::sim::lanes::{BodyRecords, ChassisLanes, WheelLanes};
 use crate::sim::model::SimModel;
 use crate::sim::physics::{self, Linkage};
 
-super::dispatch! {
+super::kernel! {
     /// Rocker-bogie conformity (6WRB): lift the wheels so the six springs share the load.
     pub fn conform(m: &SimModel, c: &ChassisLanes, records: &mut BodyRecords, w: &mut WheelLanes) {
         let v = &m.vehicle;

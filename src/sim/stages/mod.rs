@@ -77,25 +77,33 @@ pub(crate) fn large_angles_by_libm(angle: &[f64], scale: f64, sin: &mut [f64], c
 /// the chassis moves about 1.4 cm between tests at the paper's 5 km/h).
 pub const COLLISION_EVERY: u64 = 2;
 
-/// One step of a batch: the stages in their order, then the clock runs on by the step.
-pub fn step(
-    m: &SimModel,
-    clock: &mut Clock,
-    c: &mut ChassisLanes,
-    terms: &mut BodyTerms,
-    records: &mut BodyRecords,
-    w: &mut WheelLanes,
-) {
-    control(m, terms, w);
-    contact(m, c, w);
-    conform(m, c, records, w);
-    traction(m, c, terms, w);
-    integrate(m, c, w, records);
-    let dt = m.config.step;
-    let collide = clock.steps.is_multiple_of(COLLISION_EVERY);
-    detect(m, c, terms, records, clock.t + dt, collide);
-    clock.steps += 1;
-    clock.t = clock.steps as f64 * dt;
+dispatch! {
+    /// `count` steps of a batch, each the stages in their order, then the clock runs on by the
+    /// step. One copy per SIMD level for the whole burst, the stages inlined into it: a step
+    /// picks no copy and crosses no call per stage, which cost about 270 of the 2,070
+    /// instructions a step paid whatever the batch's size (docs/BENCHMARKS.md, "Fewer loops").
+    pub fn steps(
+        m: &SimModel,
+        clock: &mut Clock,
+        c: &mut ChassisLanes,
+        terms: &mut BodyTerms,
+        records: &mut BodyRecords,
+        w: &mut WheelLanes,
+        count: u64,
+    ) {
+        for _ in 0..count {
+            control(m, terms, w);
+            contact(m, c, w);
+            conform(m, c, records, w);
+            traction(m, c, terms, w);
+            integrate(m, c, records);
+            let dt = m.config.step;
+            let collide = clock.steps.is_multiple_of(COLLISION_EVERY);
+            detect(m, c, terms, records, clock.t + dt, collide);
+            clock.steps += 1;
+            clock.t = clock.steps as f64 * dt;
+        }
+    }
 }
 
 /// Control law for every body whose command changed: wheel rim speed, steering and the implicit
@@ -129,7 +137,7 @@ pub fn control(m: &SimModel, terms: &mut BodyTerms, wheels: &mut WheelLanes) {
     }
 }
 
-dispatch! {
+kernel! {
     /// Raw suspension compression, ground normal and contact point of every wheel of a live body,
     /// in one vectorised loop per wheel slot ([`contact`]).
     pub fn contact(m: &SimModel, c: &ChassisLanes, w: &mut WheelLanes) {
@@ -163,10 +171,11 @@ dispatch! {
 
 pub use linkage::conform;
 
-dispatch! {
-    /// Suspension load and friction-limited tyre force of every wheel of a live body, in one
-    /// vectorised loop per wheel slot ([`tyres`]).
-    pub fn traction(m: &SimModel, c: &ChassisLanes, terms: &BodyTerms, w: &mut WheelLanes) {
+kernel! {
+    /// Suspension load and friction-limited tyre force of every wheel of a live body, and
+    /// each body's sum of its wheels' forces and torques, in one vectorised loop per wheel slot
+    /// ([`tyres`]).
+    pub fn traction(m: &SimModel, c: &mut ChassisLanes, terms: &BodyTerms, w: &mut WheelLanes) {
         let v = &m.vehicle;
         let consts = tyres::Constants {
             stiffness: v.stiffness,
@@ -206,8 +215,9 @@ dispatch! {
             mu,
             ..
         } = &mut *w;
+        let (frame, sums) = c.frame_and_sums();
         let input = tyres::Inputs {
-            frame: c.frame(),
+            frame,
             slip: &terms.slip[..n],
             hold: &terms.hold[..n],
             rolling: &terms.rolling[..n],
@@ -227,6 +237,8 @@ dispatch! {
             },
         };
         let [fx, fy, fz] = force.range_mut(r.clone());
+        let [sum_fx, sum_fy, sum_fz] = sums.force.range_mut(0..n);
+        let [sum_tx, sum_ty, sum_tz] = sums.torque.range_mut(0..n);
         tyres::run(
             &consts,
             &input,
@@ -238,6 +250,12 @@ dispatch! {
             &mut rim_speed[r.clone()],
             &mut ground_speed[r.clone()],
             &mut slipping[r],
+            sum_fx,
+            sum_fy,
+            sum_fz,
+            sum_tx,
+            sum_ty,
+            sum_tz,
         );
     }
 }

@@ -113,11 +113,11 @@ fn padded_to(bodies: usize, lanes: usize) -> usize {
 /// Defines the function `$name` with the body given, compiled once per [`Simd`] level; the
 /// [`current`] level's copy runs.
 ///
-/// What is compiled per level is a whole stage (contact, traction, conformity, integration),
-/// its loops inlined ([`super::kernel`]): the columns reach them without crossing a call, and
-/// the setup a stage repeats every step shrinks (docs/BENCHMARKS.md). Two loops keep copies of
-/// their own, called from their stage: the integration's sum over the wheels and the
-/// detection's verdicts. Inlined, they lose more per body than the call costs.
+/// What is compiled per level is a whole burst of steps ([`super::steps`]), its stages and
+/// their loops inlined ([`super::kernel`]): the columns reach the loops without crossing a
+/// call, and the setup a stage repeats every step shrinks (docs/BENCHMARKS.md). One loop keeps
+/// copies of its own, called from its stage: the detection's verdicts. Inlined, it loses more
+/// per body than the call costs.
 macro_rules! dispatch {
     ($(#[$m:meta])* $vis:vis fn $name:ident ( $($arg:ident : $ty:ty),* $(,)? ) $body:block) => {
         $(#[$m])*

@@ -3,7 +3,7 @@
 //! slices, so the compiler knows no store can change what the loop reads, and every column is
 //! cut to exactly the batch's length, so the loop has no bounds checks ([`super::dispatch`]).
 
-use super::cut;
+use super::{cut, pick};
 use crate::sim::lanes::{FrameView, View3, cut3, matrix_at};
 use crate::sim::physics;
 use glam::DVec3;
@@ -40,8 +40,11 @@ pub struct Inputs<'a> {
 }
 
 super::kernel! {
-    /// Suspension load and friction-limited tyre force of every live body's wheels; a failed
-    /// body's wheels keep what they hold.
+    /// Suspension load and friction-limited tyre force of every live body's wheels, and each
+    /// body's sums of its wheels' forces and of their torques about its CoM, for the
+    /// integration (summed here, as each force is made, rather than in a loop of their own
+    /// that read the forces back: docs/BENCHMARKS.md, "Fewer loops"); a failed body's wheels
+    /// keep what they hold, and its sums are of what they hold.
     pub fn run(
         k: &Constants,
         input: &Inputs,
@@ -53,8 +56,15 @@ super::kernel! {
         rim_speed: &mut [f64],
         ground_speed: &mut [f64],
         slipping: &mut [bool],
+        sum_fx: &mut [f64],
+        sum_fy: &mut [f64],
+        sum_fz: &mut [f64],
+        sum_tx: &mut [f64],
+        sum_ty: &mut [f64],
+        sum_tz: &mut [f64],
     ) {
         let n = input.frame.alive.len();
+        cut!(n; sum_fx, sum_fy, sum_fz, sum_tx, sum_ty, sum_tz);
         let f = &input.frame;
         let (px, py, pz) = (&f.p.x[..n], &f.p.y[..n], &f.p.z[..n]);
         let (vx, vy, vz) = (&f.v.x[..n], &f.v.y[..n], &f.v.z[..n]);
@@ -62,7 +72,18 @@ super::kernel! {
         let rotation = cut3(&f.rotation, n);
         let alive = &f.alive[..n];
         let (slip, hold, rolling) = (&input.slip[..n], &input.hold[..n], &input.rolling[..n]);
-        for slot in 0..previous.len() / n.max(1) {
+        let slots = previous.len() / n.max(1);
+        if slots == 0 {
+            for c in [sum_fx, sum_fy, sum_fz, sum_tx, sum_ty, sum_tz] {
+                c.fill(0.0);
+            }
+            return;
+        }
+        for slot in 0..slots {
+            // The sums start from zero at the first slot, as the one-body step's do, not from
+            // columns filled with zeros first (six fills a step); `0.0 + x` is kept as written,
+            // so -0.0 still becomes +0.0.
+            let first = slot == 0;
             cut!(n, slot slot; previous);
             cut!(n, slot slot; fx, fy, fz);
             cut!(n, slot slot; load_out, rim_speed);
@@ -115,6 +136,12 @@ super::kernel! {
                 ground_speed[i] = keep(v_long, ground_speed[i]);
                 // Bitwise, not a select: a select on bools keeps LLVM from vectorising the loop.
                 slipping[i] = (alive[i] & t.slipping) | (!alive[i] & slipping[i]);
+                // The body's sums over its wheels, slot after slot (the one-body step's order).
+                let f = DVec3::new(fx[i], fy[i], fz[i]);
+                let total = DVec3::new(pick(first, 0.0, sum_fx[i]), pick(first, 0.0, sum_fy[i]), pick(first, 0.0, sum_fz[i])) + f;
+                let torque = DVec3::new(pick(first, 0.0, sum_tx[i]), pick(first, 0.0, sum_ty[i]), pick(first, 0.0, sum_tz[i])) + (point - p).cross(f);
+                (sum_fx[i], sum_fy[i], sum_fz[i]) = (total.x, total.y, total.z);
+                (sum_tx[i], sum_ty[i], sum_tz[i]) = (torque.x, torque.y, torque.z);
             }
         }
     }
