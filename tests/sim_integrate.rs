@@ -1,0 +1,121 @@
+//! The batch's integration stage, one lane loop over every body, must give each live body the
+//! one-body chassis step (`physics::integrate`, the definition the batch was cut from) to the
+//! bit: slow and fast turns (a half-turn past the sine series' range takes libm's, apart from
+//! the loop), a non-finite step (the body fails and keeps its state), and failed bodies (left
+//! as they are). The stage is called as a plain function here, so this is the baseline copy;
+//! tests/sim_physics.rs compares the AVX2 and AVX-512 copies with it, body by body.
+
+use glam::{DMat3, DQuat, DVec2, DVec3};
+use prrt::scenario::{SimulatorConfig, load_vehicle};
+use prrt::sim::components::Health;
+use prrt::sim::lanes::{BodyRecords, ChassisLanes};
+use prrt::sim::physics::{self, RigidState};
+use prrt::sim::{Failure, SimModel};
+use prrt::terrain::{Heightmap, Terrain};
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::path::Path;
+use std::sync::Arc;
+
+fn model() -> SimModel {
+    let vehicle = load_vehicle(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/vehicles/4wb.ron")).unwrap();
+    let map = Heightmap::flat(41, 41, (0.0, 0.0), 0.25);
+    SimModel::new(
+        &vehicle,
+        Arc::new(Terrain::new(map)),
+        Vec::new(),
+        SimulatorConfig::default(),
+    )
+}
+
+#[test]
+fn every_live_body_takes_the_one_body_step_to_the_bit() {
+    let m = model();
+    let (mass, inertia, dt) = (m.vehicle.mass, m.vehicle.inertia, m.config.step);
+    let n = 61;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    let mut c = ChassisLanes::default();
+    c.resize(n);
+    let mut records = BodyRecords::default();
+    records.resize(n);
+    let mut sums = Vec::new();
+    for i in 0..n {
+        let r = |rng: &mut Xoshiro256PlusPlus, a: f64| {
+            DVec3::new(
+                rng.random_range(-a..a),
+                rng.random_range(-a..a),
+                rng.random_range(-a..a),
+            )
+        };
+        // One body in three turns fast: up to 60 rad/s, past the series' 25 rad/s at 5 ms.
+        let spin = if i % 3 == 0 { 60.0 } else { 2.0 };
+        let rigid = RigidState {
+            p: DVec3::new(rng.random_range(0.0..10.0), rng.random_range(0.0..10.0), 0.3),
+            q: DQuat::from_euler(
+                glam::EulerRot::ZYX,
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-0.5..0.5),
+                rng.random_range(-0.5..0.5),
+            ),
+            v: r(&mut rng, 2.0),
+            w: r(&mut rng, spin),
+        };
+        c.set_rigid(i, &rigid, inertia);
+        c.alive[i] = i % 10 != 4;
+        let mut force = r(&mut rng, 400.0);
+        // A force that makes the step non-finite, on a live body and a failed one.
+        if i == 7 || i == 14 {
+            force.x = f64::INFINITY;
+        }
+        let torque = r(&mut rng, 40.0);
+        c.next.force.set(i, force);
+        c.next.torque.set(i, torque);
+        let mut health = Health::new(DVec2::ZERO, 0.0);
+        health.odometer = 0.5 * i as f64;
+        records.health[i] = health;
+        sums.push((force, torque));
+    }
+    let before = c.clone();
+    let (before_records, mut r) = (records.clone(), records);
+    prrt::sim::stages::integrate(&m, &mut c, &mut r);
+    let mut large = 0;
+    for (i, &sum) in sums.iter().enumerate() {
+        let (was, health) = (before.rigid(i), before_records.health[i]);
+        if !before.alive[i] {
+            assert_eq!(
+                (c.rigid(i), c.alive[i], r.health[i]),
+                (was, false, health),
+                "failed body {i}"
+            );
+            continue;
+        }
+        let want = physics::integrate(
+            &was,
+            &before.rotation.get(i),
+            &before.inv_inertia.get(i),
+            sum,
+            (mass, inertia),
+            dt,
+        );
+        large += usize::from(!physics::is_small_angle((want.w * dt).length() * 0.5));
+        let finite = want.p.is_finite() && want.q.is_finite() && want.v.is_finite() && want.w.is_finite();
+        if !finite {
+            assert_eq!(i, 7, "only body 7's step is non-finite");
+            assert_eq!((c.rigid(i), c.alive[i]), (was, false), "body {i}");
+            assert_eq!(r.health[i].failure, Some(Failure::NonFinite), "body {i}");
+            continue;
+        }
+        assert_eq!(c.rigid(i), want, "body {i}");
+        let rotation = DMat3::from_quat(want.q);
+        assert_eq!(c.rotation.get(i), rotation, "body {i}'s rotation");
+        assert_eq!(
+            c.inv_inertia.get(i),
+            physics::inv_inertia_from_rotation(&rotation, inertia),
+            "body {i}"
+        );
+        let moved = (want.p.truncate() - was.p.truncate()).length();
+        assert_eq!(r.health[i].odometer, health.odometer + moved, "body {i}'s odometer");
+        assert!(c.alive[i] && r.health[i].failure.is_none(), "body {i}");
+    }
+    assert!(large >= 5, "only {large} live bodies turned past the series' range");
+}
