@@ -140,15 +140,15 @@ pub struct Grid<'a> {
     last_cell: (i32, i32),
 }
 
-/// The sample index at or below `f`, a float index that the clamp into `[0, max]` left in
-/// range or NaN (which takes index 0, as `f as i32` would). Not `f as i32`: its saturation
-/// makes LLVM convert lane by lane, six instructions a lane, where an unchecked conversion of a
-/// value known in range is one vector instruction for every lane.
+/// `f as i32` for any `f` >= 0 or NaN (NaN takes index 0), which is what a float index
+/// clamped into the grid is; sound for any `f`. Not `f as i32` itself: its saturation makes
+/// LLVM convert lane by lane, six instructions a lane, where this is a vector max, min and
+/// conversion for every lane at once.
 #[inline(always)]
 fn cell(f: f64) -> i32 {
-    let f = if f.is_nan() { 0.0 } else { f };
-    // SAFETY: `f` is finite and in [0, max], and max = samples - 1 < i32::MAX
-    // (`Heightmap::grid` checked the count), so truncation is exact and in range.
+    // `max` takes 0 for NaN; both bounds are exact i32 values.
+    let f = f.max(0.0).min(i32::MAX as f64);
+    // SAFETY: `f` is finite and in [0, i32::MAX], so its truncation is an i32.
     unsafe { f.to_int_unchecked::<i32>() }
 }
 
@@ -235,6 +235,20 @@ mod tests {
         let (h, dx, dy) = m.height_and_gradient(f64::INFINITY, 0.5);
         // The edge cell's slope continues: its samples 0, 0 (y = 0) and 0, 4 (y = 1).
         assert_eq!((h, dx, dy), (2.0, 2.0, 4.0));
+    }
+
+    /// The vector-friendly conversion is `as i32` wherever a clamped index can be, and in
+    /// range for any input.
+    #[test]
+    fn a_cell_index_converts_as_as_i32_does() {
+        let mut all = vec![0.0, -0.0, 0.5, 0.999_999_999, 1.0, 7.25, 1e9, 2147483646.5];
+        all.extend((0..2000).map(|k| k as f64 * 0.37));
+        for f in all {
+            assert_eq!(cell(f), f as i32, "{f}");
+        }
+        assert_eq!(cell(f64::NAN), 0);
+        assert_eq!((cell(f64::INFINITY), cell(1e300)), (i32::MAX, i32::MAX));
+        assert_eq!((cell(f64::NEG_INFINITY), cell(-3.7)), (0, 0));
     }
 
     #[test]
