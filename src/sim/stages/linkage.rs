@@ -31,7 +31,7 @@ super::kernel! {
             &mut scratch.sin[..n],
             &mut scratch.cos[..n],
         );
-        super::large_angles_by_libm(&scratch.angle[..n], 1.0, &mut scratch.sin[..n], &mut scratch.cos[..n]);
+        large_angles_by_libm(&scratch.angle[..n], &mut scratch.sin[..n], &mut scratch.cos[..n]);
         let [lb, rb] = &mut scratch.bogie;
         let (lifted, a) = (&mut scratch.lifted[..6 * n], &scratch.angle);
         {
@@ -111,6 +111,19 @@ super::kernel! {
             let keep = |new: f64, old: f64| if alive[i] { new } else { old };
             left_bogie[i] = keep(phis[0], left_bogie[i]);
             right_bogie[i] = keep(phis[1], right_bogie[i]);
+        }
+    }
+}
+
+/// After the rocker loop gave every lane the small-angle series' sine and cosine of its angle,
+/// the rare lane beyond the series' range gets libm's, as [`physics::sin_cos`] would have
+/// given it.
+fn large_angles_by_libm(angle: &[f64], sin: &mut [f64], cos: &mut [f64]) {
+    let n = angle.len();
+    cut!(n; sin, cos);
+    for (i, &a) in angle.iter().enumerate() {
+        if !physics::is_small_angle(a) {
+            (sin[i], cos[i]) = a.sin_cos();
         }
     }
 }

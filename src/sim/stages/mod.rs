@@ -7,7 +7,6 @@
 use super::components::Clock;
 use super::lanes::{BodyRecords, BodyTerms, ChassisLanes, WheelLanes};
 use super::model::SimModel;
-use super::physics;
 use crate::control::{clamp_command, wheel_command};
 
 mod contact;
@@ -55,20 +54,6 @@ kernel! {
         let (from, ok) = (&from[..n], &ok[..n]);
         for i in 0..n {
             to[i] = pick(ok[i], from[i], to[i]);
-        }
-    }
-}
-
-/// After a vector loop gave every lane the small-angle series' sine and cosine of `scale *
-/// angle[i]`, the rare lane beyond the series' range gets libm's, as [`physics::sin_cos`]
-/// would have given it.
-pub(crate) fn large_angles_by_libm(angle: &[f64], scale: f64, sin: &mut [f64], cos: &mut [f64]) {
-    let n = angle.len();
-    cut!(n; sin, cos);
-    for (i, &a) in angle.iter().enumerate() {
-        let x = a * scale;
-        if !physics::is_small_angle(x) {
-            (sin[i], cos[i]) = x.sin_cos();
         }
     }
 }
