@@ -140,18 +140,6 @@ pub struct Grid<'a> {
     last_cell: (i32, i32),
 }
 
-/// `f as i32` for any `f` >= 0 or NaN (NaN takes index 0), which is what a float index
-/// clamped into the grid is; sound for any `f`. Not `f as i32` itself: its saturation makes
-/// LLVM convert lane by lane, six instructions a lane, where this is a vector max, min and
-/// conversion for every lane at once.
-#[inline(always)]
-fn cell(f: f64) -> i32 {
-    // `max` takes 0 for NaN; both bounds are exact i32 values.
-    let f = f.max(0.0).min(i32::MAX as f64);
-    // SAFETY: `f` is finite and in [0, i32::MAX], so its truncation is an i32.
-    unsafe { f.to_int_unchecked::<i32>() }
-}
-
 impl Grid<'_> {
     /// The four samples around (x, y) and the fractional offsets inside their cell (outside the
     /// map the terrain continues flat at the edge height; leaving the map is detected elsewhere).
@@ -159,8 +147,8 @@ impl Grid<'_> {
     fn corners(&self, x: f64, y: f64) -> ([f64; 4], f64, f64) {
         let fx = ((x - self.origin.0) * self.inv_resolution).clamp(0.0, self.max.0);
         let fy = ((y - self.origin.1) * self.inv_resolution).clamp(0.0, self.max.1);
-        let i = cell(fx).min(self.last_cell.0);
-        let j = cell(fy).min(self.last_cell.1);
+        let i = self.cell(fx).min(self.last_cell.0);
+        let j = self.cell(fy).min(self.last_cell.1);
         let base = (j * self.nx + i) as usize;
         let nx = self.nx as usize;
         // SAFETY: `Heightmap::grid` checked nx, ny >= 2 and len = nx * ny; 0 <= i <= nx - 2 and
@@ -171,6 +159,20 @@ impl Grid<'_> {
             fx - i as f64,
             fy - j as f64,
         )
+    }
+
+    /// The sample index at or below `f`, a float index clamped into the grid (`[0, max]`
+    /// along its axis) or NaN, which takes index 0, as `f as i32` gives both. Not `f as i32`:
+    /// its saturation makes LLVM convert lane by lane, six instructions a lane, where this is
+    /// one vector conversion (docs/BENCHMARKS.md, "Fewer loops").
+    #[inline(always)]
+    fn cell(&self, f: f64) -> i32 {
+        let f = if f.is_nan() { 0.0 } else { f };
+        debug_assert!((0.0..=self.max.0.max(self.max.1)).contains(&f), "unclamped index {f}");
+        // SAFETY: the callers clamp `f` into [0, max] along its axis, and NaN became 0 above;
+        // `Heightmap::grid` checked that the samples number at most i32::MAX, so max < i32::MAX
+        // and the truncation is exact and in range.
+        unsafe { f.to_int_unchecked::<i32>() }
     }
 
     /// Bilinear height at (x, y).
@@ -237,18 +239,17 @@ mod tests {
         assert_eq!((h, dx, dy), (2.0, 2.0, 4.0));
     }
 
-    /// The vector-friendly conversion is `as i32` wherever a clamped index can be, and in
-    /// range for any input.
+    /// The vector-friendly conversion is `as i32` for every index a query clamps into the grid.
     #[test]
     fn a_cell_index_converts_as_as_i32_does() {
-        let mut all = vec![0.0, -0.0, 0.5, 0.999_999_999, 1.0, 7.25, 1e9, 2147483646.5];
-        all.extend((0..2000).map(|k| k as f64 * 0.37));
+        let m = Heightmap::flat(4001, 3, (0.0, 0.0), 1.0);
+        let g = m.grid();
+        let mut all = vec![0.0, -0.0, 0.5, 0.999_999_999, 1.0, 7.25, 3999.999, 4000.0];
+        all.extend((0..10_000).map(|k| k as f64 * 0.37));
         for f in all {
-            assert_eq!(cell(f), f as i32, "{f}");
+            assert_eq!(g.cell(f), f as i32, "{f}");
         }
-        assert_eq!(cell(f64::NAN), 0);
-        assert_eq!((cell(f64::INFINITY), cell(1e300)), (i32::MAX, i32::MAX));
-        assert_eq!((cell(f64::NEG_INFINITY), cell(-3.7)), (0, 0));
+        assert_eq!(g.cell(f64::NAN), 0);
     }
 
     #[test]
