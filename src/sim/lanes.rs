@@ -250,28 +250,23 @@ impl ChassisLanes {
     /// What the wheel stages read of the chassis.
     #[inline(always)]
     pub fn frame(&self) -> FrameView<'_> {
-        let n = self.len();
-        FrameView {
-            p: self.p.view(n),
-            v: self.v.view(n),
-            w: self.w.view(n),
-            rotation: self.rotation.view(n),
-            alive: &self.alive,
-        }
+        frame_of(self.len(), &self.p, &self.v, &self.w, &self.rotation, &self.alive)
     }
     /// [`Self::frame`], and the integration stage's columns to write (the traction stage sums
     /// the wheels' forces into them).
     #[inline(always)]
     pub fn frame_and_sums(&mut self) -> (FrameView<'_>, &mut NextLanes) {
         let n = self.len();
-        let frame = FrameView {
-            p: self.p.view(n),
-            v: self.v.view(n),
-            w: self.w.view(n),
-            rotation: self.rotation.view(n),
-            alive: &self.alive,
-        };
-        (frame, &mut self.next)
+        let ChassisLanes {
+            p,
+            v,
+            w,
+            rotation,
+            alive,
+            next,
+            ..
+        } = self;
+        (frame_of(n, p, v, w, rotation, alive), next)
     }
     #[inline]
     pub fn rigid(&self, i: usize) -> RigidState {
@@ -293,6 +288,25 @@ impl ChassisLanes {
         self.inv_inertia
             .set(i, &physics::inv_inertia_from_rotation(&rotation, inertia));
         self.rotation.set(i, &rotation);
+    }
+}
+
+/// The chassis columns a wheel stage reads, cut to `n` lanes.
+#[inline(always)]
+fn frame_of<'a>(
+    n: usize,
+    p: &'a Lanes3,
+    v: &'a Lanes3,
+    w: &'a Lanes3,
+    rotation: &'a LanesMat3,
+    alive: &'a [bool],
+) -> FrameView<'a> {
+    FrameView {
+        p: p.view(n),
+        v: v.view(n),
+        w: w.view(n),
+        rotation: rotation.view(n),
+        alive,
     }
 }
 

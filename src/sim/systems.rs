@@ -4,7 +4,7 @@
 //!
 //! One system running a burst of steps, not one system per stage run once per step: a step of
 //! a 16-body shard is a few microseconds, and bevy_ecs' schedule run, its executor and the
-//! systems' query fetches cost about 1.3 k instructions of the 4.1 k a step pays whatever the
+//! systems' query fetches cost about 1.3 k instructions of the 4.1 k a step paid whatever the
 //! shard's size. A burst pays them once (docs/BENCHMARKS.md, "Bursts"). The stages stay pure
 //! functions over the batch's columns, in one fixed order written once.
 

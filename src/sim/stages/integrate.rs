@@ -7,9 +7,10 @@
 //!    [`physics::small_sin_cos`], the distance moved and finiteness, the step committed in
 //!    place to every live lane whose new state is finite, and the new rotation and world
 //!    inverse inertia of those lanes;
-//! 2. a plain loop redoes the rare live lane whose half-turn is beyond the series' range by
-//!    the one-body step, whose trigonometry takes libm's there ([`physics::sin_cos`]);
-//! 3. the bookkeeping: a non-finite step fails the body, else the odometer runs on.
+//! 2. one plain pass over the live lanes: the rare one whose half-turn is beyond the series'
+//!    range is redone by the one-body step, whose trigonometry takes libm's there
+//!    ([`physics::sin_cos`]); then the bookkeeping: a non-finite step fails the body, else
+//!    the odometer runs on.
 //!
 //! One loop, not one per part: each loop over the lanes pays a fixed cost a step (its columns
 //! cut to length, its setup), and the parts' own columns between them (new state, turn, angle,
@@ -93,18 +94,18 @@ super::kernel! {
             );
         }
         for i in 0..n {
+            if !c.alive[i] {
+                continue;
+            }
             if c.next.large[i] {
                 by_libm(m, c, i);
             }
-        }
-        let (alive, next) = (&mut c.alive[..n], &c.next);
-        for (i, alive) in alive.iter_mut().enumerate().filter(|(_, alive)| **alive) {
             let health = &mut records.health[i];
-            if next.finite[i] {
-                health.odometer += next.moved[i];
+            if c.next.finite[i] {
+                health.odometer += c.next.moved[i];
             } else {
                 health.failure = Some(Failure::NonFinite);
-                *alive = false;
+                c.alive[i] = false;
             }
         }
     }
