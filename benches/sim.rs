@@ -4,8 +4,9 @@
 //! where the CPU has wider: `prrt::sim::stages::simd`); and half the batch on one thread,
 //! which is one thread's shard of the two-thread run without the host's share: the whole batch
 //! over the half batch on one thread is the most two threads can give (docs/BENCHMARKS.md).
-//! And one body fewer than the half batch: a batch that is not a whole number of vectors,
-//! stored padded to one (`simd::padded`), should cost what the half batch costs.
+//! And one body fewer than the half batch: a batch that is not a whole number of blocks,
+//! stored padded to whole blocks (`prrt::sim::lanes::BLOCK`), should cost what the half batch
+//! costs.
 //! `prrt bench --only threads` measures the same runs interleaved.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};

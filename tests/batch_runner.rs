@@ -7,7 +7,6 @@
 use prrt::control::DriveCommand;
 use prrt::scenario::load_vehicle;
 use prrt::sim::reference::{BODIES, ReferenceBatch, STEPS, command};
-use prrt::sim::stages::simd;
 use prrt::sim::{BatchResult, BatchRunner, BodyState, SimWorld};
 use prrt::vehicle::Response;
 use std::path::Path;
@@ -48,18 +47,13 @@ fn each_shard_reports_its_bodies_worker_and_times() {
     );
     assert_eq!(single.last_shards().len(), 1);
     assert_eq!(single.last_shards()[0].bodies, BODIES);
-    // On three workers an equal cut (11 + 11 + 10) would leave a padded tail in every shard:
-    // the runner cuts whole vectors instead where the lanes are wider than one body.
+    // On three workers an equal cut (11 + 11 + 10) would leave a padded block in every shard:
+    // the runner cuts whole blocks instead.
     let mut three = BatchRunner::new(b.model.clone());
     let cut = on_threads(3, || three.run(&b.starts, &b.frictions, command(), STEPS, None));
     assert_eq!(cut, two, "the cut changes no bits");
     let bodies: Vec<usize> = three.last_shards().iter().map(|s| s.bodies).collect();
-    let expected = match simd::current().lanes() {
-        1 => vec![11, 11, 10],
-        4 => vec![12, 12, 8],
-        _ => vec![16, 16],
-    };
-    assert_eq!(bodies, expected, "{:?}", simd::current());
+    assert_eq!(bodies, [16, 16]);
 }
 
 #[test]
@@ -162,8 +156,8 @@ fn a_burst_of_steps_is_the_same_bits_as_single_steps() {
     }
 }
 
-/// A batch whose size is not a whole number of vectors is stored with padding lanes
-/// (`simd::padded`): they must change no body's bits, never be counted or returned, and not
+/// A batch whose size is not a whole number of blocks is stored with padding lanes in its last
+/// block (`lanes::BLOCK`): they must change no body's bits, never be counted or returned, and not
 /// keep a batch of failed bodies running.
 #[test]
 fn a_bodys_path_is_the_same_bits_in_a_batch_of_any_size() {

@@ -8,7 +8,7 @@ use prrt::control::DriveCommand;
 use prrt::geom::Shape;
 use prrt::scenario::{SimulatorConfig, load_vehicle};
 use prrt::sim::components::Health;
-use prrt::sim::lanes::{BodyRecords, BodyTerms, ChassisLanes};
+use prrt::sim::lanes::{BLOCK, BodyRecords, BodyTerms, ChassisLanes, blocks};
 use prrt::sim::physics::{self, RigidState};
 use prrt::sim::stages::simd::{self, Simd};
 use prrt::sim::{Failure, SimModel};
@@ -98,12 +98,10 @@ fn the_batched_checks_give_every_body_the_plain_verdict_in_either_copy() {
     let n = 1500;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
     let inertia = m.vehicle.inertia;
-    let mut chassis = ChassisLanes::default();
-    chassis.resize(n);
-    let mut terms = BodyTerms::default();
-    terms.resize(n);
-    let mut records = BodyRecords::default();
-    records.resize(n);
+    // Whole blocks; body i is lane i % BLOCK of block i / BLOCK.
+    let mut chassis = vec![ChassisLanes::default(); blocks(n)];
+    let mut terms = vec![BodyTerms::default(); blocks(n)];
+    let mut records = vec![BodyRecords::default(); blocks(n)];
     let t = m.config.stuck_window;
     let mut poses = Vec::new();
     for i in 0..n {
@@ -126,9 +124,10 @@ fn the_batched_checks_give_every_body_the_plain_verdict_in_either_copy() {
             v: DVec3::ZERO,
             w: DVec3::ZERO,
         };
-        chassis.set_rigid(i, &rigid, inertia);
-        chassis.alive[i] = i % 50 != 7;
-        terms.command[i] = DriveCommand {
+        let (b, l) = (i / BLOCK, i % BLOCK);
+        chassis[b].set_rigid(l, &rigid, inertia);
+        chassis[b].alive[l] = i % 50 != 7;
+        terms[b].command[l] = DriveCommand {
             v: if i % 4 == 0 { 0.0 } else { 0.5 },
             curvature: 0.0,
         };
@@ -138,7 +137,7 @@ fn the_batched_checks_give_every_body_the_plain_verdict_in_either_copy() {
         if i % 2 == 1 {
             health.window.start = 0.5 * t;
         }
-        records.health[i] = health;
+        records[b].health[l] = health;
         poses.push((p, q));
     }
     assert!(
@@ -150,15 +149,19 @@ fn the_batched_checks_give_every_body_the_plain_verdict_in_either_copy() {
         for level in Simd::ALL.into_iter().filter(|&l| l <= simd::available()) {
             let (mut c, mut r) = (chassis.clone(), records.clone());
             simd::limit(level);
-            prrt::sim::stages::detect(&m, &mut c, &terms, &mut r, t, collide);
+            for ((c, terms), r) in c.iter_mut().zip(&terms).zip(r.iter_mut()) {
+                prrt::sim::stages::detect(&m, c, terms, r, t, collide);
+            }
             simd::limit(Simd::Avx512);
-            for (i, &(p, q)) in poses.iter().enumerate() {
-                let mut want = records.health[i];
+            for (g, &(p, q)) in poses.iter().enumerate() {
+                let (b, i) = (g / BLOCK, g % BLOCK);
+                let (c, r, chassis, terms) = (&c[b], &r[b], &chassis[b], &terms[b]);
+                let mut want = records[b].health[i];
                 if chassis.alive[i] {
                     reference(&m, p, q, &mut want, terms.command[i], t, collide);
                 }
-                assert_eq!(r.health[i], want, "body {i}, collide {collide}, {}", level.name());
-                assert_eq!(c.alive[i], chassis.alive[i] && want.failure.is_none(), "body {i}");
+                assert_eq!(r.health[i], want, "body {g}, collide {collide}, {}", level.name());
+                assert_eq!(c.alive[i], chassis.alive[i] && want.failure.is_none(), "body {g}");
                 if chassis.alive[i] {
                     *seen.entry(format!("{:?}", want.failure)).or_insert(0) += 1;
                 }

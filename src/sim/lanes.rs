@@ -1,8 +1,16 @@
-//! A batch's data as structure-of-arrays components. One batch is one entity; each of its bodies
-//! is a lane (an index into every column) and each wheel a (slot, lane) pair, stored slot-major
-//! so that one wheel slot of every body sits in one contiguous run. The stages then stream
-//! through columns in lane order, which the compiler vectorises where the arithmetic allows,
-//! instead of hopping between wheel and body entities through lookups.
+//! A batch's data as structure-of-arrays components, in blocks of [`BLOCK`] bodies. Each block
+//! is one entity; each of its bodies is a lane (an index into every column) and each wheel a
+//! (slot, lane) pair, stored slot-major so that one wheel slot of the block's bodies sits in one
+//! contiguous run. The stages then stream through columns in lane order, which the compiler
+//! vectorises where the arithmetic allows, instead of hopping between wheel and body entities
+//! through lookups.
+//!
+//! Every column of a block is a fixed-size array inside its component, not a vector of its own:
+//! the lane loops then know every length at compile time, and every column sits at a constant
+//! offset from the component. A loop holds one pointer per component, not one per column, and
+//! cuts, checks and spills nothing when it starts: with a vector per column that setup, paid by
+//! every loop of every step whatever the batch's size, was most of the fixed cost that kept two
+//! threads from twice one thread's speed (docs/BENCHMARKS.md, "Blocks").
 
 use super::components::{Health, LinkageAngles};
 use super::physics::{self, RigidState};
@@ -11,15 +19,37 @@ use crate::vehicle::Response;
 use bevy_ecs::prelude::*;
 use glam::{DMat3, DQuat, DVec3};
 
-/// Three coordinates of every lane.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Lanes3 {
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
-    pub z: Vec<f64>,
+/// Bodies in a block: one AVX-512 vector of f64, two of AVX2's. A batch takes whole blocks; the
+/// lanes past its last body are failed copies of it (`SimWorld::load_drawn`).
+pub const BLOCK: usize = 8;
+/// Wheel lanes in a block: every slot of the widest vehicle (`MAX_WHEELS`).
+pub const WHEEL_LANES: usize = super::MAX_WHEELS * BLOCK;
+
+/// The blocks a batch of `bodies` takes.
+pub fn blocks(bodies: usize) -> usize {
+    bodies.div_ceil(BLOCK)
 }
 
-impl Lanes3 {
+/// Three coordinates of every lane (of a block's bodies, or of its wheels with `N` =
+/// [`WHEEL_LANES`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Lanes3<const N: usize = BLOCK> {
+    pub x: [f64; N],
+    pub y: [f64; N],
+    pub z: [f64; N],
+}
+
+impl<const N: usize> Default for Lanes3<N> {
+    fn default() -> Self {
+        Lanes3 {
+            x: [0.0; N],
+            y: [0.0; N],
+            z: [0.0; N],
+        }
+    }
+}
+
+impl<const N: usize> Lanes3<N> {
     #[inline(always)]
     pub fn get(&self, i: usize) -> DVec3 {
         DVec3::new(self.x[i], self.y[i], self.z[i])
@@ -50,20 +80,27 @@ impl Lanes3 {
     pub fn range_mut(&mut self, r: std::ops::Range<usize>) -> [&mut [f64]; 3] {
         [&mut self.x[r.clone()], &mut self.y[r.clone()], &mut self.z[r]]
     }
-    fn resize(&mut self, n: usize) {
-        for c in [&mut self.x, &mut self.y, &mut self.z] {
-            c.resize(n, 0.0);
-        }
-    }
 }
 
-/// A quaternion per lane.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// A quaternion per lane (the identity by default).
+#[derive(Clone, Debug, PartialEq)]
 pub struct LanesQuat {
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
-    pub z: Vec<f64>,
-    pub w: Vec<f64>,
+    pub x: [f64; BLOCK],
+    pub y: [f64; BLOCK],
+    pub z: [f64; BLOCK],
+    pub w: [f64; BLOCK],
+}
+
+impl Default for LanesQuat {
+    fn default() -> Self {
+        let one = DQuat::IDENTITY;
+        LanesQuat {
+            x: [one.x; BLOCK],
+            y: [one.y; BLOCK],
+            z: [one.z; BLOCK],
+            w: [one.w; BLOCK],
+        }
+    }
 }
 
 impl LanesQuat {
@@ -74,17 +111,6 @@ impl LanesQuat {
     #[inline(always)]
     pub fn set(&mut self, i: usize, q: DQuat) {
         (self.x[i], self.y[i], self.z[i], self.w[i]) = (q.x, q.y, q.z, q.w);
-    }
-    fn resize(&mut self, n: usize) {
-        let one = DQuat::IDENTITY;
-        for (c, v) in [
-            (&mut self.x, one.x),
-            (&mut self.y, one.y),
-            (&mut self.z, one.z),
-            (&mut self.w, one.w),
-        ] {
-            c.resize(n, v);
-        }
     }
 }
 
@@ -170,9 +196,6 @@ impl LanesMat3 {
         let [c0, c1, c2] = &mut self.cols;
         [c0.range_mut(0..n), c1.range_mut(0..n), c2.range_mut(0..n)]
     }
-    fn resize(&mut self, n: usize) {
-        self.cols.iter_mut().for_each(|c| c.resize(n));
-    }
 }
 
 /// The chassis columns a wheel stage reads, cut to the batch's length.
@@ -202,7 +225,7 @@ pub struct ChassisLanes {
     pub w: Lanes3,
     pub rotation: LanesMat3,
     pub inv_inertia: LanesMat3,
-    pub alive: Vec<bool>,
+    pub alive: [bool; BLOCK],
     /// The integration stage's working columns.
     pub next: NextLanes,
 }
@@ -214,38 +237,20 @@ pub struct NextLanes {
     pub force: Lanes3,
     pub torque: Lanes3,
     /// The plane distance the chassis centre moved, and whether the new state is finite.
-    pub moved: Vec<f64>,
-    pub finite: Vec<bool>,
+    pub moved: [f64; BLOCK],
+    pub finite: [bool; BLOCK],
     /// A live lane whose half-turn is beyond the small-angle series: stepped apart.
-    pub large: Vec<bool>,
-}
-
-impl NextLanes {
-    fn resize(&mut self, n: usize) {
-        self.force.resize(n);
-        self.torque.resize(n);
-        self.moved.resize(n, 0.0);
-        self.finite.resize(n, false);
-        self.large.resize(n, false);
-    }
+    pub large: [bool; BLOCK],
 }
 
 impl ChassisLanes {
-    pub fn len(&self) -> usize {
-        self.alive.len()
+    /// The lanes: a block's, always [`BLOCK`], known to the compiler.
+    #[inline(always)]
+    pub const fn len(&self) -> usize {
+        BLOCK
     }
-    pub fn is_empty(&self) -> bool {
-        self.alive.is_empty()
-    }
-    pub fn resize(&mut self, n: usize) {
-        self.p.resize(n);
-        self.q.resize(n);
-        self.next.resize(n);
-        self.v.resize(n);
-        self.w.resize(n);
-        self.rotation.resize(n);
-        self.inv_inertia.resize(n);
-        self.alive.resize(n, false);
+    pub const fn is_empty(&self) -> bool {
+        false
     }
     /// What the wheel stages read of the chassis.
     #[inline(always)]
@@ -312,36 +317,41 @@ fn frame_of<'a>(
 
 /// What each body is simulated with and asked to do: its friction and response terms (a
 /// particle's draw, or the vehicle's) and its command.
-#[derive(Component, Clone, Debug, Default, PartialEq)]
+#[derive(Component, Clone, Debug, PartialEq)]
 pub struct BodyTerms {
     /// The body's friction coefficient times its response's friction scale.
-    pub mu: Vec<f64>,
+    pub mu: [f64; BLOCK],
     /// The response's slip stiffness and rolling resistance, as columns for the tyre stage.
-    pub slip: Vec<f64>,
+    pub slip: [f64; BLOCK],
     /// The response's lateral hold (0: the ideal slip law).
-    pub hold: Vec<f64>,
-    pub rolling: Vec<f64>,
-    pub response: Vec<Response>,
-    pub command: Vec<DriveCommand>,
+    pub hold: [f64; BLOCK],
+    pub rolling: [f64; BLOCK],
+    pub response: [Response; BLOCK],
+    pub command: [DriveCommand; BLOCK],
     /// The command changed since the control law last ran for this body.
-    pub command_new: Vec<bool>,
+    pub command_new: [bool; BLOCK],
     /// Some body's command changed since the control law last ran: most steps change none,
     /// and then the control stage skips its pass over the bodies.
     pub any_new: bool,
 }
 
-impl BodyTerms {
-    pub fn resize(&mut self, n: usize) {
-        self.mu.resize(n, 1.0);
-        self.slip.resize(n, Response::NEUTRAL.slip_stiffness);
-        self.hold.resize(n, 0.0);
-        self.rolling.resize(n, 0.0);
-        self.response.resize(n, Response::NEUTRAL);
-        self.command.resize(n, DriveCommand { v: 0.0, curvature: 0.0 });
-        self.command_new.resize(n, true);
-        self.any_new |= self.command_new.iter().any(|&new| new);
+/// A new block's terms: the neutral response, stopped, and the control law still to run.
+impl Default for BodyTerms {
+    fn default() -> Self {
+        BodyTerms {
+            mu: [1.0; BLOCK],
+            slip: [Response::NEUTRAL.slip_stiffness; BLOCK],
+            hold: [0.0; BLOCK],
+            rolling: [0.0; BLOCK],
+            response: [Response::NEUTRAL; BLOCK],
+            command: [DriveCommand { v: 0.0, curvature: 0.0 }; BLOCK],
+            command_new: [true; BLOCK],
+            any_new: true,
+        }
     }
+}
 
+impl BodyTerms {
     /// Command body `i`; the control law runs for it before the next step.
     #[inline]
     pub fn set_command(&mut self, i: usize, cmd: DriveCommand) {
@@ -352,118 +362,126 @@ impl BodyTerms {
 }
 
 /// Per-body bookkeeping read once a step: progress and failure, and the rocker-bogie angles.
-#[derive(Component, Clone, Debug, Default, PartialEq)]
+#[derive(Component, Clone, Debug, PartialEq)]
 pub struct BodyRecords {
-    pub health: Vec<Health>,
-    pub linkage: Vec<LinkageAngles>,
+    pub health: [Health; BLOCK],
+    pub linkage: [LinkageAngles; BLOCK],
     /// The failure checks' working column (see `stages::detect`).
-    pub verdict: Vec<u8>,
+    pub verdict: [u8; BLOCK],
     /// The rocker-bogie stage's working columns (see `stages::conform`).
     pub rocker: RockerLanes,
 }
 
+impl Default for BodyRecords {
+    fn default() -> Self {
+        BodyRecords {
+            health: [Health::new(glam::DVec2::ZERO, 0.0); BLOCK],
+            linkage: [LinkageAngles::default(); BLOCK],
+            verdict: [0; BLOCK],
+            rocker: RockerLanes::default(),
+        }
+    }
+}
+
 /// What the rocker-bogie stage computes before it lifts the wheels: every body's rocker angle
 /// with its sine and cosine, both bogie angles, and the six lifted compressions (wheel `k` of
-/// [left front, middle, rear, right front, middle, rear] of lane `i` at `k * lanes + i`).
-#[derive(Clone, Debug, Default, PartialEq)]
+/// [left front, middle, rear, right front, middle, rear] of lane `i` at `k * BLOCK + i`).
+#[derive(Clone, Debug, PartialEq)]
 pub struct RockerLanes {
-    pub angle: Vec<f64>,
-    pub sin: Vec<f64>,
-    pub cos: Vec<f64>,
-    pub bogie: [Vec<f64>; 2],
-    pub lifted: Vec<f64>,
+    pub angle: [f64; BLOCK],
+    pub sin: [f64; BLOCK],
+    pub cos: [f64; BLOCK],
+    pub bogie: [[f64; BLOCK]; 2],
+    pub lifted: [f64; 6 * BLOCK],
 }
 
-impl RockerLanes {
-    pub fn resize(&mut self, n: usize) {
-        let [left, right] = &mut self.bogie;
-        for c in [&mut self.angle, &mut self.sin, &mut self.cos, left, right] {
-            c.resize(n, 0.0);
+impl Default for RockerLanes {
+    fn default() -> Self {
+        RockerLanes {
+            angle: [0.0; BLOCK],
+            sin: [0.0; BLOCK],
+            cos: [0.0; BLOCK],
+            bogie: [[0.0; BLOCK]; 2],
+            lifted: [0.0; 6 * BLOCK],
         }
-        self.lifted.resize(6 * n, 0.0);
     }
 }
 
-impl BodyRecords {
-    pub fn resize(&mut self, n: usize) {
-        self.health.resize(n, Health::new(glam::DVec2::ZERO, 0.0));
-        self.linkage.resize(n, LinkageAngles::default());
-        self.verdict.resize(n, 0);
-    }
-}
-
-/// Every wheel of every body, slot-major: wheel `slot` of lane `i` is at `slot * lanes + i`.
-#[derive(Component, Clone, Debug, Default, PartialEq)]
+/// Every wheel of a block's bodies, slot-major: wheel `slot` of lane `i` is at
+/// `slot * BLOCK + i`, for the first `slots` slots.
+#[derive(Component, Clone, Debug, PartialEq)]
 pub struct WheelLanes {
-    pub lanes: usize,
     pub slots: usize,
     // What the control law asks of the wheel (set when the command changes).
     /// Commanded rim speed, m/s.
-    pub rim_cmd: Vec<f64>,
+    pub rim_cmd: [f64; WHEEL_LANES],
     /// sin and cos of the steering angle.
-    pub steer_sin: Vec<f64>,
-    pub steer_cos: Vec<f64>,
+    pub steer_sin: [f64; WHEEL_LANES],
+    pub steer_cos: [f64; WHEEL_LANES],
     /// `wheels * dt / m_eff` along and across the wheel, for the implicit tyre stiffness.
-    pub implicit_long: Vec<f64>,
-    pub implicit_lat: Vec<f64>,
+    pub implicit_long: [f64; WHEEL_LANES],
+    pub implicit_lat: [f64; WHEEL_LANES],
     // Where the wheel meets the ground this step.
     /// Compression for the wheel to touch the ground with the linkage at rest.
-    pub raw: Vec<f64>,
+    pub raw: [f64; WHEEL_LANES],
     /// Compression after the rocker-bogie lift (equals `raw` without a linkage).
-    pub compression: Vec<f64>,
+    pub compression: [f64; WHEEL_LANES],
     /// Raw compression of the previous step (the damper's reference).
-    pub previous: Vec<f64>,
+    pub previous: [f64; WHEEL_LANES],
     /// Upward ground normal and the contact point (world frame).
-    pub normal: Lanes3,
-    pub point: Lanes3,
+    pub normal: Lanes3<WHEEL_LANES>,
+    pub point: Lanes3<WHEEL_LANES>,
     // What the wheel puts on the chassis this step.
-    pub force: Lanes3,
-    pub load: Vec<f64>,
+    pub force: Lanes3<WHEEL_LANES>,
+    pub load: [f64; WHEEL_LANES],
     /// Actual rim speed (differs from the command when torque-limited), m/s.
-    pub rim_speed: Vec<f64>,
+    pub rim_speed: [f64; WHEEL_LANES],
     /// Ground speed along the wheel, m/s.
-    pub ground_speed: Vec<f64>,
-    pub slipping: Vec<bool>,
+    pub ground_speed: [f64; WHEEL_LANES],
+    pub slipping: [bool; WHEEL_LANES],
     /// Scratch: the friction coefficient under each wheel this step, on terrain with friction
     /// patches.
-    pub mu: Vec<f64>,
+    pub mu: [f64; WHEEL_LANES],
+}
+
+impl Default for WheelLanes {
+    fn default() -> Self {
+        let zero = [0.0; WHEEL_LANES];
+        WheelLanes {
+            slots: 0,
+            rim_cmd: zero,
+            steer_sin: zero,
+            steer_cos: zero,
+            implicit_long: zero,
+            implicit_lat: zero,
+            raw: zero,
+            compression: zero,
+            previous: zero,
+            normal: Lanes3::default(),
+            point: Lanes3::default(),
+            force: Lanes3::default(),
+            load: zero,
+            rim_speed: zero,
+            ground_speed: zero,
+            slipping: [false; WHEEL_LANES],
+            mu: zero,
+        }
+    }
 }
 
 impl WheelLanes {
     #[inline(always)]
     pub fn at(&self, slot: usize, lane: usize) -> usize {
-        slot * self.lanes + lane
+        slot * BLOCK + lane
     }
-    /// `lanes` bodies of `slots` wheels each; values are kept only when the shape is unchanged.
-    pub fn reshape(&mut self, lanes: usize, slots: usize) {
-        if (lanes, slots) != (self.lanes, self.slots) {
+    /// A block of bodies with `slots` wheels each; values are kept only when that is unchanged.
+    pub fn reshape(&mut self, slots: usize) {
+        if slots != self.slots {
             *self = WheelLanes {
-                lanes,
                 slots,
                 ..Default::default()
             };
         }
-        let n = lanes * slots;
-        for c in [
-            &mut self.rim_cmd,
-            &mut self.steer_sin,
-            &mut self.steer_cos,
-            &mut self.implicit_long,
-            &mut self.implicit_lat,
-            &mut self.raw,
-            &mut self.compression,
-            &mut self.previous,
-            &mut self.load,
-            &mut self.rim_speed,
-            &mut self.ground_speed,
-            &mut self.mu,
-        ] {
-            c.resize(n, 0.0);
-        }
-        for c in [&mut self.normal, &mut self.point, &mut self.force] {
-            c.resize(n);
-        }
-        self.slipping.resize(n, false);
     }
 }
 

@@ -1,6 +1,7 @@
 //! A runner that splits a batch over worker threads, one [`SimWorld`] each, with results
 //! independent of the split, since bodies never interact.
 
+use super::lanes::BLOCK;
 use super::model::SimModel;
 use super::world::{BodyState, SimWorld};
 use crate::control::DriveCommand;
@@ -100,10 +101,10 @@ impl BatchRunner {
         while self.worlds.len() < threads {
             self.worlds.push(SimWorld::new(self.model.clone()));
         }
-        // Shards of whole vectors where an equal cut would leave a padded tail in each
-        // (`simd::padded`): the slowest shard is the same size either way, and fewer lanes run.
-        // 32 bodies on three workers of eight lanes: 16 + 16, not 11 + 11 + 10 padded to 16 each.
-        let chunk = super::stages::simd::padded(states.len().div_ceil(threads)).max(1);
+        // Shards of whole blocks where an equal cut would leave a padded block in each
+        // (`lanes::BLOCK`): the slowest shard is the same size either way, and fewer lanes run.
+        // 32 bodies on three workers: 16 + 16, not 11 + 11 + 10 padded to 16 each.
+        let chunk = states.len().div_ceil(threads).next_multiple_of(BLOCK).max(1);
         let shards: Vec<(&[BodyState], &[f64], &[Response])> = states
             .chunks(chunk)
             .zip(frictions.chunks(chunk))

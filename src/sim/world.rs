@@ -2,10 +2,9 @@
 //! ([`super::runner`] splits a batch over worker threads, one world each).
 
 use super::components::*;
-use super::lanes::{Batch, BodyRecords, BodyTerms, ChassisLanes, WheelLanes};
+use super::lanes::{BLOCK, Batch, BodyRecords, BodyTerms, ChassisLanes, WheelLanes, blocks};
 use super::model::SimModel;
 use super::physics::RigidState;
-use super::stages::simd;
 use super::systems::*;
 use crate::control::DriveCommand;
 use crate::vehicle::Response;
@@ -129,52 +128,48 @@ fn ground_plane_normal(model: &SimModel, x: f64, y: f64, yaw: f64) -> DVec3 {
 #[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
 struct Step;
 
-/// One world holding a batch of bodies: one batch entity whose components are the bodies' and
-/// wheels' columns, and the model they are stepped under.
+/// One world holding a batch of bodies: one entity per block of [`BLOCK`] bodies, whose
+/// components are the block's bodies' and wheels' columns, the model they are stepped under and
+/// the clock.
 pub struct SimWorld {
     world: World,
     schedule: Schedule,
-    batch: Entity,
+    model: Arc<SimModel>,
+    /// The batch's blocks, in lane order: body `i` is lane `i % BLOCK` of block `i / BLOCK`.
+    blocks: Vec<Entity>,
     /// Bodies loaded: the lanes before the padding.
     bodies: usize,
 }
 
 impl SimWorld {
     pub fn new(model: Arc<SimModel>) -> SimWorld {
-        let mut world = World::new();
+        let world = World::new();
         let mut schedule = Schedule::new(Step);
         // Bodies in a world are few and a step is short: one thread per world, many worlds.
         schedule.set_executor(SingleThreadedExecutor::new());
         // No system defers work (no commands), so the step need not end by applying any.
         schedule.set_apply_final_deferred(false);
         schedule.add_systems(advance_batches.in_set(SimSet::Step));
-        let batch = world
-            .spawn((
-                Batch,
-                Model(model),
-                Clock::default(),
-                ChassisLanes::default(),
-                BodyTerms::default(),
-                BodyRecords::default(),
-                WheelLanes::default(),
-            ))
-            .id();
         SimWorld {
             world,
             schedule,
-            batch,
+            model,
+            blocks: Vec::new(),
             bodies: 0,
         }
     }
 
     pub fn model(&self) -> &Arc<SimModel> {
-        &self.get::<Model>().0
+        &self.model
     }
 
-    fn get<C: Component>(&self) -> &C {
-        self.world
-            .get::<C>(self.batch)
-            .expect("the batch entity has every column")
+    /// Component `C` of the block that holds body `index`, and the body's lane in it.
+    fn get<C: Component>(&self, index: usize) -> (&C, usize) {
+        let c = self
+            .world
+            .get::<C>(self.blocks[index / BLOCK])
+            .expect("a block entity has every column");
+        (c, index % BLOCK)
     }
 
     /// Put `states` (with their frictions) into the world, which then holds exactly that many
@@ -186,72 +181,87 @@ impl SimWorld {
     /// [`load`](Self::load) with each body's own traction and actuation terms (a particle's
     /// draw); bodies past the end of `responses` get the vehicle's.
     ///
-    /// The columns may hold a few lanes more than the bodies ([`simd::padded`]): copies of the
-    /// last body, failed from the start, so that the lane loops end on a full vector instead of
-    /// a scalar tail. They are never stepped, counted or returned.
+    /// The last block may hold lanes past the bodies: copies of the last body, failed from the
+    /// start, so that every lane loop runs whole blocks. They are never stepped, counted or
+    /// returned.
     pub fn load_drawn(&mut self, states: &[BodyState], frictions: &[f64], responses: &[Response], cmd: DriveCommand) {
         let n = states.len().min(frictions.len());
-        let lanes = simd::padded(n);
-        // Lane i holds body i, or a padding copy of the last one.
-        let body = |i: usize| i.min(n.saturating_sub(1));
+        // Lane g holds body g, or a padding copy of the last one.
+        let body = |g: usize| g.min(n.saturating_sub(1));
         self.bodies = n;
         let t = states.first().map_or(0.0, |s| s.t);
-        let model = self.model().clone();
+        let model = self.model.clone();
         let v = &model.vehicle;
-        let mut e = self.world.entity_mut(self.batch);
-        *e.get_mut::<Clock>().expect("batch") = Clock {
-            t,
-            steps: (t / model.config.step).round() as u64,
-            burst: 0,
-        };
-        let mut chassis = e.get_mut::<ChassisLanes>().expect("batch");
-        chassis.resize(lanes);
-        for i in 0..lanes {
-            let s = &states[body(i)];
-            // A state that arrives non-finite is failed at once: no NaN ever enters a step.
-            chassis.alive[i] = i < n && s.health.alive() && s.rigid.is_finite();
-            chassis.set_rigid(i, &s.rigid, v.inertia);
+        while self.blocks.len() > blocks(n) {
+            let e = self.blocks.pop().expect("a block");
+            self.world.despawn(e);
         }
-        let mut terms = e.get_mut::<BodyTerms>().expect("batch");
-        terms.resize(lanes);
-        for i in 0..lanes {
-            let response = responses.get(body(i)).copied().unwrap_or(v.response);
-            terms.mu[i] = frictions[body(i)] * response.friction_scale;
-            terms.slip[i] = response.slip_stiffness;
-            terms.hold[i] = response.lateral_hold;
-            terms.rolling[i] = response.rolling_resistance;
-            terms.response[i] = response;
-            terms.set_command(i, cmd);
+        while self.blocks.len() < blocks(n) {
+            let e = self.world.spawn((
+                Batch,
+                Model(model.clone()),
+                Clock::default(),
+                ChassisLanes::default(),
+                BodyTerms::default(),
+                BodyRecords::default(),
+                WheelLanes::default(),
+            ));
+            self.blocks.push(e.id());
         }
-        let mut records = e.get_mut::<BodyRecords>().expect("batch");
-        records.resize(lanes);
-        for i in 0..lanes {
-            let s = &states[body(i)];
-            records.health[i] = s.health;
-            if !s.rigid.is_finite() {
-                records.health[i].failure = Some(Failure::NonFinite);
-            }
-            records.linkage[i] = if v.linkage.is_some() {
-                s.linkage
-            } else {
-                LinkageAngles::default()
+        for (b, &entity) in self.blocks.iter().enumerate() {
+            let lanes = (0..BLOCK).map(|i| (i, b * BLOCK + i));
+            let mut e = self.world.entity_mut(entity);
+            *e.get_mut::<Clock>().expect("block") = Clock {
+                t,
+                steps: (t / model.config.step).round() as u64,
+                burst: 0,
             };
-        }
-        let mut wheels = e.get_mut::<WheelLanes>().expect("batch");
-        let wheels = &mut *wheels;
-        wheels.reshape(lanes, v.wheels.len());
-        for i in 0..lanes {
-            for (slot, ws) in states[body(i)].wheels.iter().take(v.wheels.len()).enumerate() {
-                let k = wheels.at(slot, i);
-                wheels.raw[k] = ws.raw;
-                wheels.previous[k] = ws.raw;
-                wheels.compression[k] = ws.compression;
-                wheels.load[k] = ws.load;
-                wheels.rim_speed[k] = ws.rim_speed;
-                wheels.slipping[k] = ws.slipping;
-                wheels.ground_speed[k] = 0.0;
-                for c in [&mut wheels.normal, &mut wheels.point, &mut wheels.force] {
-                    c.set(k, DVec3::ZERO);
+            let mut chassis = e.get_mut::<ChassisLanes>().expect("block");
+            for (i, g) in lanes.clone() {
+                let s = &states[body(g)];
+                // A state that arrives non-finite is failed at once: no NaN ever enters a step.
+                chassis.alive[i] = g < n && s.health.alive() && s.rigid.is_finite();
+                chassis.set_rigid(i, &s.rigid, v.inertia);
+            }
+            let mut terms = e.get_mut::<BodyTerms>().expect("block");
+            for (i, g) in lanes.clone() {
+                let response = responses.get(body(g)).copied().unwrap_or(v.response);
+                terms.mu[i] = frictions[body(g)] * response.friction_scale;
+                terms.slip[i] = response.slip_stiffness;
+                terms.hold[i] = response.lateral_hold;
+                terms.rolling[i] = response.rolling_resistance;
+                terms.response[i] = response;
+                terms.set_command(i, cmd);
+            }
+            let mut records = e.get_mut::<BodyRecords>().expect("block");
+            for (i, g) in lanes.clone() {
+                let s = &states[body(g)];
+                records.health[i] = s.health;
+                if !s.rigid.is_finite() {
+                    records.health[i].failure = Some(Failure::NonFinite);
+                }
+                records.linkage[i] = if v.linkage.is_some() {
+                    s.linkage
+                } else {
+                    LinkageAngles::default()
+                };
+            }
+            let mut wheels = e.get_mut::<WheelLanes>().expect("block");
+            let wheels = &mut *wheels;
+            wheels.reshape(v.wheels.len());
+            for (i, g) in lanes {
+                for (slot, ws) in states[body(g)].wheels.iter().take(v.wheels.len()).enumerate() {
+                    let k = wheels.at(slot, i);
+                    wheels.raw[k] = ws.raw;
+                    wheels.previous[k] = ws.raw;
+                    wheels.compression[k] = ws.compression;
+                    wheels.load[k] = ws.load;
+                    wheels.rim_speed[k] = ws.rim_speed;
+                    wheels.slipping[k] = ws.slipping;
+                    wheels.ground_speed[k] = 0.0;
+                    for c in [&mut wheels.normal, &mut wheels.point, &mut wheels.force] {
+                        c.set(k, DVec3::ZERO);
+                    }
                 }
             }
         }
@@ -259,18 +269,21 @@ impl SimWorld {
 
     /// Change every body's command (a new control cycle).
     pub fn command(&mut self, cmd: DriveCommand) {
-        let mut terms = self.world.get_mut::<BodyTerms>(self.batch).expect("batch");
-        for i in 0..terms.command.len() {
-            if terms.command[i] != cmd {
-                terms.set_command(i, cmd);
+        for &entity in &self.blocks {
+            let mut terms = self.world.get_mut::<BodyTerms>(entity).expect("block");
+            for i in 0..BLOCK {
+                if terms.command[i] != cmd {
+                    terms.set_command(i, cmd);
+                }
             }
         }
     }
 
     /// Command one body.
     pub fn command_body(&mut self, index: usize, cmd: DriveCommand) {
-        let mut terms = self.world.get_mut::<BodyTerms>(self.batch).expect("batch");
-        terms.set_command(index, cmd);
+        let entity = self.blocks[index / BLOCK];
+        let mut terms = self.world.get_mut::<BodyTerms>(entity).expect("block");
+        terms.set_command(index % BLOCK, cmd);
     }
 
     /// One fixed step of every body.
@@ -281,11 +294,13 @@ impl SimWorld {
     /// `steps` fixed steps of every body, in one run of the schedule: the same states as
     /// `steps` calls of [`step`](Self::step), without paying the schedule's own cost every step.
     pub fn advance(&mut self, steps: u64) {
-        self.world.get_mut::<Clock>(self.batch).expect("batch").burst = steps;
+        for &entity in &self.blocks {
+            self.world.get_mut::<Clock>(entity).expect("block").burst = steps;
+        }
         self.schedule.run(&mut self.world);
     }
 
-    /// The bodies loaded (the columns may hold padding lanes past them).
+    /// The bodies loaded (the last block may hold padding lanes past them).
     pub fn len(&self) -> usize {
         self.bodies
     }
@@ -296,17 +311,18 @@ impl SimWorld {
 
     /// True when every body has failed (nothing left to simulate).
     pub fn all_failed(&self) -> bool {
-        self.get::<BodyRecords>().health[..self.bodies]
-            .iter()
-            .all(|h| !h.alive())
+        (0..self.bodies).all(|g| {
+            let (records, i) = self.get::<BodyRecords>(g);
+            !records.health[i].alive()
+        })
     }
 
     /// Current state of body `index`.
     pub fn state(&self, index: usize) -> BodyState {
-        let (w, records) = (self.get::<WheelLanes>(), self.get::<BodyRecords>());
+        let ((w, i), (records, _)) = (self.get::<WheelLanes>(index), self.get::<BodyRecords>(index));
         let mut wheels = [WheelState::default(); MAX_WHEELS];
         for (slot, ws) in wheels.iter_mut().take(w.slots).enumerate() {
-            let k = w.at(slot, index);
+            let k = w.at(slot, i);
             *ws = WheelState {
                 compression: w.compression[k],
                 raw: w.previous[k],
@@ -316,20 +332,20 @@ impl SimWorld {
             };
         }
         BodyState {
-            rigid: self.get::<ChassisLanes>().rigid(index),
+            rigid: self.get::<ChassisLanes>(index).0.rigid(i),
             wheels,
-            linkage: records.linkage[index],
-            health: records.health[index],
-            t: self.get::<Clock>().t,
+            linkage: records.linkage[i],
+            health: records.health[i],
+            t: self.get::<Clock>(index).0.t,
         }
     }
 
     /// (x, y, z, yaw, pitch, roll) of body `index`, from the stored rotation (what
     /// `DQuat::to_euler` computes from the orientation first).
     pub fn pose(&self, index: usize) -> [f64; 6] {
-        let c = self.get::<ChassisLanes>();
-        let p = c.p.get(index);
-        let (yaw, pitch, roll) = c.rotation.get(index).to_euler(glam::EulerRot::ZYX);
+        let (c, i) = self.get::<ChassisLanes>(index);
+        let p = c.p.get(i);
+        let (yaw, pitch, roll) = c.rotation.get(i).to_euler(glam::EulerRot::ZYX);
         [p.x, p.y, p.z, yaw, pitch, roll]
     }
 

@@ -22,7 +22,6 @@ super::kernel! {
         let [[lf, lm, lr], [rf, rm, rr]] = slots;
         let order = [lf, lm, lr, rf, rm, rr];
         let scratch = &mut records.rocker;
-        scratch.resize(n);
         let raw = order.map(|slot| &w.raw[lanes(slot)]);
         rocker_angles(
             linkage,

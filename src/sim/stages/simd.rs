@@ -3,9 +3,8 @@
 //! widest copy the CPU has runs, up to a ceiling a caller may lower ([`limit`]). The baseline
 //! (SSE2, two f64 per register) leaves the loops scalar under LLVM's cost model; AVX2 runs four
 //! bodies per instruction and AVX-512 eight, with native gathers for the heightmap's samples.
-//! Bodies past the last full vector run in the loops' scalar tails, at about four times a
-//! vector lane's cost, so a world stores its batch padded to whole vectors ([`padded`]). Every
-//! copy gives the same bits: the loops call the scalar physics of
+//! Every loop runs a block of [`crate::sim::lanes::BLOCK`] bodies, a whole number of vectors
+//! at every level, so none ends on a scalar tail. Every copy gives the same bits: the loops call the scalar physics of
 //! [`crate::sim::physics`], IEEE addition, multiplication, division and square root are exact
 //! in every lane, and Rust never fuses a multiply and an add on its own (tests compare the
 //! copies on batches with failing, slipping and spinning bodies).
@@ -91,25 +90,6 @@ pub fn current() -> Simd {
     available().min(ceiling)
 }
 
-/// The lanes a batch of `bodies` is stored in at the [`current`] level: rounded up to a whole
-/// number of vectors when two or more bodies would be left past the last full one. Those would
-/// run in the loops' scalar tails, where a body costs about half a full vector (4WB, 200 steps,
-/// AVX-512: 15 bodies took 843 us unpadded, 16 took 455 us); one body left over costs less
-/// than padding it. The padding lanes are failed copies of a body, so no result changes
-/// (docs/BENCHMARKS.md, "Whole vectors").
-pub fn padded(bodies: usize) -> usize {
-    padded_to(bodies, current().lanes())
-}
-
-/// [`padded`] for vectors of `lanes` bodies.
-fn padded_to(bodies: usize, lanes: usize) -> usize {
-    if bodies % lanes >= 2 {
-        bodies.next_multiple_of(lanes)
-    } else {
-        bodies
-    }
-}
-
 /// Defines the function `$name` with the body given, compiled once per [`Simd`] level; the
 /// [`current`] level's copy runs.
 ///
@@ -165,21 +145,5 @@ mod tests {
         }
         limit(Simd::Avx512);
         assert_eq!(current(), available());
-    }
-
-    #[test]
-    fn a_batch_is_padded_to_whole_vectors_unless_one_body_is_left_over() {
-        for lanes in Simd::ALL.map(Simd::lanes) {
-            for bodies in 0..=4 * lanes {
-                let p = padded_to(bodies, lanes);
-                assert!(p >= bodies && p - bodies < lanes, "{lanes} lanes: {bodies} -> {p}");
-                if bodies % lanes >= 2 {
-                    assert_eq!(p % lanes, 0, "{lanes} lanes: {bodies} -> {p}");
-                } else {
-                    assert_eq!(p, bodies, "{lanes} lanes: {bodies}, none or one left over");
-                }
-            }
-        }
-        assert_eq!((padded_to(15, 8), padded_to(9, 8), padded_to(10, 4)), (16, 9, 12));
     }
 }
