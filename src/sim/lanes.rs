@@ -485,6 +485,6 @@ impl WheelLanes {
     }
 }
 
-/// Marks a batch entity: a shard of a Monte Carlo batch, stepped by one world.
+/// Marks a block entity: eight bodies of a shard of a Monte Carlo batch, stepped by one world.
 #[derive(Component, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Batch;

@@ -1,6 +1,8 @@
-//! The simulator's one system: it advances every batch entity of the world by its clock's
+//! The simulator's one system: it advances every block of the world's batch by its clock's
 //! burst of steps, each step through the six stages in order ([`stages::steps`]: control,
-//! contact, conformity, traction, integration, detection).
+//! contact, conformity, traction, integration, detection). A block runs its whole burst before
+//! the next one starts: bodies never interact, and its columns stay in the first-level cache
+//! through the burst.
 //!
 //! One system running a burst of steps, not one system per stage run once per step: a step of
 //! a 16-body shard is a few microseconds, and bevy_ecs' schedule run, its executor and the
@@ -23,7 +25,7 @@ pub enum SimSet {
     Step,
 }
 
-/// The batch's query: its model and every column a stage reads or writes.
+/// A block's query: its model, its clock and every column a stage reads or writes.
 type Columns<'a> = (
     &'a Model,
     &'a mut Clock,
@@ -33,7 +35,7 @@ type Columns<'a> = (
     &'a mut WheelLanes,
 );
 
-/// [`Clock::burst`] steps of every batch.
+/// [`Clock::burst`] steps of every block.
 pub fn advance_batches(mut batches: Query<Columns>) {
     for (model, mut clock, mut chassis, mut terms, mut records, mut wheels) in &mut batches {
         let clock = &mut *clock;
