@@ -177,7 +177,8 @@ fn a_bodys_path_is_the_same_bits_in_a_batch_of_any_size() {
             })
             .collect();
         let mut w = SimWorld::new(b.model.clone());
-        for n in (2..=17).chain([starts.len()]) {
+        // Growing, then shrinking: the blocks a smaller batch leaves idle must not change it.
+        for n in (2..=17).chain([starts.len(), 12, 5]) {
             // A window ending on the second failing body (the 9th), and one ending on a survivor.
             for from in [9 - n.min(9), starts.len() - n] {
                 w.load(&starts[from..from + n], &frictions[from..from + n], command());

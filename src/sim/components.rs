@@ -1,4 +1,4 @@
-//! Per-body records, and the batch's model and clock; the batch's columns are in
+//! Per-body records, and each block's model and clock; the columns are in
 //! [`super::lanes`].
 
 use super::model::SimModel;

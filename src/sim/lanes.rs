@@ -198,7 +198,7 @@ impl LanesMat3 {
     }
 }
 
-/// The chassis columns a wheel stage reads, cut to the batch's length.
+/// The chassis columns a wheel stage reads, cut to the block's length.
 #[derive(Clone, Copy)]
 pub struct FrameView<'a> {
     pub p: View3<'a>,

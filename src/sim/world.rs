@@ -135,7 +135,9 @@ pub struct SimWorld {
     world: World,
     schedule: Schedule,
     model: Arc<SimModel>,
-    /// The batch's blocks, in lane order: body `i` is lane `i % BLOCK` of block `i / BLOCK`.
+    /// The blocks, in lane order: body `i` is lane `i % BLOCK` of block `i / BLOCK`. Those past
+    /// the batch's are kept for the next, larger load, idle: spawning a block builds some 12 kB
+    /// of columns, and a planner's batches change size from one extension to the next.
     blocks: Vec<Entity>,
     /// Bodies loaded: the lanes before the padding.
     bodies: usize,
@@ -192,10 +194,6 @@ impl SimWorld {
         let t = states.first().map_or(0.0, |s| s.t);
         let model = self.model.clone();
         let v = &model.vehicle;
-        while self.blocks.len() > blocks(n) {
-            let e = self.blocks.pop().expect("a block");
-            self.world.despawn(e);
-        }
         while self.blocks.len() < blocks(n) {
             let e = self.world.spawn((
                 Batch,
@@ -208,7 +206,10 @@ impl SimWorld {
             ));
             self.blocks.push(e.id());
         }
-        for (b, &entity) in self.blocks.iter().enumerate() {
+        for &idle in &self.blocks[blocks(n)..] {
+            self.world.get_mut::<Clock>(idle).expect("block").burst = 0;
+        }
+        for (b, &entity) in self.blocks[..blocks(n)].iter().enumerate() {
             let lanes = (0..BLOCK).map(|i| (i, b * BLOCK + i));
             let mut e = self.world.entity_mut(entity);
             *e.get_mut::<Clock>().expect("block") = Clock {
@@ -269,7 +270,7 @@ impl SimWorld {
 
     /// Change every body's command (a new control cycle).
     pub fn command(&mut self, cmd: DriveCommand) {
-        for &entity in &self.blocks {
+        for &entity in &self.blocks[..blocks(self.bodies)] {
             let mut terms = self.world.get_mut::<BodyTerms>(entity).expect("block");
             for i in 0..BLOCK {
                 if terms.command[i] != cmd {
@@ -294,7 +295,7 @@ impl SimWorld {
     /// `steps` fixed steps of every body, in one run of the schedule: the same states as
     /// `steps` calls of [`step`](Self::step), without paying the schedule's own cost every step.
     pub fn advance(&mut self, steps: u64) {
-        for &entity in &self.blocks {
+        for &entity in &self.blocks[..blocks(self.bodies)] {
             self.world.get_mut::<Clock>(entity).expect("block").burst = steps;
         }
         self.schedule.run(&mut self.world);
@@ -351,5 +352,30 @@ impl SimWorld {
 
     pub fn states(&self) -> Vec<BodyState> {
         (0..self.len()).map(|i| self.state(i)).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::reference::{ReferenceBatch, command};
+
+    #[test]
+    fn a_smaller_batch_leaves_the_spare_blocks_idle() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/vehicles/4wb.ron");
+        let b = ReferenceBatch::new(&crate::scenario::load_vehicle(&path).unwrap()).unwrap();
+        let mut w = SimWorld::new(b.model.clone());
+        let steps = |w: &SimWorld| -> Vec<u64> {
+            let clock = |e: &Entity| w.world.get::<Clock>(*e).unwrap().steps;
+            w.blocks.iter().map(clock).collect()
+        };
+        w.load(&b.starts, &b.frictions, command());
+        w.advance(3);
+        assert_eq!(steps(&w), [3, 3, 3, 3]);
+        // Nine bodies take two blocks; the other two are kept, and not stepped.
+        w.load(&b.starts[..9], &b.frictions[..9], command());
+        w.advance(7);
+        assert_eq!(steps(&w), [7, 7, 3, 3]);
+        assert_eq!((w.len(), w.states().len()), (9, 9));
     }
 }

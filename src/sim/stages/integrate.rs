@@ -1,4 +1,4 @@
-//! The integration stage over a batch's columns: the chassis step of [`physics::integrate`] as
+//! The integration stage over a block's columns: the chassis step of [`physics::integrate`] as
 //! one loop over the lanes that vectorises ([`super::dispatch`]), on the wheels' summed force
 //! and torque (the traction stage adds them up as it computes them):
 //!

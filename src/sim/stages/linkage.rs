@@ -1,4 +1,4 @@
-//! The rocker-bogie stage (6WRB) over a batch's columns: [`physics::conform`] cut into loops
+//! The rocker-bogie stage (6WRB) over a block's columns: [`physics::conform`] cut into loops
 //! over the lanes that vectorise ([`super::dispatch`]). The first also takes the sine and
 //! cosine of each body's rocker angle by the series of [`physics::sin_cos`]; a plain loop
 //! hands the rare large angle to libm.

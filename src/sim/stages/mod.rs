@@ -1,4 +1,4 @@
-//! One simulator step, stage by stage, over a batch's columns ([`super::lanes`]): plain
+//! One simulator step, stage by stage, over a block's columns ([`super::lanes`]): plain
 //! functions on plain data, so the ECS systems only hand them their components. Each stage runs
 //! the per-wheel and per-body physics of [`super::physics`] lane after lane, in the same
 //! floating-point order as the single-body functions, so a body's path does not depend on the

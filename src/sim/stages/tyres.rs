@@ -1,7 +1,8 @@
-//! The tyre stage for every wheel of a batch, one slot after another, each slot one loop over
+//! The tyre stage for every wheel of a block, one slot after another, each slot one loop over
 //! the lanes that the compiler vectorises: the columns it writes come in as separate `&mut`
 //! slices, so the compiler knows no store can change what the loop reads, and every column is
-//! cut to exactly the batch's length, so the loop has no bounds checks ([`super::dispatch`]).
+//! cut to exactly the block's length (a constant), so the loop has no bounds checks
+//! ([`super::dispatch`]).
 
 use super::{cut, pick};
 use crate::sim::lanes::{FrameView, View3, cut3, matrix_at};
