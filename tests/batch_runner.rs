@@ -2,7 +2,7 @@
 //! list of response terms means the vehicle's for the rest (on every shard), a friction
 //! list of the wrong length is refused rather than silently dropping bodies, a burst of
 //! steps is the same bits as as many single steps, and a body's path is the same bits in a
-//! batch of any size (padded to whole vectors or not).
+//! batch of any size (a whole number of blocks or not), growing or shrinking.
 
 use prrt::control::DriveCommand;
 use prrt::scenario::load_vehicle;

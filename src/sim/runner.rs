@@ -22,7 +22,7 @@ pub struct BatchResult {
 }
 
 /// Runs batches over worker threads: the batch is cut into one contiguous shard per thread of
-/// the current rayon pool (fewer where whole vectors need fewer), each shard in its own world.
+/// the current rayon pool (fewer where whole blocks need fewer), each shard in its own world.
 pub struct BatchRunner {
     model: Arc<SimModel>,
     worlds: Vec<SimWorld>,

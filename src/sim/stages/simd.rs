@@ -4,10 +4,11 @@
 //! (SSE2, two f64 per register) leaves the loops scalar under LLVM's cost model; AVX2 runs four
 //! bodies per instruction and AVX-512 eight, with native gathers for the heightmap's samples.
 //! Every loop runs a block of [`crate::sim::lanes::BLOCK`] bodies, a whole number of vectors
-//! at every level, so none ends on a scalar tail. Every copy gives the same bits: the loops call the scalar physics of
-//! [`crate::sim::physics`], IEEE addition, multiplication, division and square root are exact
-//! in every lane, and Rust never fuses a multiply and an add on its own (tests compare the
-//! copies on batches with failing, slipping and spinning bodies).
+//! at every level, so none ends on a scalar tail. Every copy gives the same bits: the loops
+//! call the scalar physics of [`crate::sim::physics`], IEEE addition, multiplication,
+//! division and square root are exact in every lane, and Rust never fuses a multiply and an
+//! add on its own (tests compare the copies on batches with failing, slipping and spinning
+//! bodies).
 
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU8, Ordering};
