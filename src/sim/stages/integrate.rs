@@ -12,9 +12,9 @@
 //!    ([`physics::sin_cos`]); then the bookkeeping: a non-finite step fails the body, else
 //!    the odometer runs on.
 //!
-//! One loop, not one per part: each loop over the lanes pays a fixed cost a step (its columns
-//! cut to length, its setup), and the parts' own columns between them (new state, turn, angle,
-//! sine and cosine) were written and read back (docs/BENCHMARKS.md, "Fewer loops").
+//! One loop, not one per part: the parts' own columns between them (new state, turn, angle,
+//! sine and cosine) were written and read back, and each loop paid a setup a step before the
+//! columns became a block's fixed-size arrays (docs/BENCHMARKS.md, "Fewer loops", "Blocks").
 
 use super::{cut, pick};
 use crate::sim::components::Failure;
