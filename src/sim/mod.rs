@@ -1,7 +1,7 @@
 //! The internal simulator: a fast, exactly reproducible wheel-terrain model on bevy_ecs. A batch
-//! of bodies (a Monte Carlo batch, each with its own friction) is an entity whose components are
-//! columns over its bodies and their wheels ([`lanes`]); one schedule run advances it by a
-//! burst of fixed steps, each through the stages in order ([`SimSet::Step`]), every body in
+//! of bodies (a Monte Carlo batch, each with its own friction) is stored in blocks of eight, each
+//! block an entity whose components are fixed-size columns over its bodies and their wheels
+//! ([`lanes`]); one schedule run advances it by a burst of fixed steps, each through the stages in order ([`SimSet::Step`]), every body in
 //! lockstep. See `docs/SIMULATOR.md` for the model and its assumptions.
 
 pub mod components;
